@@ -1,0 +1,76 @@
+//! The `parvo` command-line tool: arguments -> library -> files and exit codes.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+mod cmd_info;
+mod cmd_mipmap;
+mod cmd_render;
+
+/// parvo: a fast, deterministic CPU renderer and texture toolkit.
+///
+/// With no command, renders the default showcase scene to showcase.png.
+#[derive(Parser, Debug)]
+#[command(name = "parvo", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Build a mip pyramid and write each level as an image.
+    Mipmap(cmd_mipmap::Args),
+    /// Print an image's size, channels, bit depth, colour space and memory.
+    Info(cmd_info::Args),
+    /// Render a scene file (or a model) to PNG or EXR.
+    Render(cmd_render::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Some(Command::Mipmap(a)) => cmd_mipmap::run(a),
+        Some(Command::Info(a)) => cmd_info::run(a),
+        Some(Command::Render(a)) => cmd_render::run(a),
+        None => cmd_render::run_default(),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("parvo: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Errors of the CLI: the library's, or the CLI's own.
+#[derive(Debug)]
+pub enum CliError {
+    /// From the library.
+    Lib(parvo::Error),
+    /// A message of the CLI's own.
+    Msg(String),
+}
+
+impl std::fmt::Display for CliError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CliError::Lib(e) => write!(f, "{e}"),
+            CliError::Msg(m) => write!(f, "{m}"),
+        }
+    }
+}
+
+impl From<parvo::Error> for CliError {
+    fn from(e: parvo::Error) -> Self {
+        CliError::Lib(e)
+    }
+}
+
+/// Result of a subcommand.
+pub type CliResult = Result<(), CliError>;
+
+#[allow(dead_code)]
+fn _path_type_check(_: PathBuf) {}

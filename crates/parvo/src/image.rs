@@ -1,0 +1,215 @@
+//! Texel storage: compact images of 1 to 4 channels in 8-bit, 16-bit or
+//! float samples, with their colour space. Decoded to linear float only where
+//! filtering needs it.
+
+use crate::color::{srgb8_to_linear, srgb_to_linear, ColorSpace};
+use crate::error::{Error, Result};
+use glam::Vec4;
+
+/// The sample type of an image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SampleFormat {
+    /// 8-bit unsigned normalised.
+    U8,
+    /// 16-bit unsigned normalised.
+    U16,
+    /// 32-bit float.
+    F32,
+}
+
+impl SampleFormat {
+    /// Bytes per sample.
+    pub fn bytes(self) -> usize {
+        match self {
+            SampleFormat::U8 => 1,
+            SampleFormat::U16 => 2,
+            SampleFormat::F32 => 4,
+        }
+    }
+}
+
+/// The samples of an image, row-major, channels interleaved, row 0 first.
+#[derive(Clone, Debug, PartialEq)]
+pub enum TexelData {
+    /// 8-bit samples.
+    U8(Vec<u8>),
+    /// 16-bit samples.
+    U16(Vec<u16>),
+    /// Float samples.
+    F32(Vec<f32>),
+}
+
+impl TexelData {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        match self {
+            TexelData::U8(d) => d.len(),
+            TexelData::U16(d) => d.len(),
+            TexelData::F32(d) => d.len(),
+        }
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The sample format.
+    pub fn format(&self) -> SampleFormat {
+        match self {
+            TexelData::U8(_) => SampleFormat::U8,
+            TexelData::U16(_) => SampleFormat::U16,
+            TexelData::F32(_) => SampleFormat::F32,
+        }
+    }
+}
+
+/// A 2D image: `width x height` texels of `channels` samples each.
+///
+/// Channel meaning: 1 = grey, 2 = grey + alpha, 3 = RGB, 4 = RGBA. Row 0 is
+/// the first row in memory; as a texture it is the row at v = 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    width: u32,
+    height: u32,
+    channels: u8,
+    color_space: ColorSpace,
+    data: TexelData,
+}
+
+impl Image {
+    /// An image from its samples; checks sizes and channel count.
+    pub fn new(
+        width: u32,
+        height: u32,
+        channels: u8,
+        color_space: ColorSpace,
+        data: TexelData,
+    ) -> Result<Image> {
+        if width == 0 || height == 0 {
+            return Err(Error::Parameter(format!(
+                "image size {width}x{height}: both sides must be at least 1"
+            )));
+        }
+        if !(1..=4).contains(&channels) {
+            return Err(Error::Parameter(format!(
+                "{channels} channels: expected 1 to 4"
+            )));
+        }
+        let expected = (width as usize)
+            .checked_mul(height as usize)
+            .and_then(|n| n.checked_mul(channels as usize))
+            .ok_or_else(|| Error::Limits(format!("image size {width}x{height} overflows")))?;
+        if data.len() != expected {
+            return Err(Error::Parameter(format!(
+                "{width}x{height}x{channels} image needs {expected} samples, got {}",
+                data.len()
+            )));
+        }
+        Ok(Image {
+            width,
+            height,
+            channels,
+            color_space,
+            data,
+        })
+    }
+
+    /// Width in texels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in texels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Channels per texel (1 to 4).
+    pub fn channels(&self) -> u8 {
+        self.channels
+    }
+
+    /// Colour space of the colour channels.
+    pub fn color_space(&self) -> ColorSpace {
+        self.color_space
+    }
+
+    /// Declares the colour space without touching the samples (e.g. a PNG
+    /// that holds heights or normals is linear data).
+    pub fn with_color_space(mut self, color_space: ColorSpace) -> Image {
+        self.color_space = color_space;
+        self
+    }
+
+    /// Sample format.
+    pub fn format(&self) -> SampleFormat {
+        self.data.format()
+    }
+
+    /// The samples.
+    pub fn data(&self) -> &TexelData {
+        &self.data
+    }
+
+    /// Consumes the image, returning its samples.
+    pub fn into_data(self) -> TexelData {
+        self.data
+    }
+
+    /// Whether the image has an alpha channel.
+    pub fn has_alpha(&self) -> bool {
+        self.channels == 2 || self.channels == 4
+    }
+
+    /// Bytes of sample storage.
+    pub fn byte_size(&self) -> usize {
+        self.data.len() * self.format().bytes()
+    }
+
+    /// Texel (x, y) as linear RGBA with straight (not premultiplied) alpha.
+    /// Grey is replicated to RGB; a missing alpha is 1.
+    ///
+    /// This is the slow, general accessor; the sampler has its own fast paths.
+    pub fn texel(&self, x: u32, y: u32) -> Vec4 {
+        debug_assert!(x < self.width && y < self.height);
+        let c = self.channels as usize;
+        let base = (y as usize * self.width as usize + x as usize) * c;
+        let mut s = [0.0f32; 4];
+        let srgb = self.color_space == ColorSpace::Srgb;
+        let is_alpha = |k: usize| (c == 2 && k == 1) || (c == 4 && k == 3);
+        for (k, v) in s.iter_mut().enumerate().take(c) {
+            *v = match &self.data {
+                TexelData::U8(d) => {
+                    if srgb && !is_alpha(k) {
+                        srgb8_to_linear(d[base + k])
+                    } else {
+                        d[base + k] as f32 / 255.0
+                    }
+                }
+                TexelData::U16(d) => {
+                    let f = d[base + k] as f32 / 65535.0;
+                    if srgb && !is_alpha(k) {
+                        srgb_to_linear(f)
+                    } else {
+                        f
+                    }
+                }
+                TexelData::F32(d) => {
+                    let f = d[base + k];
+                    if srgb && !is_alpha(k) {
+                        srgb_to_linear(f)
+                    } else {
+                        f
+                    }
+                }
+            };
+        }
+        match c {
+            1 => Vec4::new(s[0], s[0], s[0], 1.0),
+            2 => Vec4::new(s[0], s[0], s[0], s[1]),
+            3 => Vec4::new(s[0], s[1], s[2], 1.0),
+            _ => Vec4::new(s[0], s[1], s[2], s[3]),
+        }
+    }
+}
