@@ -1,12 +1,13 @@
 //! The `parvo` command-line tool: arguments -> library -> files and exit codes.
 
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod cmd_compare;
 mod cmd_info;
 mod cmd_mipmap;
 mod cmd_render;
+mod cmd_texture;
 
 /// parvo: a fast, deterministic CPU renderer and texture toolkit.
 ///
@@ -26,6 +27,10 @@ enum Command {
     Info(cmd_info::Args),
     /// Render a scene file (or a model) to PNG or EXR.
     Render(cmd_render::Args),
+    /// Bake a procedural texture to an image.
+    Texture(cmd_texture::Args),
+    /// Compare two images: PSNR (sRGB and linear), SSIM, max error, heat map.
+    Compare(cmd_compare::Args),
 }
 
 fn main() -> ExitCode {
@@ -34,6 +39,8 @@ fn main() -> ExitCode {
         Some(Command::Mipmap(a)) => cmd_mipmap::run(a),
         Some(Command::Info(a)) => cmd_info::run(a),
         Some(Command::Render(a)) => cmd_render::run(a),
+        Some(Command::Texture(a)) => cmd_texture::run(a),
+        Some(Command::Compare(a)) => cmd_compare::run(a),
         None => cmd_render::run_default(),
     };
     match result {
@@ -71,6 +78,3 @@ impl From<parvo::Error> for CliError {
 
 /// Result of a subcommand.
 pub type CliResult = Result<(), CliError>;
-
-#[allow(dead_code)]
-fn _path_type_check(_: PathBuf) {}

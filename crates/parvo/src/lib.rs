@@ -11,6 +11,7 @@ mod error;
 mod image;
 mod mipmap;
 mod sampler;
+mod texture;
 
 pub use color::{
     linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,
@@ -19,5 +20,6 @@ pub use error::{Error, Result};
 pub use image::{Image, SampleFormat, TexelData};
 pub use mipmap::{MipKernel, MipOptions, MipPyramid};
 pub use sampler::{Filter, Sampler, TexCoord2D, Wrap};
+pub use texture::TextureEvalContext;
 
 pub use glam;
