@@ -1,6 +1,34 @@
 //! Texture sampling: wrap modes, level of detail, and the five filters
 //! (nearest, bilinear, trilinear, footprint assembly, EWA).
+//!
+//! Conventions are OpenGL's (SCENES.md): texel (i, j) of an `n x m` level has
+//! its centre at ((i + 0.5)/n, (j + 0.5)/m); row 0 is v = 0. All filtering
+//! happens in linear space on premultiplied alpha; results are premultiplied.
+//!
+//! The footprint of a pixel is the parallelogram spanned by the two columns
+//! of the Jacobian, a = (du/dx, dv/dx) and b = (du/dy, dv/dy), measured in
+//! texels of level 0.
+//!
+//! - `trilinear`: the lecture's square bounding region of the footprint,
+//!   side rho = max(|a|, |b|); level lambda = log2(rho) (+ bias, clamped),
+//!   bilinear on levels floor(lambda) and floor(lambda) + 1, blended by the
+//!   fraction. lambda <= 0 is magnification: bilinear on level 0.
+//! - `fpa` (footprint assembly, Schilling et al. 1996): the parallelogram is
+//!   covered by N = min(ceil(major / minor), max_aniso) square trilinear
+//!   probes spaced evenly along its major axis; each probe's level is chosen
+//!   from the probe's own square, log2(max(major / N, minor)), where minor is
+//!   the parallelogram's width across the major axis (area / major).
+//! - `ewa` (Heckbert 1989): a Gaussian over the elliptical footprint,
+//!   evaluated on the texels of the two levels around the one where the
+//!   ellipse's minor axis spans about two texels, blended like trilinear. The
+//!   Gaussian's covariance is the pixel's box filter mapped through the
+//!   Jacobian (variance 1/12 pixel^2 per axis, so it matches a box pixel
+//!   filter in its second moment) plus the bilinear reconstruction's variance
+//!   (1/6 texel^2 per axis); the axis ratio is capped at `max_aniso` by
+//!   widening the minor axis.
 
+use crate::color::srgb8_decode_table;
+use crate::image::TexelData;
 use crate::mipmap::MipPyramid;
 use glam::Vec4;
 
@@ -33,6 +61,81 @@ pub enum Filter {
     Fpa,
     /// Elliptical weighted average (Heckbert 1989) with a Gaussian filter.
     Ewa,
+}
+
+impl Filter {
+    /// All filters, cheapest first.
+    pub const ALL: [Filter; 5] = [
+        Filter::Nearest,
+        Filter::Bilinear,
+        Filter::Trilinear,
+        Filter::Fpa,
+        Filter::Ewa,
+    ];
+
+    /// The filter's name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Filter::Nearest => "nearest",
+            Filter::Bilinear => "bilinear",
+            Filter::Trilinear => "trilinear",
+            Filter::Fpa => "fpa",
+            Filter::Ewa => "ewa",
+        }
+    }
+
+    /// The filter called `name` (see [`Filter::name`]).
+    pub fn from_name(name: &str) -> Option<Filter> {
+        Filter::ALL.into_iter().find(|f| f.name() == name)
+    }
+
+    /// Whether the filter reads mip levels (and so needs a pyramid).
+    pub fn uses_mipmaps(self) -> bool {
+        matches!(self, Filter::Trilinear | Filter::Fpa | Filter::Ewa)
+    }
+}
+
+impl Wrap {
+    /// All wrap modes.
+    pub const ALL: [Wrap; 4] = [
+        Wrap::Repeat,
+        Wrap::MirroredRepeat,
+        Wrap::ClampToEdge,
+        Wrap::ClampToBorder,
+    ];
+
+    /// The mode's name as used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Wrap::Repeat => "repeat",
+            Wrap::MirroredRepeat => "mirror",
+            Wrap::ClampToEdge => "clamp",
+            Wrap::ClampToBorder => "border",
+        }
+    }
+
+    /// The mode called `name` (see [`Wrap::name`]).
+    pub fn from_name(name: &str) -> Option<Wrap> {
+        Wrap::ALL.into_iter().find(|w| w.name() == name)
+    }
+
+    /// Wraps texel index `i` into `0..n`, or `None` outside a clamp-to-border axis.
+    #[inline]
+    pub fn texel_index(self, i: i32, n: i32) -> Option<i32> {
+        match self {
+            Wrap::Repeat => Some(if n & (n - 1) == 0 {
+                i & (n - 1)
+            } else {
+                i.rem_euclid(n)
+            }),
+            Wrap::MirroredRepeat => {
+                let k = (i as i64).rem_euclid(2 * n as i64) as i32;
+                Some(if k < n { k } else { 2 * n - 1 - k })
+            }
+            Wrap::ClampToEdge => Some(i.clamp(0, n - 1)),
+            Wrap::ClampToBorder => (0..n).contains(&i).then_some(i),
+        }
+    }
 }
 
 /// A texture coordinate with its screen-space derivatives, in normalised
@@ -75,7 +178,7 @@ pub struct Sampler {
     pub wrap_v: Wrap,
     /// Colour outside the texture for [`Wrap::ClampToBorder`] (linear, straight alpha).
     pub border: Vec4,
-    /// Maximum anisotropy for `fpa` and `ewa` (the probe count / axis ratio cap).
+    /// Maximum anisotropy for `fpa` and `ewa` (the probe count / axis ratio cap), at least 1.
     pub max_aniso: f32,
     /// Added to the computed level of detail.
     pub lod_bias: f32,
@@ -100,6 +203,15 @@ impl Default for Sampler {
     }
 }
 
+/// Where a lookup landed in the pyramid, for visual debugging and tests.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct LookupInfo {
+    /// The level of detail used (0 for nearest and bilinear and on magnification).
+    pub lod: f32,
+    /// Number of probes (fpa), or the footprint's capped axis ratio (ewa); 1 otherwise.
+    pub probes: f32,
+}
+
 impl Sampler {
     /// A sampler with `filter` and otherwise default settings.
     pub fn new(filter: Filter) -> Sampler {
@@ -109,31 +221,964 @@ impl Sampler {
         }
     }
 
-    /// Samples `texture` at `tc`: linear RGBA with premultiplied alpha.
-    pub fn sample(&self, texture: &MipPyramid, tc: TexCoord2D) -> Vec4 {
-        let base = texture.base();
-        let (w, h) = (base.width() as f32, base.height() as f32);
-        let x = tc.u * w - 0.5;
-        let y = tc.v * h - 0.5;
-        let x0 = x.floor();
-        let y0 = y.floor();
-        let fx = x - x0;
-        let fy = y - y0;
-        let t = |i: f32, j: f32| {
-            let i = (i as i64).rem_euclid(base.width() as i64) as u32;
-            let j = (j as i64).rem_euclid(base.height() as i64) as u32;
-            let c = base.texel(i, j);
-            Vec4::new(c.x * c.w, c.y * c.w, c.z * c.w, c.w)
-        };
-        let a = t(x0, y0).lerp(t(x0 + 1.0, y0), fx);
-        let b = t(x0, y0 + 1.0).lerp(t(x0 + 1.0, y0 + 1.0), fx);
-        a.lerp(b, fy)
+    /// The same sampler with wrap mode `wrap` on both axes.
+    pub fn with_wrap(mut self, wrap: Wrap) -> Sampler {
+        self.wrap_u = wrap;
+        self.wrap_v = wrap;
+        self
     }
 
-    /// Samples many coordinates in one call: `out[i] = sample(texture, coords[i])`.
+    /// Samples `texture` at `tc`: linear RGBA with premultiplied alpha.
+    pub fn sample(&self, texture: &MipPyramid, tc: TexCoord2D) -> Vec4 {
+        let mut out = [Vec4::ZERO];
+        self.sample_batch(texture, &[tc], &mut out);
+        out[0]
+    }
+
+    /// Samples many coordinates in one call: `out[i] = sample(texture, coords[i])`
+    /// for `i < min(coords.len(), out.len())`. The texel format is dispatched
+    /// once per call, so batches are much faster than single samples.
     pub fn sample_batch(&self, texture: &MipPyramid, coords: &[TexCoord2D], out: &mut [Vec4]) {
-        for (o, tc) in out.iter_mut().zip(coords) {
-            *o = self.sample(texture, *tc);
+        dispatch(texture, |pyr| {
+            for (o, tc) in out.iter_mut().zip(coords) {
+                *o = pyr.sample(self, *tc).0;
+            }
+        });
+    }
+
+    /// Like [`Sampler::sample`], also telling which level and how many probes were used.
+    pub fn sample_with_info(&self, texture: &MipPyramid, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        let mut res = (Vec4::ZERO, LookupInfo::default());
+        dispatch(texture, |pyr| res = pyr.sample(self, tc));
+        res
+    }
+
+    /// The level of detail trilinear filtering uses for `tc` on `texture`
+    /// (before clamping to the pyramid's levels; <= 0 means magnification).
+    pub fn trilinear_lod(&self, texture: &MipPyramid, tc: TexCoord2D) -> f32 {
+        let base = texture.base();
+        let fp = Footprint::new(base.width() as f32, base.height() as f32, &tc);
+        self.clamp_lod(0.5 * fp.rho2().log2())
+    }
+
+    /// `max_aniso` clamped to [1, MAX_ANISO_LIMIT] (NaN counts as 1).
+    #[inline]
+    fn aniso_cap(&self) -> f32 {
+        if self.max_aniso >= 1.0 {
+            self.max_aniso.min(MAX_ANISO_LIMIT)
+        } else {
+            1.0
+        }
+    }
+
+    #[inline]
+    fn clamp_lod(&self, lod: f32) -> f32 {
+        let l = lod + self.lod_bias;
+        // NaN (zero footprint gives -inf, which is fine) falls to min_lod.
+        if l.is_nan() {
+            return self.min_lod;
+        }
+        l.max(self.min_lod).min(self.max_lod)
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Texel formats
+
+/// A way of turning stored samples into premultiplied linear RGBA.
+trait Format: Copy {
+    type S: Copy;
+    fn slice(data: &TexelData) -> &[Self::S];
+    fn fetch(self, data: &[Self::S], texel: usize) -> Vec4;
+}
+
+/// Assembles premultiplied RGBA from `C` decoded samples; `alpha` is the last
+/// sample when `C` is 2 or 4.
+#[inline(always)]
+fn assemble<const C: usize>(s: [f32; 4]) -> Vec4 {
+    match C {
+        1 => Vec4::new(s[0], s[0], s[0], 1.0),
+        2 => {
+            let c = s[0] * s[1];
+            Vec4::new(c, c, c, s[1])
+        }
+        3 => Vec4::new(s[0], s[1], s[2], 1.0),
+        _ => Vec4::new(s[0] * s[3], s[1] * s[3], s[2] * s[3], s[3]),
+    }
+}
+
+#[inline(always)]
+fn is_alpha<const C: usize>(k: usize) -> bool {
+    (C == 2 && k == 1) || (C == 4 && k == 3)
+}
+
+#[derive(Clone, Copy)]
+struct U8Srgb<const C: usize> {
+    lut: &'static [f32; 256],
+}
+
+impl<const C: usize> Format for U8Srgb<C> {
+    type S = u8;
+    fn slice(data: &TexelData) -> &[u8] {
+        match data {
+            TexelData::U8(d) => d,
+            _ => &[],
+        }
+    }
+    #[inline(always)]
+    fn fetch(self, data: &[u8], texel: usize) -> Vec4 {
+        let b = &data[texel * C..texel * C + C];
+        let mut s = [0.0; 4];
+        for k in 0..C {
+            s[k] = if is_alpha::<C>(k) {
+                b[k] as f32 * (1.0 / 255.0)
+            } else {
+                self.lut[b[k] as usize]
+            };
+        }
+        assemble::<C>(s)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct U8Linear<const C: usize>;
+
+impl<const C: usize> Format for U8Linear<C> {
+    type S = u8;
+    fn slice(data: &TexelData) -> &[u8] {
+        match data {
+            TexelData::U8(d) => d,
+            _ => &[],
+        }
+    }
+    #[inline(always)]
+    fn fetch(self, data: &[u8], texel: usize) -> Vec4 {
+        let b = &data[texel * C..texel * C + C];
+        let mut s = [0.0; 4];
+        for k in 0..C {
+            s[k] = b[k] as f32 * (1.0 / 255.0);
+        }
+        assemble::<C>(s)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct U16<const C: usize, const SRGB: bool>;
+
+impl<const C: usize, const SRGB: bool> Format for U16<C, SRGB> {
+    type S = u16;
+    fn slice(data: &TexelData) -> &[u16] {
+        match data {
+            TexelData::U16(d) => d,
+            _ => &[],
+        }
+    }
+    #[inline(always)]
+    fn fetch(self, data: &[u16], texel: usize) -> Vec4 {
+        let b = &data[texel * C..texel * C + C];
+        let mut s = [0.0; 4];
+        for k in 0..C {
+            let f = b[k] as f32 * (1.0 / 65535.0);
+            s[k] = if SRGB && !is_alpha::<C>(k) {
+                crate::color::srgb_to_linear(f)
+            } else {
+                f
+            };
+        }
+        assemble::<C>(s)
+    }
+}
+
+#[derive(Clone, Copy)]
+struct F32<const C: usize, const SRGB: bool>;
+
+impl<const C: usize, const SRGB: bool> Format for F32<C, SRGB> {
+    type S = f32;
+    fn slice(data: &TexelData) -> &[f32] {
+        match data {
+            TexelData::F32(d) => d,
+            _ => &[],
+        }
+    }
+    #[inline(always)]
+    fn fetch(self, data: &[f32], texel: usize) -> Vec4 {
+        let b = &data[texel * C..texel * C + C];
+        let mut s = [0.0; 4];
+        for k in 0..C {
+            s[k] = if SRGB && !is_alpha::<C>(k) {
+                crate::color::srgb_to_linear(b[k])
+            } else {
+                b[k]
+            };
+        }
+        assemble::<C>(s)
+    }
+}
+
+/// Calls `f` with a [`Pyramid`] view of `texture` specialised to its texel format.
+fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
+    use crate::color::ColorSpace::{Linear, Srgb};
+    use crate::image::SampleFormat;
+    let base = texture.base();
+    let srgb = base.color_space() == Srgb;
+    macro_rules! go {
+        ($fmt:expr) => {
+            f(&Pyramid::new(texture, $fmt))
+        };
+    }
+    match (base.format(), base.channels(), base.color_space()) {
+        (SampleFormat::U8, 1, Srgb) => go!(U8Srgb::<1> { lut: srgb8_decode_table() }),
+        (SampleFormat::U8, 2, Srgb) => go!(U8Srgb::<2> { lut: srgb8_decode_table() }),
+        (SampleFormat::U8, 3, Srgb) => go!(U8Srgb::<3> { lut: srgb8_decode_table() }),
+        (SampleFormat::U8, 4, Srgb) => go!(U8Srgb::<4> { lut: srgb8_decode_table() }),
+        (SampleFormat::U8, 1, Linear) => go!(U8Linear::<1>),
+        (SampleFormat::U8, 2, Linear) => go!(U8Linear::<2>),
+        (SampleFormat::U8, 3, Linear) => go!(U8Linear::<3>),
+        (SampleFormat::U8, _, Linear) => go!(U8Linear::<4>),
+        (SampleFormat::U16, 1, _) if srgb => go!(U16::<1, true>),
+        (SampleFormat::U16, 2, _) if srgb => go!(U16::<2, true>),
+        (SampleFormat::U16, 3, _) if srgb => go!(U16::<3, true>),
+        (SampleFormat::U16, _, _) if srgb => go!(U16::<4, true>),
+        (SampleFormat::U16, 1, _) => go!(U16::<1, false>),
+        (SampleFormat::U16, 2, _) => go!(U16::<2, false>),
+        (SampleFormat::U16, 3, _) => go!(U16::<3, false>),
+        (SampleFormat::U16, _, _) => go!(U16::<4, false>),
+        (SampleFormat::F32, 1, _) if srgb => go!(F32::<1, true>),
+        (SampleFormat::F32, 2, _) if srgb => go!(F32::<2, true>),
+        (SampleFormat::F32, 3, _) if srgb => go!(F32::<3, true>),
+        (SampleFormat::F32, _, _) if srgb => go!(F32::<4, true>),
+        (SampleFormat::F32, 1, _) => go!(F32::<1, false>),
+        (SampleFormat::F32, 2, _) => go!(F32::<2, false>),
+        (SampleFormat::F32, 3, _) => go!(F32::<3, false>),
+        (SampleFormat::F32, _, _) => go!(F32::<4, false>),
+        (SampleFormat::U8, _, Srgb) => go!(U8Srgb::<4> { lut: srgb8_decode_table() }),
+    }
+}
+
+/// Object-safe face of [`Pyramid`], so that `dispatch` can hand out any specialisation.
+trait SampleOne {
+    fn sample(&self, sampler: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo);
+}
+
+// ---------------------------------------------------------------------------
+// Footprints
+
+/// The Jacobian of (u, v) in texels of level 0: a = d/dx, b = d/dy.
+#[derive(Clone, Copy, Debug)]
+struct Footprint {
+    ax: f32,
+    ay: f32,
+    bx: f32,
+    by: f32,
+}
+
+impl Footprint {
+    #[inline]
+    fn new(w: f32, h: f32, tc: &TexCoord2D) -> Footprint {
+        let clean = |d: f32| if d.is_finite() { d } else { 0.0 };
+        Footprint {
+            ax: clean(tc.dudx) * w,
+            ay: clean(tc.dvdx) * h,
+            bx: clean(tc.dudy) * w,
+            by: clean(tc.dvdy) * h,
+        }
+    }
+
+    /// Squared side of the lecture's square bounding region (GL's rho^2).
+    #[inline]
+    fn rho2(&self) -> f32 {
+        let la = self.ax * self.ax + self.ay * self.ay;
+        let lb = self.bx * self.bx + self.by * self.by;
+        la.max(lb)
+    }
+}
+
+// ---------------------------------------------------------------------------
+// The specialised pyramid view
+
+const MAX_LEVELS: usize = 33;
+
+#[derive(Clone, Copy)]
+struct Level<'a, S> {
+    data: &'a [S],
+    w: i32,
+    h: i32,
+    fw: f32,
+    fh: f32,
+}
+
+struct Pyramid<'a, F: Format> {
+    fmt: F,
+    levels: [Level<'a, F::S>; MAX_LEVELS],
+    n: usize,
+}
+
+impl<'a, F: Format> Pyramid<'a, F> {
+    fn new(texture: &'a MipPyramid, fmt: F) -> Self {
+        let empty = Level {
+            data: &[][..],
+            w: 1,
+            h: 1,
+            fw: 1.0,
+            fh: 1.0,
+        };
+        let mut levels = [empty; MAX_LEVELS];
+        let mut n = 0;
+        for (slot, img) in levels.iter_mut().zip(texture.levels()) {
+            *slot = Level {
+                data: F::slice(img.data()),
+                w: img.width() as i32,
+                h: img.height() as i32,
+                fw: img.width() as f32,
+                fh: img.height() as f32,
+            };
+            n += 1;
+        }
+        Pyramid { fmt, levels, n }
+    }
+
+    /// One texel of `lvl` after wrapping, premultiplied.
+    #[inline(always)]
+    fn texel(&self, lvl: &Level<'a, F::S>, s: &Sampler, border: Vec4, i: i32, j: i32) -> Vec4 {
+        match (
+            s.wrap_u.texel_index(i, lvl.w),
+            s.wrap_v.texel_index(j, lvl.h),
+        ) {
+            (Some(x), Some(y)) => self
+                .fmt
+                .fetch(lvl.data, y as usize * lvl.w as usize + x as usize),
+            _ => border,
+        }
+    }
+
+    #[inline(always)]
+    fn nearest(&self, s: &Sampler, border: Vec4, u: f32, v: f32) -> Vec4 {
+        let l = &self.levels[0];
+        let i = (u * l.fw).floor() as i32;
+        let j = (v * l.fh).floor() as i32;
+        self.texel(l, s, border, i, j)
+    }
+
+    /// GL_LINEAR on level `d`.
+    #[inline(always)]
+    fn bilinear(&self, d: usize, s: &Sampler, border: Vec4, u: f32, v: f32) -> Vec4 {
+        let l = &self.levels[d];
+        let x = u * l.fw - 0.5;
+        let y = v * l.fh - 0.5;
+        let xf = x.floor();
+        let yf = y.floor();
+        let fx = x - xf;
+        let fy = y - yf;
+        let x0 = xf as i32;
+        let y0 = yf as i32;
+        let (t00, t10, t01, t11);
+        if let (Wrap::Repeat, Wrap::Repeat) = (s.wrap_u, s.wrap_v) {
+            // Fast path: all four indices wrap without a border.
+            let xa = Wrap::Repeat.texel_index(x0, l.w).unwrap_or(0) as usize;
+            let xb = Wrap::Repeat.texel_index(x0.wrapping_add(1), l.w).unwrap_or(0) as usize;
+            let ya = Wrap::Repeat.texel_index(y0, l.h).unwrap_or(0) as usize;
+            let yb = Wrap::Repeat.texel_index(y0.wrapping_add(1), l.h).unwrap_or(0) as usize;
+            let w = l.w as usize;
+            t00 = self.fmt.fetch(l.data, ya * w + xa);
+            t10 = self.fmt.fetch(l.data, ya * w + xb);
+            t01 = self.fmt.fetch(l.data, yb * w + xa);
+            t11 = self.fmt.fetch(l.data, yb * w + xb);
+        } else {
+            t00 = self.texel(l, s, border, x0, y0);
+            t10 = self.texel(l, s, border, x0.wrapping_add(1), y0);
+            t01 = self.texel(l, s, border, x0, y0.wrapping_add(1));
+            t11 = self.texel(l, s, border, x0.wrapping_add(1), y0.wrapping_add(1));
+        }
+        let a = t00 + (t10 - t00) * fx;
+        let b = t01 + (t11 - t01) * fx;
+        a + (b - a) * fy
+    }
+
+    /// Bilinear on the two levels around `lod` (already clamped), blended.
+    #[inline(always)]
+    fn trilinear_at(&self, lod: f32, s: &Sampler, border: Vec4, u: f32, v: f32) -> Vec4 {
+        if lod <= 0.0 {
+            return self.bilinear(0, s, border, u, v);
+        }
+        let top = (self.n - 1) as f32;
+        if lod >= top {
+            return self.bilinear(self.n - 1, s, border, u, v);
+        }
+        let d0 = lod.floor();
+        let t = lod - d0;
+        let d0 = d0 as usize;
+        let c0 = self.bilinear(d0, s, border, u, v);
+        if t == 0.0 {
+            return c0;
+        }
+        let c1 = self.bilinear(d0 + 1, s, border, u, v);
+        c0 + (c1 - c0) * t
+    }
+
+    fn fpa(&self, fp: &Footprint, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
+        let la2 = fp.ax * fp.ax + fp.ay * fp.ay;
+        let lb2 = fp.bx * fp.bx + fp.by * fp.by;
+        // Major axis in (u, v) units and in texels.
+        let (major2, mu, mv) = if la2 >= lb2 {
+            (la2, tc.dudx, tc.dvdx)
+        } else {
+            (lb2, tc.dudy, tc.dvdy)
+        };
+        let major = major2.sqrt();
+        let area = (fp.ax * fp.by - fp.ay * fp.bx).abs();
+        let minor = if major > 0.0 { area / major } else { 0.0 };
+        let max_aniso = s.aniso_cap();
+        let ratio = if minor > 0.0 { major / minor } else { f32::INFINITY };
+        // A hair of tolerance so that rounding does not turn a square into two probes.
+        let n = (ratio * (1.0 - 1e-5)).ceil().clamp(1.0, max_aniso.floor());
+        let probe = (major / n).max(minor);
+        let lod = s.clamp_lod(probe.log2());
+        let info = LookupInfo {
+            lod: lod.max(0.0),
+            probes: n,
+        };
+        if n <= 1.0 {
+            return (self.trilinear_at(lod, s, border, tc.u, tc.v), info);
+        }
+        let count = n as usize;
+        let inv = 1.0 / n;
+        let mut sum = Vec4::ZERO;
+        for i in 0..count {
+            let t = (i as f32 + 0.5) * inv - 0.5;
+            sum += self.trilinear_at(lod, s, border, tc.u + mu * t, tc.v + mv * t);
+        }
+        (sum * inv, info)
+    }
+
+    fn ewa(&self, fp: &Footprint, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
+        // Covariance of the pixel's box filter mapped to level-0 texels:
+        // Sigma = J diag(1/12, 1/12) J^T.
+        const PIXEL_VAR: f32 = 1.0 / 12.0;
+        let sxx = PIXEL_VAR * (fp.ax * fp.ax + fp.bx * fp.bx);
+        let sxy = PIXEL_VAR * (fp.ax * fp.ay + fp.bx * fp.by);
+        let syy = PIXEL_VAR * (fp.ay * fp.ay + fp.by * fp.by);
+        // Eigen-decomposition of the symmetric 2x2 covariance.
+        let tr = sxx + syy;
+        let disc = ((sxx - syy) * (sxx - syy) * 0.25 + sxy * sxy).sqrt();
+        let l_major = (0.5 * tr + disc).max(0.0);
+        let mut l_minor = (0.5 * tr - disc).max(0.0);
+        let (ex, ey) = if sxy.abs() > 1e-20 * tr.max(1e-30) {
+            let (x, y) = (l_major - syy, sxy);
+            let len = (x * x + y * y).sqrt();
+            (x / len, y / len)
+        } else if sxx >= syy {
+            (1.0, 0.0)
+        } else {
+            (0.0, 1.0)
+        };
+        // Cap the axis ratio (of standard deviations) by widening the minor axis.
+        let max_aniso = s.aniso_cap();
+        let cap = l_major / (max_aniso * max_aniso);
+        if l_minor < cap {
+            l_minor = cap;
+        }
+        let ratio = if l_minor > 0.0 {
+            (l_major / l_minor).sqrt()
+        } else {
+            1.0
+        };
+        // Level where the minor standard deviation is about half a texel;
+        // sigma_minor = sqrt(l_minor) level-0 texels.
+        let lod = s.clamp_lod(0.5 * (4.0 * l_minor).log2());
+        let info = LookupInfo {
+            lod: lod.max(0.0),
+            probes: ratio,
+        };
+        if !(l_major > 0.25) {
+            // The whole footprint is smaller than a texel (sigma < 1/2):
+            // magnification, where GL's bilinear is the reference.
+            return (self.bilinear(0, s, border, tc.u, tc.v), info);
+        }
+        let top = (self.n - 1) as f32;
+        let lod = lod.clamp(0.0, top);
+        let d0 = lod.floor();
+        let t = lod - d0;
+        let d0 = d0 as usize;
+        let cov = [l_major, l_minor, ex, ey];
+        let c0 = self.ewa_level(d0, cov, s, border, tc);
+        if t == 0.0 || d0 + 1 >= self.n {
+            return (c0, info);
+        }
+        let c1 = self.ewa_level(d0 + 1, cov, s, border, tc);
+        (c0 + (c1 - c0) * t, info)
+    }
+
+    /// Gaussian-weighted sum over the texels of level `d`; `cov` holds the
+    /// footprint's eigenvalues (level-0 texels^2) and major direction.
+    fn ewa_level(&self, d: usize, cov: [f32; 4], s: &Sampler, border: Vec4, tc: &TexCoord2D) -> Vec4 {
+        let l = &self.levels[d];
+        let base = &self.levels[0];
+        // Scale from level-0 texels to level-d texels, per axis.
+        let kx = l.fw / base.fw;
+        let ky = l.fh / base.fh;
+        let [lmaj, lmin, ex, ey] = cov;
+        // Covariance in level-0 texels, then scaled to level d, plus the
+        // bilinear reconstruction variance (1/6 texel^2 per axis).
+        const RECON_VAR: f32 = 1.0 / 6.0;
+        // Truncate at Q = R2 (2 standard deviations).
+        const R2: f32 = 4.0;
+        let s00 = (lmaj * ex * ex + lmin * ey * ey) * kx * kx + RECON_VAR;
+        let s01 = (lmaj - lmin) * ex * ey * kx * ky;
+        let s11 = (lmaj * ey * ey + lmin * ex * ex) * ky * ky + RECON_VAR;
+        let mut det = s00 * s11 - s01 * s01;
+        if !(det > 0.0) {
+            return self.bilinear(d, s, border, tc.u, tc.v);
+        }
+        // Bound the work: the truncated ellipse covers pi R2 sqrt(det) texels.
+        // Only a pyramid cut short (max_lod, or no levels) gets here with a
+        // larger one; shrink it, trading blur for bounded time.
+        let (mut s00, mut s01, mut s11) = (s00, s01, s11);
+        let texels = std::f32::consts::PI * R2 * det.sqrt();
+        if texels > EWA_MAX_TEXELS {
+            let k = EWA_MAX_TEXELS / texels;
+            s00 *= k;
+            s01 *= k;
+            s11 *= k;
+            det *= k * k;
+        }
+        // Inverse covariance: the quadratic form Q(x) = x^T Sigma^-1 x.
+        let qa = s11 / det;
+        let qb = -2.0 * s01 / det;
+        let qc = s00 / det;
+        let cx = tc.u * l.fw - 0.5;
+        let cy = tc.v * l.fh - 0.5;
+        let hy = (R2 * s11).sqrt();
+        let y0 = (cy - hy).ceil() as i32;
+        let y1 = (cy + hy).floor() as i32;
+        let mut sum = Vec4::ZERO;
+        let mut wsum = 0.0f32;
+        for j in y0..=y1 {
+            let dy = j as f32 - cy;
+            // Solve qa dx^2 + qb dy dx + qc dy^2 <= R2 for dx.
+            let bq = qb * dy;
+            let cq = qc * dy * dy - R2;
+            let disc = bq * bq - 4.0 * qa * cq;
+            if disc < 0.0 {
+                continue;
+            }
+            let sq = disc.sqrt();
+            let xa = cx + (-bq - sq) / (2.0 * qa);
+            let xb = cx + (-bq + sq) / (2.0 * qa);
+            let i0 = xa.ceil() as i32;
+            let i1 = xb.floor() as i32;
+            for i in i0..=i1 {
+                let dx = i as f32 - cx;
+                let q = qa * dx * dx + qb * dx * dy + qc * dy * dy;
+                let w = gauss(q);
+                sum += self.texel(l, s, border, i, j) * w;
+                wsum += w;
+            }
+        }
+        if wsum > 0.0 {
+            sum / wsum
+        } else {
+            self.bilinear(d, s, border, tc.u, tc.v)
+        }
+    }
+}
+
+/// Most texels one EWA level may visit (see `ewa_level`).
+const EWA_MAX_TEXELS: f32 = 4096.0;
+
+/// Largest anisotropy honoured, whatever the sampler asks for: bounds the
+/// work of one lookup.
+pub const MAX_ANISO_LIMIT: f32 = 64.0;
+
+/// exp(-q/2), for q in [0, 4] (and beyond), accurate to about 1e-6 relative.
+#[inline(always)]
+fn gauss(q: f32) -> f32 {
+    (-0.5 * q).exp()
+}
+
+impl<F: Format> SampleOne for Pyramid<'_, F> {
+    #[inline]
+    fn sample(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        let mut tc = tc;
+        if !tc.u.is_finite() {
+            tc.u = 0.0;
+        }
+        if !tc.v.is_finite() {
+            tc.v = 0.0;
+        }
+        let b = s.border;
+        let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
+        let one = LookupInfo {
+            lod: 0.0,
+            probes: 1.0,
+        };
+        match s.filter {
+            Filter::Nearest => (self.nearest(s, border, tc.u, tc.v), one),
+            Filter::Bilinear => (self.bilinear(0, s, border, tc.u, tc.v), one),
+            Filter::Trilinear => {
+                let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
+                let lod = s.clamp_lod(0.5 * fp.rho2().log2());
+                let info = LookupInfo {
+                    lod: lod.clamp(0.0, (self.n - 1) as f32),
+                    probes: 1.0,
+                };
+                (self.trilinear_at(lod, s, border, tc.u, tc.v), info)
+            }
+            Filter::Fpa => {
+                let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
+                self.fpa(&fp, s, border, &tc)
+            }
+            Filter::Ewa => {
+                let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
+                self.ewa(&fp, s, border, &tc)
+            }
+        }
+    }
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::color::ColorSpace;
+    use crate::image::Image;
+    use proptest::prelude::*;
+
+    /// An f32 linear RGBA image from a function of the texel.
+    fn image_fn(w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) -> Image {
+        let mut d = Vec::with_capacity((w * h * 4) as usize);
+        for y in 0..h {
+            for x in 0..w {
+                d.extend_from_slice(&f(x, y));
+            }
+        }
+        Image::new(w, h, 4, ColorSpace::Linear, TexelData::F32(d)).unwrap()
+    }
+
+    /// An independent, plain 2x2 box pyramid for power-of-two f32 images.
+    fn box_pyramid(base: Image) -> MipPyramid {
+        let mut levels = vec![base];
+        loop {
+            let prev = levels.last().unwrap();
+            let (w, h) = (prev.width(), prev.height());
+            if w == 1 && h == 1 {
+                break;
+            }
+            let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+            let next = image_fn(nw, nh, |x, y| {
+                let mut acc = [0.0f32; 4];
+                let xs = if w > 1 { [2 * x, 2 * x + 1] } else { [0, 0] };
+                let ys = if h > 1 { [2 * y, 2 * y + 1] } else { [0, 0] };
+                for &yy in &ys {
+                    for &xx in &xs {
+                        let t = prev.texel(xx, yy);
+                        for k in 0..4 {
+                            acc[k] += 0.25 * t[k];
+                        }
+                    }
+                }
+                acc
+            });
+            levels.push(next);
+        }
+        MipPyramid::from_levels(levels).unwrap()
+    }
+
+    fn grey(v: f32) -> [f32; 4] {
+        [v, v, v, 1.0]
+    }
+
+    /// 3x3 image whose texel (x, y) has red = x + 3 y (linear, exact in f32).
+    fn three_by_three() -> MipPyramid {
+        MipPyramid::single(image_fn(3, 3, |x, y| [(x + 3 * y) as f32, 0.0, 0.0, 1.0]))
+    }
+
+    #[test]
+    fn wrap_indices_on_a_3_texel_axis() {
+        let n = 3;
+        let r: Vec<_> = (-4..7).map(|i| Wrap::Repeat.texel_index(i, n)).collect();
+        assert_eq!(r, [2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0].map(Some));
+        let m: Vec<_> = (-4..7).map(|i| Wrap::MirroredRepeat.texel_index(i, n)).collect();
+        // ... 2 1 0 | 0 1 2 | 2 1 0 | 0 ...
+        assert_eq!(m, [2, 2, 1, 0, 0, 1, 2, 2, 1, 0, 0].map(Some));
+        let c: Vec<_> = (-2..5).map(|i| Wrap::ClampToEdge.texel_index(i, n)).collect();
+        assert_eq!(c, [0, 0, 0, 1, 2, 2, 2].map(Some));
+        let b: Vec<_> = (-2..5).map(|i| Wrap::ClampToBorder.texel_index(i, n)).collect();
+        assert_eq!(b, [None, None, Some(0), Some(1), Some(2), None, None]);
+        // Power-of-two fast path agrees with the general rule.
+        for i in -20..20 {
+            assert_eq!(Wrap::Repeat.texel_index(i, 4), Some(i.rem_euclid(4)));
+        }
+    }
+
+    #[test]
+    fn each_wrap_mode_at_the_edges_of_a_3x3_image() {
+        let tex = three_by_three();
+        let red = |s: Sampler, u: f32, v: f32| s.sample(&tex, TexCoord2D::point(u, v)).x;
+        let bil = Sampler::new(Filter::Bilinear);
+        // u = 0 lies halfway between texel column -1 and column 0; v at row 1's centre.
+        let v = 1.5 / 3.0;
+        // Repeat: column -1 is column 2: (5 + 3) / 2.
+        assert_eq!(red(bil.with_wrap(Wrap::Repeat), 0.0, v), 4.0);
+        // Mirror: column -1 is column 0.
+        assert_eq!(red(bil.with_wrap(Wrap::MirroredRepeat), 0.0, v), 3.0);
+        // Clamp: column 0.
+        assert_eq!(red(bil.with_wrap(Wrap::ClampToEdge), 0.0, v), 3.0);
+        // Border (red 10, alpha 1): (10 + 3) / 2.
+        let mut b = bil.with_wrap(Wrap::ClampToBorder);
+        b.border = Vec4::new(10.0, 0.0, 0.0, 1.0);
+        assert_eq!(red(b, 0.0, v), 6.5);
+        // The far edge u = 1: between column 2 and column 3.
+        assert_eq!(red(bil.with_wrap(Wrap::Repeat), 1.0, v), 4.0); // (5 + 3) / 2
+        assert_eq!(red(bil.with_wrap(Wrap::MirroredRepeat), 1.0, v), 5.0);
+        assert_eq!(red(bil.with_wrap(Wrap::ClampToEdge), 1.0, v), 5.0);
+        assert_eq!(red(b, 1.0, v), 7.5);
+        // Corners: u = v = 0 with repeat averages texels (2,2), (0,2), (2,0), (0,0).
+        assert_eq!(red(bil, 0.0, 0.0), (8.0 + 6.0 + 2.0 + 0.0) / 4.0);
+        // Nearest picks floor(u * 3) after wrapping.
+        let near = Sampler::new(Filter::Nearest);
+        assert_eq!(red(near, -0.1, 0.0), 2.0);
+        assert_eq!(red(near.with_wrap(Wrap::MirroredRepeat), -0.1, 0.0), 0.0);
+        assert_eq!(red(near.with_wrap(Wrap::ClampToEdge), 1.7, 0.9), 8.0);
+        let mut nb = near.with_wrap(Wrap::ClampToBorder);
+        nb.border = Vec4::new(0.25, 0.0, 0.0, 0.5);
+        // Border is premultiplied on output.
+        assert_eq!(nb.sample(&tex, TexCoord2D::point(1.2, 0.5)), Vec4::new(0.125, 0.0, 0.0, 0.5));
+    }
+
+    #[test]
+    fn bilinear_uses_gl_texel_centres() {
+        let tex = three_by_three();
+        let s = Sampler::new(Filter::Bilinear);
+        // Texel centre (1,1) -> exactly texel value 4.
+        assert_eq!(s.sample(&tex, TexCoord2D::point(1.5 / 3.0, 1.5 / 3.0)).x, 4.0);
+        // A quarter of the way from centre (0,0) to centre (1,0) -> 0.25.
+        let r = s.sample(&tex, TexCoord2D::point(0.75 / 3.0, 0.5 / 3.0)).x;
+        assert!((r - 0.25).abs() < 1e-6, "{r}");
+    }
+
+    #[test]
+    fn alpha_is_premultiplied_before_filtering() {
+        // Transparent red next to opaque green: halfway, colour is half green, no red.
+        let tex = MipPyramid::single(image_fn(2, 1, |x, _| {
+            if x == 0 {
+                [1.0, 0.0, 0.0, 0.0]
+            } else {
+                [0.0, 1.0, 0.0, 1.0]
+            }
+        }));
+        let s = Sampler::new(Filter::Bilinear).with_wrap(Wrap::ClampToEdge);
+        let c = s.sample(&tex, TexCoord2D::point(0.5, 0.5));
+        assert_eq!(c, Vec4::new(0.0, 0.5, 0.0, 0.5));
+    }
+
+    #[test]
+    fn srgb8_textures_are_decoded_before_filtering() {
+        // Codes 0 and 255 average to linear 0.5, not to code 128 (0.2158 linear).
+        let img = Image::new(2, 1, 3, ColorSpace::Srgb, TexelData::U8(vec![0, 0, 0, 255, 255, 255]))
+            .unwrap();
+        let tex = MipPyramid::single(img);
+        let s = Sampler::new(Filter::Bilinear).with_wrap(Wrap::ClampToEdge);
+        let c = s.sample(&tex, TexCoord2D::point(0.5, 0.5));
+        assert_eq!(c, Vec4::new(0.5, 0.5, 0.5, 1.0));
+        // Same bytes declared linear: 0.5 too, by a different route (255/255 / 2).
+        let img = Image::new(2, 1, 1, ColorSpace::Linear, TexelData::U8(vec![0, 51])).unwrap();
+        let c = Sampler::new(Filter::Bilinear)
+            .with_wrap(Wrap::ClampToEdge)
+            .sample(&MipPyramid::single(img), TexCoord2D::point(0.5, 0.5));
+        assert!((c.x - 0.1).abs() < 1e-7 && c.w == 1.0);
+    }
+
+    fn checker(n: u32, check: u32) -> MipPyramid {
+        box_pyramid(image_fn(n, n, |x, y| grey(((x / check + y / check) % 2 == 0) as u32 as f32)))
+    }
+
+    #[test]
+    fn trilinear_at_an_integer_lod_equals_bilinear_on_that_level() {
+        let tex = box_pyramid(image_fn(64, 64, |x, y| {
+            grey(((x * 7 + y * 13) % 17) as f32 / 16.0)
+        }));
+        for d in 0..6u32 {
+            let scale = (1u32 << d) as f32 / 64.0; // rho = 2^d texels
+            for k in 0..20 {
+                let u = 0.013 + 0.047 * k as f32;
+                let v = 0.71 - 0.031 * k as f32;
+                let tc = TexCoord2D {
+                    u,
+                    v,
+                    dudx: scale,
+                    dvdy: scale,
+                    ..Default::default()
+                };
+                let tri = Sampler::new(Filter::Trilinear).sample(&tex, tc);
+                let level = MipPyramid::single(tex.levels()[d as usize].clone());
+                let bil = Sampler::new(Filter::Bilinear).sample(&level, TexCoord2D::point(u, v));
+                assert!((tri - bil).abs().max_element() < 1e-6, "level {d}: {tri} vs {bil}");
+            }
+        }
+    }
+
+    #[test]
+    fn fpa_with_an_isotropic_footprint_equals_trilinear() {
+        let tex = checker(128, 4);
+        for k in 0..50 {
+            let s = 0.5 + 0.37 * k as f32; // texels
+            let (c, sn) = ((k as f32 * 0.3).cos(), (k as f32 * 0.3).sin());
+            let tc = TexCoord2D {
+                u: 0.1 + 0.017 * k as f32,
+                v: 0.3 + 0.011 * k as f32,
+                dudx: s * c / 128.0,
+                dvdx: s * sn / 128.0,
+                dudy: -s * sn / 128.0,
+                dvdy: s * c / 128.0,
+            };
+            let fpa = Sampler::new(Filter::Fpa).sample(&tex, tc);
+            let tri = Sampler::new(Filter::Trilinear).sample(&tex, tc);
+            assert!((fpa - tri).abs().max_element() < 1e-5, "k {k}: {fpa} vs {tri}");
+        }
+    }
+
+    /// Box average of the bilinear level-0 texture over the pixel's
+    /// parallelogram, by a dense stratified sum.
+    fn box_truth(tex: &MipPyramid, tc: &TexCoord2D) -> f32 {
+        let n = 48;
+        let bil = Sampler::new(Filter::Bilinear);
+        let mut acc = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let sx = (i as f32 + 0.5) / n as f32 - 0.5;
+                let sy = (j as f32 + 0.5) / n as f32 - 0.5;
+                let p = TexCoord2D::point(
+                    tc.u + sx * tc.dudx + sy * tc.dudy,
+                    tc.v + sx * tc.dvdx + sy * tc.dvdy,
+                );
+                acc += bil.sample(tex, p).x;
+            }
+        }
+        acc / (n * n) as f32
+    }
+
+    #[test]
+    fn fpa_and_ewa_approach_the_box_average_of_a_long_footprint_better_than_trilinear() {
+        let n = 256u32;
+        let tex = checker(n, 4);
+        let texel = 1.0 / n as f32;
+        let mut err = [0.0f64; 3];
+        let filters = [Filter::Trilinear, Filter::Fpa, Filter::Ewa];
+        for k in 0..200 {
+            let angle = 0.2 + 0.013 * k as f32;
+            let (c, s) = (angle.cos(), angle.sin());
+            // 12 texels along the major axis, 1.5 across: aniso 8.
+            let tc = TexCoord2D {
+                u: 0.123 + 0.0371 * k as f32,
+                v: 0.437 + 0.0173 * k as f32,
+                dudx: 12.0 * c * texel,
+                dvdx: 12.0 * s * texel,
+                dudy: -1.5 * s * texel,
+                dvdy: 1.5 * c * texel,
+            };
+            let truth = box_truth(&tex, &tc);
+            for (e, f) in err.iter_mut().zip(filters) {
+                let got = Sampler::new(f).sample(&tex, tc).x;
+                *e += ((got - truth) as f64).powi(2);
+            }
+        }
+        let [tri, fpa, ewa] = err.map(|e| (e / 200.0).sqrt());
+        assert!(fpa < 0.6 * tri, "fpa rms {fpa} vs trilinear {tri}");
+        assert!(ewa < 0.6 * tri, "ewa rms {ewa} vs trilinear {tri}");
+    }
+
+    #[test]
+    fn lookup_info_reports_levels_and_probes() {
+        let tex = checker(256, 4);
+        let t = 1.0 / 256.0;
+        let tc = TexCoord2D {
+            u: 0.3,
+            v: 0.3,
+            dudx: 32.0 * t,
+            dvdy: 4.0 * t,
+            ..Default::default()
+        };
+        let (_, tri) = Sampler::new(Filter::Trilinear).sample_with_info(&tex, tc);
+        assert_eq!(tri.lod, 5.0);
+        let (_, fpa) = Sampler::new(Filter::Fpa).sample_with_info(&tex, tc);
+        assert_eq!((fpa.lod, fpa.probes), (2.0, 8.0));
+        let mut capped = Sampler::new(Filter::Fpa);
+        capped.max_aniso = 4.0;
+        let (_, fpa4) = capped.sample_with_info(&tex, tc);
+        assert_eq!((fpa4.lod, fpa4.probes), (3.0, 4.0));
+    }
+
+    #[test]
+    fn garbage_coordinates_do_not_panic() {
+        let tex = checker(16, 2);
+        let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e30, -1e30, 0.0];
+        for f in Filter::ALL {
+            for w in Wrap::ALL {
+                let mut s = Sampler::new(f).with_wrap(w);
+                s.max_aniso = f32::NAN;
+                for &a in &bad {
+                    for &b in &bad {
+                        let tc = TexCoord2D {
+                            u: a,
+                            v: 0.5,
+                            dudx: b,
+                            dvdx: a,
+                            dudy: 0.01,
+                            dvdy: b,
+                        };
+                        let c = s.sample(&tex, tc);
+                        assert!(c.is_finite(), "{f:?} {w:?} {tc:?} -> {c}");
+                    }
+                }
+            }
+        }
+    }
+
+    fn arb_footprint() -> impl Strategy<Value = TexCoord2D> {
+        (
+            -3.0f32..3.0,
+            -3.0f32..3.0,
+            prop::array::uniform4(-0.5f32..0.5),
+            -12.0f32..0.0,
+        )
+            .prop_map(|(u, v, d, e)| {
+                let s = e.exp2();
+                TexCoord2D {
+                    u,
+                    v,
+                    dudx: d[0] * s,
+                    dvdx: d[1] * s,
+                    dudy: d[2] * s,
+                    dvdy: d[3] * s,
+                }
+            })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        #[test]
+        fn a_constant_texture_samples_to_its_constant(tc in arb_footprint(), c in 0.0f32..1.0) {
+            let tex = box_pyramid(image_fn(32, 16, |_, _| [c, 0.5 * c, 1.0 - c, 1.0]));
+            let want = Vec4::new(c, 0.5 * c, 1.0 - c, 1.0);
+            for f in Filter::ALL {
+                for w in [Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToEdge] {
+                    let got = Sampler::new(f).with_wrap(w).sample(&tex, tc);
+                    prop_assert!((got - want).abs().max_element() < 2e-5, "{:?} {:?}: {} vs {}", f, w, got, want);
+                }
+            }
+        }
+
+        #[test]
+        fn the_level_never_decreases_as_the_footprint_grows(tc in arb_footprint(), k in 1.0f32..8.0) {
+            let tex = checker(64, 2);
+            let bigger = TexCoord2D { dudx: tc.dudx * k, dvdx: tc.dvdx * k, dudy: tc.dudy * k, dvdy: tc.dvdy * k, ..tc };
+            for f in [Filter::Trilinear, Filter::Fpa, Filter::Ewa] {
+                let s = Sampler::new(f);
+                let (_, a) = s.sample_with_info(&tex, tc);
+                let (_, b) = s.sample_with_info(&tex, bigger);
+                prop_assert!(b.lod >= a.lod - 1e-5, "{:?}: {} then {}", f, a.lod, b.lod);
+            }
         }
     }
 }
