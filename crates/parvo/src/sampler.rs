@@ -18,14 +18,19 @@
 //!   probes spaced evenly along its major axis; each probe's level is chosen
 //!   from the probe's own square, log2(max(major / N, minor)), where minor is
 //!   the parallelogram's width across the major axis (area / major).
-//! - `ewa` (Heckbert 1989): a Gaussian over the elliptical footprint,
-//!   evaluated on the texels of the two levels around the one where the
-//!   ellipse's minor axis spans about two texels, blended like trilinear. The
-//!   Gaussian's covariance is the pixel's box filter mapped through the
-//!   Jacobian (variance 1/12 pixel^2 per axis, so it matches a box pixel
-//!   filter in its second moment) plus the bilinear reconstruction's variance
-//!   (1/6 texel^2 per axis); the axis ratio is capped at `max_aniso` by
-//!   widening the minor axis.
+//! - `ewa` (Heckbert 1989): a Gaussian over the elliptical footprint. Its
+//!   covariance is the target filter's: the pixel's box mapped through the
+//!   Jacobian (J diag(1/12, 1/12) J^T, so it matches a box pixel filter in
+//!   its second moment) plus the bilinear reconstruction (1/6 texel^2 per
+//!   axis); the axis ratio is capped at `max_aniso` by widening the minor
+//!   axis. It is evaluated on the texels of the two levels around the one
+//!   where the minor standard deviation is one texel, blended like
+//!   trilinear; on each level the variance the level's box prefilter already
+//!   applied ((1 - 4^-d)/12) is subtracted, with a floor of 1/4 texel^2 so
+//!   that the grid resolves the Gaussian. Weights are exp(-Q/2) - exp(-9/2),
+//!   cut off at three standard deviations (Q = 9) where they reach zero.
+//!   Footprints smaller than a texel (major variance < 1/4) are
+//!   magnification: bilinear.
 
 use crate::color::srgb8_decode_table;
 use crate::image::TexelData;
@@ -120,7 +125,7 @@ impl Wrap {
     }
 
     /// Wraps texel index `i` into `0..n`, or `None` outside a clamp-to-border axis.
-    #[inline]
+    #[inline(always)]
     pub fn texel_index(self, i: i32, n: i32) -> Option<i32> {
         match self {
             Wrap::Repeat => Some(if n & (n - 1) == 0 {
@@ -239,11 +244,7 @@ impl Sampler {
     /// for `i < min(coords.len(), out.len())`. The texel format is dispatched
     /// once per call, so batches are much faster than single samples.
     pub fn sample_batch(&self, texture: &MipPyramid, coords: &[TexCoord2D], out: &mut [Vec4]) {
-        dispatch(texture, |pyr| {
-            for (o, tc) in out.iter_mut().zip(coords) {
-                *o = pyr.sample(self, *tc).0;
-            }
-        });
+        dispatch(texture, |pyr| pyr.sample_batch(self, coords, out));
     }
 
     /// Like [`Sampler::sample`], also telling which level and how many probes were used.
@@ -258,7 +259,7 @@ impl Sampler {
     pub fn trilinear_lod(&self, texture: &MipPyramid, tc: TexCoord2D) -> f32 {
         let base = texture.base();
         let fp = Footprint::new(base.width() as f32, base.height() as f32, &tc);
-        self.clamp_lod(0.5 * fp.rho2().log2())
+        self.clamp_lod(0.5 * fast_log2(fp.rho2()))
     }
 
     /// `max_aniso` clamped to [1, MAX_ANISO_LIMIT] (NaN counts as 1).
@@ -327,7 +328,10 @@ impl<const C: usize> Format for U8Srgb<C> {
     }
     #[inline(always)]
     fn fetch(self, data: &[u8], texel: usize) -> Vec4 {
-        let b = &data[texel * C..texel * C + C];
+        // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
+        // samples, and every index reaching here was wrapped into 0..w, 0..h.
+        debug_assert!(texel * C + C <= data.len());
+        let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
         let mut s = [0.0; 4];
         for k in 0..C {
             s[k] = if is_alpha::<C>(k) {
@@ -353,7 +357,10 @@ impl<const C: usize> Format for U8Linear<C> {
     }
     #[inline(always)]
     fn fetch(self, data: &[u8], texel: usize) -> Vec4 {
-        let b = &data[texel * C..texel * C + C];
+        // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
+        // samples, and every index reaching here was wrapped into 0..w, 0..h.
+        debug_assert!(texel * C + C <= data.len());
+        let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
         let mut s = [0.0; 4];
         for k in 0..C {
             s[k] = b[k] as f32 * (1.0 / 255.0);
@@ -375,7 +382,10 @@ impl<const C: usize, const SRGB: bool> Format for U16<C, SRGB> {
     }
     #[inline(always)]
     fn fetch(self, data: &[u16], texel: usize) -> Vec4 {
-        let b = &data[texel * C..texel * C + C];
+        // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
+        // samples, and every index reaching here was wrapped into 0..w, 0..h.
+        debug_assert!(texel * C + C <= data.len());
+        let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
         let mut s = [0.0; 4];
         for k in 0..C {
             let f = b[k] as f32 * (1.0 / 65535.0);
@@ -402,7 +412,10 @@ impl<const C: usize, const SRGB: bool> Format for F32<C, SRGB> {
     }
     #[inline(always)]
     fn fetch(self, data: &[f32], texel: usize) -> Vec4 {
-        let b = &data[texel * C..texel * C + C];
+        // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
+        // samples, and every index reaching here was wrapped into 0..w, 0..h.
+        debug_assert!(texel * C + C <= data.len());
+        let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
         let mut s = [0.0; 4];
         for k in 0..C {
             s[k] = if SRGB && !is_alpha::<C>(k) {
@@ -458,6 +471,7 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
 /// Object-safe face of [`Pyramid`], so that `dispatch` can hand out any specialisation.
 trait SampleOne {
     fn sample(&self, sampler: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo);
+    fn sample_batch(&self, sampler: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]);
 }
 
 // ---------------------------------------------------------------------------
@@ -524,9 +538,19 @@ impl<'a, F: Format> Pyramid<'a, F> {
         };
         let mut levels = [empty; MAX_LEVELS];
         let mut n = 0;
+        let base = texture.base();
         for (slot, img) in levels.iter_mut().zip(texture.levels()) {
+            let data = F::slice(img.data());
+            // Only levels that match level 0's layout; the unchecked fetches rely on it.
+            let texels = img.width() as usize * img.height() as usize;
+            if img.channels() != base.channels()
+                || img.color_space() != base.color_space()
+                || data.len() != texels * base.channels() as usize
+            {
+                break;
+            }
             *slot = Level {
-                data: F::slice(img.data()),
+                data,
                 w: img.width() as i32,
                 h: img.height() as i32,
                 fw: img.width() as f32,
@@ -554,8 +578,8 @@ impl<'a, F: Format> Pyramid<'a, F> {
     #[inline(always)]
     fn nearest(&self, s: &Sampler, border: Vec4, u: f32, v: f32) -> Vec4 {
         let l = &self.levels[0];
-        let i = (u * l.fw).floor() as i32;
-        let j = (v * l.fh).floor() as i32;
+        let i = floor_frac(u * l.fw).0;
+        let j = floor_frac(v * l.fh).0;
         self.texel(l, s, border, i, j)
     }
 
@@ -565,12 +589,8 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let l = &self.levels[d];
         let x = u * l.fw - 0.5;
         let y = v * l.fh - 0.5;
-        let xf = x.floor();
-        let yf = y.floor();
-        let fx = x - xf;
-        let fy = y - yf;
-        let x0 = xf as i32;
-        let y0 = yf as i32;
+        let (x0, fx) = floor_frac(x);
+        let (y0, fy) = floor_frac(y);
         let (t00, t10, t01, t11);
         if let (Wrap::Repeat, Wrap::Repeat) = (s.wrap_u, s.wrap_v) {
             // Fast path: all four indices wrap without a border.
@@ -604,8 +624,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         if lod >= top {
             return self.bilinear(self.n - 1, s, border, u, v);
         }
-        let d0 = lod.floor();
-        let t = lod - d0;
+        let (d0, t) = floor_frac(lod);
         let d0 = d0 as usize;
         let c0 = self.bilinear(d0, s, border, u, v);
         if t == 0.0 {
@@ -613,6 +632,17 @@ impl<'a, F: Format> Pyramid<'a, F> {
         }
         let c1 = self.bilinear(d0 + 1, s, border, u, v);
         c0 + (c1 - c0) * t
+    }
+
+    #[inline(always)]
+    fn trilinear(&self, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
+        let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, tc);
+        let lod = s.clamp_lod(0.5 * fast_log2(fp.rho2()));
+        let info = LookupInfo {
+            lod: lod.clamp(0.0, (self.n - 1) as f32),
+            probes: 1.0,
+        };
+        (self.trilinear_at(lod, s, border, tc.u, tc.v), info)
     }
 
     fn fpa(&self, fp: &Footprint, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
@@ -632,7 +662,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         // A hair of tolerance so that rounding does not turn a square into two probes.
         let n = (ratio * (1.0 - 1e-5)).ceil().clamp(1.0, max_aniso.floor());
         let probe = (major / n).max(minor);
-        let lod = s.clamp_lod(probe.log2());
+        let lod = s.clamp_lod(fast_log2(probe));
         let info = LookupInfo {
             lod: lod.max(0.0),
             probes: n,
@@ -682,14 +712,16 @@ impl<'a, F: Format> Pyramid<'a, F> {
         } else {
             1.0
         };
-        // Level where the minor standard deviation is about half a texel;
-        // sigma_minor = sqrt(l_minor) level-0 texels.
-        let lod = s.clamp_lod(0.5 * (4.0 * l_minor).log2());
+        // The target filter adds the bilinear reconstruction (1/6 texel^2 per axis).
+        let l_major = l_major + RECON_VAR;
+        let l_minor = l_minor + RECON_VAR;
+        // Level where the minor standard deviation is EWA_MINOR_SIGMA texels.
+        let lod = s.clamp_lod(0.5 * fast_log2(l_minor / (EWA_MINOR_SIGMA * EWA_MINOR_SIGMA)));
         let info = LookupInfo {
             lod: lod.max(0.0),
             probes: ratio,
         };
-        if !(l_major > 0.25) {
+        if !(l_major > EWA_MAGNIFY_VAR) {
             // The whole footprint is smaller than a texel (sigma < 1/2):
             // magnification, where GL's bilinear is the reference.
             return (self.bilinear(0, s, border, tc.u, tc.v), info);
@@ -717,14 +749,17 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let kx = l.fw / base.fw;
         let ky = l.fh / base.fh;
         let [lmaj, lmin, ex, ey] = cov;
-        // Covariance in level-0 texels, then scaled to level d, plus the
-        // bilinear reconstruction variance (1/6 texel^2 per axis).
-        const RECON_VAR: f32 = 1.0 / 6.0;
-        // Truncate at Q = R2 (2 standard deviations).
-        const R2: f32 = 4.0;
-        let s00 = (lmaj * ex * ex + lmin * ey * ey) * kx * kx + RECON_VAR;
+        // The target covariance, in level-d texels, less what the level's own
+        // box prefilter already did (1/12 texel^2 per axis), kept wide enough
+        // to be resolved by the texel grid.
+        let min_var = EWA_MIN_VAR;
+        // A level-d texel averages 2^d x 2^d texels of level 0: variance
+        // (4^d - 1)/12 level-0 texel^2, (1 - 4^-d)/12 of its own.
+        let mip_var = MIP_VAR * (1.0 - kx * ky);
+        let r2 = EWA_R2;
+        let s00 = ((lmaj * ex * ex + lmin * ey * ey) * kx * kx - mip_var).max(min_var);
         let s01 = (lmaj - lmin) * ex * ey * kx * ky;
-        let s11 = (lmaj * ey * ey + lmin * ex * ex) * ky * ky + RECON_VAR;
+        let s11 = ((lmaj * ey * ey + lmin * ex * ex) * ky * ky - mip_var).max(min_var);
         let mut det = s00 * s11 - s01 * s01;
         if !(det > 0.0) {
             return self.bilinear(d, s, border, tc.u, tc.v);
@@ -733,7 +768,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         // Only a pyramid cut short (max_lod, or no levels) gets here with a
         // larger one; shrink it, trading blur for bounded time.
         let (mut s00, mut s01, mut s11) = (s00, s01, s11);
-        let texels = std::f32::consts::PI * R2 * det.sqrt();
+        let texels = std::f32::consts::PI * r2 * det.sqrt();
         if texels > EWA_MAX_TEXELS {
             let k = EWA_MAX_TEXELS / texels;
             s00 *= k;
@@ -747,16 +782,18 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let qc = s00 / det;
         let cx = tc.u * l.fw - 0.5;
         let cy = tc.v * l.fh - 0.5;
-        let hy = (R2 * s11).sqrt();
+        let hy = (r2 * s11).sqrt();
         let y0 = (cy - hy).ceil() as i32;
         let y1 = (cy + hy).floor() as i32;
+        // Weights fall smoothly to zero at the cut-off.
+        let tail = gauss(r2);
         let mut sum = Vec4::ZERO;
         let mut wsum = 0.0f32;
         for j in y0..=y1 {
             let dy = j as f32 - cy;
-            // Solve qa dx^2 + qb dy dx + qc dy^2 <= R2 for dx.
+            // Solve qa dx^2 + qb dy dx + qc dy^2 <= r2 for dx.
             let bq = qb * dy;
-            let cq = qc * dy * dy - R2;
+            let cq = qc * dy * dy - r2;
             let disc = bq * bq - 4.0 * qa * cq;
             if disc < 0.0 {
                 continue;
@@ -769,7 +806,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
             for i in i0..=i1 {
                 let dx = i as f32 - cx;
                 let q = qa * dx * dx + qb * dx * dy + qc * dy * dy;
-                let w = gauss(q);
+                let w = gauss(q) - tail;
                 sum += self.texel(l, s, border, i, j) * w;
                 wsum += w;
             }
@@ -781,6 +818,64 @@ impl<'a, F: Format> Pyramid<'a, F> {
         }
     }
 }
+
+/// log2(x) for x > 0 from the exponent bits and a polynomial in the mantissa
+/// (max error 2.2e-5, exact at powers of two, monotonic); -inf for 0,
+/// NaN for NaN. Avoids a libm call per lookup.
+#[inline(always)]
+fn fast_log2(x: f32) -> f32 {
+    if !(x > 0.0) || !x.is_finite() {
+        return if x == 0.0 { f32::NEG_INFINITY } else { x.log2() };
+    }
+    let bits = x.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32 - 127;
+    if e == -127 {
+        return x.log2(); // subnormal
+    }
+    // m in [1, 2); log2(m) = log2(1 + t) by a least-squares quintic with
+    // p(0) = 0 and p(1) = 1.
+    let m = f32::from_bits((bits & 0x007f_ffff) | 0x3f80_0000);
+    let t = m - 1.0;
+    let p = t
+        * (1.441_740_3
+            + t * (-0.707_770_2 + t * (0.412_344_2 + t * (-0.190_319_03 + t * 0.044_004_69))));
+    e as f32 + p
+}
+
+/// Non-finite coordinates sample at 0 (their footprints are cleaned in `Footprint::new`).
+#[inline(always)]
+fn sanitize(tc: &TexCoord2D) -> TexCoord2D {
+    let mut tc = *tc;
+    if !tc.u.is_finite() {
+        tc.u = 0.0;
+    }
+    if !tc.v.is_finite() {
+        tc.v = 0.0;
+    }
+    tc
+}
+
+/// floor(x) as an integer and the fraction x - floor(x), without a libm call
+/// (baseline x86-64 has no rounding instruction). Saturates beyond i32.
+#[inline(always)]
+fn floor_frac(x: f32) -> (i32, f32) {
+    let i = x as i32;
+    let i = if (i as f32) > x { i.saturating_sub(1) } else { i };
+    (i, x - i as f32)
+}
+
+/// Variance of GL's bilinear reconstruction filter (a tent), texel^2 per axis.
+const RECON_VAR: f32 = 1.0 / 6.0;
+/// Variance of a box over many texels, in units of its width^2.
+const MIP_VAR: f32 = 1.0 / 12.0;
+/// EWA picks the level where the footprint's minor standard deviation is this many texels.
+const EWA_MINOR_SIGMA: f32 = 1.0;
+/// Below this major variance (level-0 texel^2), EWA is magnification: bilinear.
+const EWA_MAGNIFY_VAR: f32 = 0.25;
+/// EWA truncates its Gaussian at Q = r^2 = this (3 standard deviations).
+const EWA_R2: f32 = 9.0;
+/// Smallest Gaussian variance EWA applies on a level (texel^2).
+const EWA_MIN_VAR: f32 = 0.25;
 
 /// Most texels one EWA level may visit (see `ewa_level`).
 const EWA_MAX_TEXELS: f32 = 4096.0;
@@ -796,15 +891,31 @@ fn gauss(q: f32) -> f32 {
 }
 
 impl<F: Format> SampleOne for Pyramid<'_, F> {
+    fn sample_batch(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
+        // One loop per filter, so that each inlines its own path.
+        let b = s.border;
+        let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
+        let pairs = out.iter_mut().zip(coords.iter().map(sanitize));
+        match s.filter {
+            Filter::Nearest => pairs.for_each(|(o, tc)| *o = self.nearest(s, border, tc.u, tc.v)),
+            Filter::Bilinear => {
+                pairs.for_each(|(o, tc)| *o = self.bilinear(0, s, border, tc.u, tc.v))
+            }
+            Filter::Trilinear => pairs.for_each(|(o, tc)| *o = self.trilinear(s, border, &tc).0),
+            Filter::Fpa => pairs.for_each(|(o, tc)| {
+                let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
+                *o = self.fpa(&fp, s, border, &tc).0
+            }),
+            Filter::Ewa => pairs.for_each(|(o, tc)| {
+                let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
+                *o = self.ewa(&fp, s, border, &tc).0
+            }),
+        }
+    }
+
     #[inline]
     fn sample(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
-        let mut tc = tc;
-        if !tc.u.is_finite() {
-            tc.u = 0.0;
-        }
-        if !tc.v.is_finite() {
-            tc.v = 0.0;
-        }
+        let tc = sanitize(&tc);
         let b = s.border;
         let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
         let one = LookupInfo {
@@ -814,15 +925,7 @@ impl<F: Format> SampleOne for Pyramid<'_, F> {
         match s.filter {
             Filter::Nearest => (self.nearest(s, border, tc.u, tc.v), one),
             Filter::Bilinear => (self.bilinear(0, s, border, tc.u, tc.v), one),
-            Filter::Trilinear => {
-                let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
-                let lod = s.clamp_lod(0.5 * fp.rho2().log2());
-                let info = LookupInfo {
-                    lod: lod.clamp(0.0, (self.n - 1) as f32),
-                    probes: 1.0,
-                };
-                (self.trilinear_at(lod, s, border, tc.u, tc.v), info)
-            }
+            Filter::Trilinear => self.trilinear(s, border, &tc),
             Filter::Fpa => {
                 let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
                 self.fpa(&fp, s, border, &tc)
@@ -890,6 +993,22 @@ mod tests {
     /// 3x3 image whose texel (x, y) has red = x + 3 y (linear, exact in f32).
     fn three_by_three() -> MipPyramid {
         MipPyramid::single(image_fn(3, 3, |x, y| [(x + 3 * y) as f32, 0.0, 0.0, 1.0]))
+    }
+
+    #[test]
+    fn fast_log2_is_close_exact_at_powers_of_two_and_monotonic() {
+        let mut prev = f32::NEG_INFINITY;
+        for i in 0..200_000 {
+            let x = (i as f32 * 1e-4 - 10.0).exp2();
+            let (a, b) = (fast_log2(x), x.log2());
+            assert!((a - b).abs() < 5e-5, "{x}: {a} vs {b}");
+            assert!(a >= prev, "not monotonic at {x}");
+            prev = a;
+        }
+        for k in -20..20 {
+            assert_eq!(fast_log2((k as f32).exp2()), k as f32);
+        }
+        assert_eq!(fast_log2(0.0), f32::NEG_INFINITY);
     }
 
     #[test]
