@@ -17,7 +17,10 @@
 //!   covered by N = min(ceil(major / minor), max_aniso) square trilinear
 //!   probes spaced evenly along its major axis; each probe's level is chosen
 //!   from the probe's own square, log2(max(major / N, minor)), where minor is
-//!   the parallelogram's width across the major axis (area / major).
+//!   the parallelogram's width across the major axis (area / major). The
+//!   probes are bilinear on level floor(lod) and, for the blend, on the
+//!   next level, where texels are twice as large and half as many probes
+//!   (ceil(N/2)) keep the same spacing in texels.
 //! - `ewa` (Heckbert 1989): a Gaussian over the elliptical footprint. Its
 //!   covariance is the target filter's: the pixel's box mapped through the
 //!   Jacobian (J diag(1/12, 1/12) J^T, so it matches a box pixel filter in
@@ -671,13 +674,46 @@ impl<'a, F: Format> Pyramid<'a, F> {
             return (self.trilinear_at(lod, s, border, tc.u, tc.v), info);
         }
         let count = n as usize;
-        let inv = 1.0 / n;
+        if lod <= 0.0 {
+            return (self.probe_line(0, count, mu, mv, s, border, tc), info);
+        }
+        let top = self.n - 1;
+        if lod >= top as f32 {
+            return (self.probe_line(top, count, mu, mv, s, border, tc), info);
+        }
+        let (d0, t) = floor_frac(lod);
+        let d0 = d0 as usize;
+        let c0 = self.probe_line(d0, count, mu, mv, s, border, tc);
+        if t == 0.0 {
+            return (c0, info);
+        }
+        // The next level's texels are twice as large: half the probes keep
+        // the same spacing in its texels.
+        let c1 = self.probe_line(d0 + 1, count.div_ceil(2), mu, mv, s, border, tc);
+        (c0 + (c1 - c0) * t, info)
+    }
+
+    /// Mean of `count` bilinear probes on level `d`, evenly spaced along the
+    /// axis (mu, mv) through the lookup's centre.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn probe_line(
+        &self,
+        d: usize,
+        count: usize,
+        mu: f32,
+        mv: f32,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> Vec4 {
+        let inv = 1.0 / count as f32;
         let mut sum = Vec4::ZERO;
         for i in 0..count {
             let t = (i as f32 + 0.5) * inv - 0.5;
-            sum += self.trilinear_at(lod, s, border, tc.u + mu * t, tc.v + mv * t);
+            sum += self.bilinear(d, s, border, tc.u + mu * t, tc.v + mv * t);
         }
-        (sum * inv, info)
+        sum * inv
     }
 
     fn ewa(&self, fp: &Footprint, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
@@ -859,9 +895,26 @@ fn sanitize(tc: &TexCoord2D) -> TexCoord2D {
 /// (baseline x86-64 has no rounding instruction). Saturates beyond i32.
 #[inline(always)]
 fn floor_frac(x: f32) -> (i32, f32) {
-    let i = x as i32;
-    let i = if (i as f32) > x { i.saturating_sub(1) } else { i };
+    let i = trunc_i32(x);
+    let i = i.wrapping_sub(((i as f32) > x) as i32);
     (i, x - i as f32)
+}
+
+/// x truncated toward zero; out of range or NaN gives i32::MIN (x86's
+/// "integer indefinite") or saturates elsewhere. Either is safe: indices
+/// are wrapped or clamped afterwards.
+#[inline(always)]
+fn trunc_i32(x: f32) -> i32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: SSE is part of the x86-64 baseline; cvttss2si is defined
+        // for every input.
+        unsafe { std::arch::x86_64::_mm_cvttss_si32(std::arch::x86_64::_mm_set_ss(x)) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        x as i32
+    }
 }
 
 /// Variance of GL's bilinear reconstruction filter (a tent), texel^2 per axis.
