@@ -443,10 +443,18 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
         };
     }
     match (base.format(), base.channels(), base.color_space()) {
-        (SampleFormat::U8, 1, Srgb) => go!(U8Srgb::<1> { lut: srgb8_decode_table() }),
-        (SampleFormat::U8, 2, Srgb) => go!(U8Srgb::<2> { lut: srgb8_decode_table() }),
-        (SampleFormat::U8, 3, Srgb) => go!(U8Srgb::<3> { lut: srgb8_decode_table() }),
-        (SampleFormat::U8, 4, Srgb) => go!(U8Srgb::<4> { lut: srgb8_decode_table() }),
+        (SampleFormat::U8, 1, Srgb) => go!(U8Srgb::<1> {
+            lut: srgb8_decode_table()
+        }),
+        (SampleFormat::U8, 2, Srgb) => go!(U8Srgb::<2> {
+            lut: srgb8_decode_table()
+        }),
+        (SampleFormat::U8, 3, Srgb) => go!(U8Srgb::<3> {
+            lut: srgb8_decode_table()
+        }),
+        (SampleFormat::U8, 4, Srgb) => go!(U8Srgb::<4> {
+            lut: srgb8_decode_table()
+        }),
         (SampleFormat::U8, 1, Linear) => go!(U8Linear::<1>),
         (SampleFormat::U8, 2, Linear) => go!(U8Linear::<2>),
         (SampleFormat::U8, 3, Linear) => go!(U8Linear::<3>),
@@ -467,7 +475,9 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
         (SampleFormat::F32, 2, _) => go!(F32::<2, false>),
         (SampleFormat::F32, 3, _) => go!(F32::<3, false>),
         (SampleFormat::F32, _, _) => go!(F32::<4, false>),
-        (SampleFormat::U8, _, Srgb) => go!(U8Srgb::<4> { lut: srgb8_decode_table() }),
+        (SampleFormat::U8, _, Srgb) => go!(U8Srgb::<4> {
+            lut: srgb8_decode_table()
+        }),
     }
 }
 
@@ -520,6 +530,10 @@ struct Level<'a, S> {
     data: &'a [S],
     w: i32,
     h: i32,
+    /// w - 1 when w is a power of two (repeat by masking), else -1.
+    mask_w: i32,
+    /// h - 1 when h is a power of two, else -1.
+    mask_h: i32,
     fw: f32,
     fh: f32,
 }
@@ -536,6 +550,8 @@ impl<'a, F: Format> Pyramid<'a, F> {
             data: &[][..],
             w: 1,
             h: 1,
+            mask_w: 0,
+            mask_h: 0,
             fw: 1.0,
             fh: 1.0,
         };
@@ -556,6 +572,8 @@ impl<'a, F: Format> Pyramid<'a, F> {
                 data,
                 w: img.width() as i32,
                 h: img.height() as i32,
+                mask_w: pow2_mask(img.width()),
+                mask_h: pow2_mask(img.height()),
                 fw: img.width() as f32,
                 fh: img.height() as f32,
             };
@@ -588,24 +606,30 @@ impl<'a, F: Format> Pyramid<'a, F> {
 
     /// GL_LINEAR on level `d`.
     #[inline(always)]
-    fn bilinear(&self, d: usize, s: &Sampler, border: Vec4, u: f32, v: f32) -> Vec4 {
+    fn bilinear<const REP: bool>(
+        &self,
+        d: usize,
+        s: &Sampler,
+        border: Vec4,
+        u: f32,
+        v: f32,
+    ) -> Vec4 {
         let l = &self.levels[d];
         let x = u * l.fw - 0.5;
         let y = v * l.fh - 0.5;
         let (x0, fx) = floor_frac(x);
         let (y0, fy) = floor_frac(y);
         let (t00, t10, t01, t11);
-        if let (Wrap::Repeat, Wrap::Repeat) = (s.wrap_u, s.wrap_v) {
+        if REP {
             // Fast path: all four indices wrap without a border.
-            let xa = Wrap::Repeat.texel_index(x0, l.w).unwrap_or(0) as usize;
-            let xb = Wrap::Repeat.texel_index(x0.wrapping_add(1), l.w).unwrap_or(0) as usize;
-            let ya = Wrap::Repeat.texel_index(y0, l.h).unwrap_or(0) as usize;
-            let yb = Wrap::Repeat.texel_index(y0.wrapping_add(1), l.h).unwrap_or(0) as usize;
-            let w = l.w as usize;
-            t00 = self.fmt.fetch(l.data, ya * w + xa);
-            t10 = self.fmt.fetch(l.data, ya * w + xb);
-            t01 = self.fmt.fetch(l.data, yb * w + xa);
-            t11 = self.fmt.fetch(l.data, yb * w + xb);
+            let xa = repeat(x0, l.w, l.mask_w);
+            let xb = repeat(x0.wrapping_add(1), l.w, l.mask_w);
+            let ya = repeat(y0, l.h, l.mask_h) * l.w as usize;
+            let yb = repeat(y0.wrapping_add(1), l.h, l.mask_h) * l.w as usize;
+            t00 = self.fmt.fetch(l.data, ya + xa);
+            t10 = self.fmt.fetch(l.data, ya + xb);
+            t01 = self.fmt.fetch(l.data, yb + xa);
+            t11 = self.fmt.fetch(l.data, yb + xb);
         } else {
             t00 = self.texel(l, s, border, x0, y0);
             t10 = self.texel(l, s, border, x0.wrapping_add(1), y0);
@@ -619,36 +643,54 @@ impl<'a, F: Format> Pyramid<'a, F> {
 
     /// Bilinear on the two levels around `lod` (already clamped), blended.
     #[inline(always)]
-    fn trilinear_at(&self, lod: f32, s: &Sampler, border: Vec4, u: f32, v: f32) -> Vec4 {
+    fn trilinear_at<const REP: bool>(
+        &self,
+        lod: f32,
+        s: &Sampler,
+        border: Vec4,
+        u: f32,
+        v: f32,
+    ) -> Vec4 {
         if lod <= 0.0 {
-            return self.bilinear(0, s, border, u, v);
+            return self.bilinear::<REP>(0, s, border, u, v);
         }
         let top = (self.n - 1) as f32;
         if lod >= top {
-            return self.bilinear(self.n - 1, s, border, u, v);
+            return self.bilinear::<REP>(self.n - 1, s, border, u, v);
         }
         let (d0, t) = floor_frac(lod);
         let d0 = d0 as usize;
-        let c0 = self.bilinear(d0, s, border, u, v);
+        let c0 = self.bilinear::<REP>(d0, s, border, u, v);
         if t == 0.0 {
             return c0;
         }
-        let c1 = self.bilinear(d0 + 1, s, border, u, v);
+        let c1 = self.bilinear::<REP>(d0 + 1, s, border, u, v);
         c0 + (c1 - c0) * t
     }
 
     #[inline(always)]
-    fn trilinear(&self, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
+    fn trilinear<const REP: bool>(
+        &self,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> (Vec4, LookupInfo) {
         let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, tc);
         let lod = s.clamp_lod(0.5 * fast_log2(fp.rho2()));
         let info = LookupInfo {
             lod: lod.clamp(0.0, (self.n - 1) as f32),
             probes: 1.0,
         };
-        (self.trilinear_at(lod, s, border, tc.u, tc.v), info)
+        (self.trilinear_at::<REP>(lod, s, border, tc.u, tc.v), info)
     }
 
-    fn fpa(&self, fp: &Footprint, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
+    fn fpa<const REP: bool>(
+        &self,
+        fp: &Footprint,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> (Vec4, LookupInfo) {
         let la2 = fp.ax * fp.ax + fp.ay * fp.ay;
         let lb2 = fp.bx * fp.bx + fp.by * fp.by;
         // Major axis in (u, v) units and in texels.
@@ -661,7 +703,11 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let area = (fp.ax * fp.by - fp.ay * fp.bx).abs();
         let minor = if major > 0.0 { area / major } else { 0.0 };
         let max_aniso = s.aniso_cap();
-        let ratio = if minor > 0.0 { major / minor } else { f32::INFINITY };
+        let ratio = if minor > 0.0 {
+            major / minor
+        } else {
+            f32::INFINITY
+        };
         // A hair of tolerance so that rounding does not turn a square into two probes.
         let n = (ratio * (1.0 - 1e-5)).ceil().clamp(1.0, max_aniso.floor());
         let probe = (major / n).max(minor);
@@ -671,25 +717,31 @@ impl<'a, F: Format> Pyramid<'a, F> {
             probes: n,
         };
         if n <= 1.0 {
-            return (self.trilinear_at(lod, s, border, tc.u, tc.v), info);
+            return (self.trilinear_at::<REP>(lod, s, border, tc.u, tc.v), info);
         }
         let count = n as usize;
         if lod <= 0.0 {
-            return (self.probe_line(0, count, mu, mv, s, border, tc), info);
+            return (
+                self.probe_line::<REP>(0, count, mu, mv, s, border, tc),
+                info,
+            );
         }
         let top = self.n - 1;
         if lod >= top as f32 {
-            return (self.probe_line(top, count, mu, mv, s, border, tc), info);
+            return (
+                self.probe_line::<REP>(top, count, mu, mv, s, border, tc),
+                info,
+            );
         }
         let (d0, t) = floor_frac(lod);
         let d0 = d0 as usize;
-        let c0 = self.probe_line(d0, count, mu, mv, s, border, tc);
+        let c0 = self.probe_line::<REP>(d0, count, mu, mv, s, border, tc);
         if t == 0.0 {
             return (c0, info);
         }
         // The next level's texels are twice as large: half the probes keep
         // the same spacing in its texels.
-        let c1 = self.probe_line(d0 + 1, count.div_ceil(2), mu, mv, s, border, tc);
+        let c1 = self.probe_line::<REP>(d0 + 1, count.div_ceil(2), mu, mv, s, border, tc);
         (c0 + (c1 - c0) * t, info)
     }
 
@@ -697,7 +749,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
     /// axis (mu, mv) through the lookup's centre.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn probe_line(
+    fn probe_line<const REP: bool>(
         &self,
         d: usize,
         count: usize,
@@ -711,12 +763,18 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let mut sum = Vec4::ZERO;
         for i in 0..count {
             let t = (i as f32 + 0.5) * inv - 0.5;
-            sum += self.bilinear(d, s, border, tc.u + mu * t, tc.v + mv * t);
+            sum += self.bilinear::<REP>(d, s, border, tc.u + mu * t, tc.v + mv * t);
         }
         sum * inv
     }
 
-    fn ewa(&self, fp: &Footprint, s: &Sampler, border: Vec4, tc: &TexCoord2D) -> (Vec4, LookupInfo) {
+    fn ewa<const REP: bool>(
+        &self,
+        fp: &Footprint,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> (Vec4, LookupInfo) {
         // Covariance of the pixel's box filter mapped to level-0 texels:
         // Sigma = J diag(1/12, 1/12) J^T.
         const PIXEL_VAR: f32 = 1.0 / 12.0;
@@ -760,7 +818,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         if !(l_major > EWA_MAGNIFY_VAR) {
             // The whole footprint is smaller than a texel (sigma < 1/2):
             // magnification, where GL's bilinear is the reference.
-            return (self.bilinear(0, s, border, tc.u, tc.v), info);
+            return (self.bilinear::<REP>(0, s, border, tc.u, tc.v), info);
         }
         let top = (self.n - 1) as f32;
         let lod = lod.clamp(0.0, top);
@@ -768,17 +826,24 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let t = lod - d0;
         let d0 = d0 as usize;
         let cov = [l_major, l_minor, ex, ey];
-        let c0 = self.ewa_level(d0, cov, s, border, tc);
+        let c0 = self.ewa_level::<REP>(d0, cov, s, border, tc);
         if t == 0.0 || d0 + 1 >= self.n {
             return (c0, info);
         }
-        let c1 = self.ewa_level(d0 + 1, cov, s, border, tc);
+        let c1 = self.ewa_level::<REP>(d0 + 1, cov, s, border, tc);
         (c0 + (c1 - c0) * t, info)
     }
 
     /// Gaussian-weighted sum over the texels of level `d`; `cov` holds the
     /// footprint's eigenvalues (level-0 texels^2) and major direction.
-    fn ewa_level(&self, d: usize, cov: [f32; 4], s: &Sampler, border: Vec4, tc: &TexCoord2D) -> Vec4 {
+    fn ewa_level<const REP: bool>(
+        &self,
+        d: usize,
+        cov: [f32; 4],
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> Vec4 {
         let l = &self.levels[d];
         let base = &self.levels[0];
         // Scale from level-0 texels to level-d texels, per axis.
@@ -798,7 +863,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let s11 = ((lmaj * ey * ey + lmin * ex * ex) * ky * ky - mip_var).max(min_var);
         let mut det = s00 * s11 - s01 * s01;
         if !(det > 0.0) {
-            return self.bilinear(d, s, border, tc.u, tc.v);
+            return self.bilinear::<REP>(d, s, border, tc.u, tc.v);
         }
         // Bound the work: the truncated ellipse covers pi R2 sqrt(det) texels.
         // Only a pyramid cut short (max_lod, or no levels) gets here with a
@@ -850,7 +915,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         if wsum > 0.0 {
             sum / wsum
         } else {
-            self.bilinear(d, s, border, tc.u, tc.v)
+            self.bilinear::<REP>(d, s, border, tc.u, tc.v)
         }
     }
 }
@@ -861,7 +926,11 @@ impl<'a, F: Format> Pyramid<'a, F> {
 #[inline(always)]
 fn fast_log2(x: f32) -> f32 {
     if !(x > 0.0) || !x.is_finite() {
-        return if x == 0.0 { f32::NEG_INFINITY } else { x.log2() };
+        return if x == 0.0 {
+            f32::NEG_INFINITY
+        } else {
+            x.log2()
+        };
     }
     let bits = x.to_bits();
     let e = ((bits >> 23) & 0xff) as i32 - 127;
@@ -876,6 +945,25 @@ fn fast_log2(x: f32) -> f32 {
         * (1.441_740_3
             + t * (-0.707_770_2 + t * (0.412_344_2 + t * (-0.190_319_03 + t * 0.044_004_69))));
     e as f32 + p
+}
+
+/// n - 1 for a power of two n, else -1.
+fn pow2_mask(n: u32) -> i32 {
+    if n.is_power_of_two() {
+        n as i32 - 1
+    } else {
+        -1
+    }
+}
+
+/// `Wrap::Repeat` on an axis of `n` texels with its `pow2_mask`.
+#[inline(always)]
+fn repeat(i: i32, n: i32, mask: i32) -> usize {
+    if mask >= 0 {
+        (i & mask) as usize
+    } else {
+        i.rem_euclid(n) as usize
+    }
 }
 
 /// Non-finite coordinates sample at 0 (their footprints are cleaned in `Footprint::new`).
@@ -945,6 +1033,24 @@ fn gauss(q: f32) -> f32 {
 
 impl<F: Format> SampleOne for Pyramid<'_, F> {
     fn sample_batch(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
+        if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
+            self.batch::<true>(s, coords, out)
+        } else {
+            self.batch::<false>(s, coords, out)
+        }
+    }
+
+    fn sample(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
+            self.one::<true>(s, tc)
+        } else {
+            self.one::<false>(s, tc)
+        }
+    }
+}
+
+impl<F: Format> Pyramid<'_, F> {
+    fn batch<const REP: bool>(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
         // One loop per filter, so that each inlines its own path.
         let b = s.border;
         let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
@@ -952,22 +1058,24 @@ impl<F: Format> SampleOne for Pyramid<'_, F> {
         match s.filter {
             Filter::Nearest => pairs.for_each(|(o, tc)| *o = self.nearest(s, border, tc.u, tc.v)),
             Filter::Bilinear => {
-                pairs.for_each(|(o, tc)| *o = self.bilinear(0, s, border, tc.u, tc.v))
+                pairs.for_each(|(o, tc)| *o = self.bilinear::<REP>(0, s, border, tc.u, tc.v))
             }
-            Filter::Trilinear => pairs.for_each(|(o, tc)| *o = self.trilinear(s, border, &tc).0),
+            Filter::Trilinear => {
+                pairs.for_each(|(o, tc)| *o = self.trilinear::<REP>(s, border, &tc).0)
+            }
             Filter::Fpa => pairs.for_each(|(o, tc)| {
                 let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
-                *o = self.fpa(&fp, s, border, &tc).0
+                *o = self.fpa::<REP>(&fp, s, border, &tc).0
             }),
             Filter::Ewa => pairs.for_each(|(o, tc)| {
                 let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
-                *o = self.ewa(&fp, s, border, &tc).0
+                *o = self.ewa::<REP>(&fp, s, border, &tc).0
             }),
         }
     }
 
     #[inline]
-    fn sample(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+    fn one<const REP: bool>(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
         let tc = sanitize(&tc);
         let b = s.border;
         let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
@@ -977,20 +1085,19 @@ impl<F: Format> SampleOne for Pyramid<'_, F> {
         };
         match s.filter {
             Filter::Nearest => (self.nearest(s, border, tc.u, tc.v), one),
-            Filter::Bilinear => (self.bilinear(0, s, border, tc.u, tc.v), one),
-            Filter::Trilinear => self.trilinear(s, border, &tc),
+            Filter::Bilinear => (self.bilinear::<REP>(0, s, border, tc.u, tc.v), one),
+            Filter::Trilinear => self.trilinear::<REP>(s, border, &tc),
             Filter::Fpa => {
                 let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
-                self.fpa(&fp, s, border, &tc)
+                self.fpa::<REP>(&fp, s, border, &tc)
             }
             Filter::Ewa => {
                 let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
-                self.ewa(&fp, s, border, &tc)
+                self.ewa::<REP>(&fp, s, border, &tc)
             }
         }
     }
 }
-
 
 #[cfg(test)]
 mod tests {
@@ -1069,12 +1176,18 @@ mod tests {
         let n = 3;
         let r: Vec<_> = (-4..7).map(|i| Wrap::Repeat.texel_index(i, n)).collect();
         assert_eq!(r, [2, 0, 1, 2, 0, 1, 2, 0, 1, 2, 0].map(Some));
-        let m: Vec<_> = (-4..7).map(|i| Wrap::MirroredRepeat.texel_index(i, n)).collect();
+        let m: Vec<_> = (-4..7)
+            .map(|i| Wrap::MirroredRepeat.texel_index(i, n))
+            .collect();
         // ... 2 1 0 | 0 1 2 | 2 1 0 | 0 ...
         assert_eq!(m, [2, 2, 1, 0, 0, 1, 2, 2, 1, 0, 0].map(Some));
-        let c: Vec<_> = (-2..5).map(|i| Wrap::ClampToEdge.texel_index(i, n)).collect();
+        let c: Vec<_> = (-2..5)
+            .map(|i| Wrap::ClampToEdge.texel_index(i, n))
+            .collect();
         assert_eq!(c, [0, 0, 0, 1, 2, 2, 2].map(Some));
-        let b: Vec<_> = (-2..5).map(|i| Wrap::ClampToBorder.texel_index(i, n)).collect();
+        let b: Vec<_> = (-2..5)
+            .map(|i| Wrap::ClampToBorder.texel_index(i, n))
+            .collect();
         assert_eq!(b, [None, None, Some(0), Some(1), Some(2), None, None]);
         // Power-of-two fast path agrees with the general rule.
         for i in -20..20 {
@@ -1114,7 +1227,10 @@ mod tests {
         let mut nb = near.with_wrap(Wrap::ClampToBorder);
         nb.border = Vec4::new(0.25, 0.0, 0.0, 0.5);
         // Border is premultiplied on output.
-        assert_eq!(nb.sample(&tex, TexCoord2D::point(1.2, 0.5)), Vec4::new(0.125, 0.0, 0.0, 0.5));
+        assert_eq!(
+            nb.sample(&tex, TexCoord2D::point(1.2, 0.5)),
+            Vec4::new(0.125, 0.0, 0.0, 0.5)
+        );
     }
 
     #[test]
@@ -1122,7 +1238,10 @@ mod tests {
         let tex = three_by_three();
         let s = Sampler::new(Filter::Bilinear);
         // Texel centre (1,1) -> exactly texel value 4.
-        assert_eq!(s.sample(&tex, TexCoord2D::point(1.5 / 3.0, 1.5 / 3.0)).x, 4.0);
+        assert_eq!(
+            s.sample(&tex, TexCoord2D::point(1.5 / 3.0, 1.5 / 3.0)).x,
+            4.0
+        );
         // A quarter of the way from centre (0,0) to centre (1,0) -> 0.25.
         let r = s.sample(&tex, TexCoord2D::point(0.75 / 3.0, 0.5 / 3.0)).x;
         assert!((r - 0.25).abs() < 1e-6, "{r}");
@@ -1146,8 +1265,14 @@ mod tests {
     #[test]
     fn srgb8_textures_are_decoded_before_filtering() {
         // Codes 0 and 255 average to linear 0.5, not to code 128 (0.2158 linear).
-        let img = Image::new(2, 1, 3, ColorSpace::Srgb, TexelData::U8(vec![0, 0, 0, 255, 255, 255]))
-            .unwrap();
+        let img = Image::new(
+            2,
+            1,
+            3,
+            ColorSpace::Srgb,
+            TexelData::U8(vec![0, 0, 0, 255, 255, 255]),
+        )
+        .unwrap();
         let tex = MipPyramid::single(img);
         let s = Sampler::new(Filter::Bilinear).with_wrap(Wrap::ClampToEdge);
         let c = s.sample(&tex, TexCoord2D::point(0.5, 0.5));
@@ -1161,7 +1286,9 @@ mod tests {
     }
 
     fn checker(n: u32, check: u32) -> MipPyramid {
-        box_pyramid(image_fn(n, n, |x, y| grey(((x / check + y / check) % 2 == 0) as u32 as f32)))
+        box_pyramid(image_fn(n, n, |x, y| {
+            grey(((x / check + y / check) % 2 == 0) as u32 as f32)
+        }))
     }
 
     #[test]
@@ -1184,7 +1311,10 @@ mod tests {
                 let tri = Sampler::new(Filter::Trilinear).sample(&tex, tc);
                 let level = MipPyramid::single(tex.levels()[d as usize].clone());
                 let bil = Sampler::new(Filter::Bilinear).sample(&level, TexCoord2D::point(u, v));
-                assert!((tri - bil).abs().max_element() < 1e-6, "level {d}: {tri} vs {bil}");
+                assert!(
+                    (tri - bil).abs().max_element() < 1e-6,
+                    "level {d}: {tri} vs {bil}"
+                );
             }
         }
     }
@@ -1205,7 +1335,10 @@ mod tests {
             };
             let fpa = Sampler::new(Filter::Fpa).sample(&tex, tc);
             let tri = Sampler::new(Filter::Trilinear).sample(&tex, tc);
-            assert!((fpa - tri).abs().max_element() < 1e-5, "k {k}: {fpa} vs {tri}");
+            assert!(
+                (fpa - tri).abs().max_element() < 1e-5,
+                "k {k}: {fpa} vs {tri}"
+            );
         }
     }
 
