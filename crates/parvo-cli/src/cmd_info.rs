@@ -1,6 +1,9 @@
-//! `parvo info FILE`
+//! `parvo info FILE`: size, channels, bit depth, colour space, mip level
+//! count and memory, from the file's header (the texels are not decoded and
+//! the pyramid is not built: its size follows from the level sizes).
 
 use crate::CliResult;
+use parvo::{ColorSpace, Image, LoadOptions, MipPyramid, SampleFormat};
 use std::path::PathBuf;
 
 /// Arguments of `parvo info`.
@@ -8,9 +11,51 @@ use std::path::PathBuf;
 pub struct Args {
     /// The image to describe.
     pub file: PathBuf,
+    /// Describe the samples as linear data instead of the default rule.
+    #[arg(long)]
+    pub linear: bool,
 }
 
 pub fn run(args: Args) -> CliResult {
-    let _ = args;
-    Err(crate::CliError::Msg("info: not built yet".into()))
+    let options = LoadOptions {
+        color_space: args.linear.then_some(ColorSpace::Linear),
+        ..Default::default()
+    };
+    let info = Image::probe(&args.file, &options)?;
+    let channels = match info.channels {
+        1 => "grey",
+        2 => "grey + alpha",
+        3 => "RGB",
+        _ => "RGBA",
+    };
+    let depth = match info.format {
+        SampleFormat::U8 => "8-bit unsigned normalised",
+        SampleFormat::U16 => "16-bit unsigned normalised",
+        SampleFormat::F32 => "32-bit float",
+    };
+    let space = match info.color_space {
+        ColorSpace::Srgb => "sRGB",
+        ColorSpace::Linear => "linear",
+    };
+    let levels = MipPyramid::level_sizes(info.width, info.height).len();
+    let base = info.byte_size();
+    let pyramid = MipPyramid::byte_size_for(info.width, info.height, info.channels, info.format);
+    println!("file:         {}", args.file.display());
+    println!("size:         {} x {}", info.width, info.height);
+    println!("channels:     {} ({channels})", info.channels);
+    println!("bit depth:    {depth}");
+    println!("colour space: {space}");
+    println!("mip levels:   {levels}");
+    println!("memory:       {} (level 0 only)", bytes(base));
+    println!(
+        "              {} (with the pyramid, +{:.1} %)",
+        bytes(pyramid),
+        (pyramid - base) as f64 / base as f64 * 100.0
+    );
+    Ok(())
+}
+
+/// `1234567` -> `"1234567 bytes (1.18 MiB)"`.
+fn bytes(n: u64) -> String {
+    format!("{n} bytes ({:.2} MiB)", n as f64 / (1u64 << 20) as f64)
 }

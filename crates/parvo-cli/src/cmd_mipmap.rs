@@ -1,19 +1,133 @@
-//! `parvo mipmap INPUT -o DIR [--kernel box|kaiser|lanczos] [--linear]`
+//! `parvo mipmap INPUT -o DIR [--kernel box|kaiser|lanczos] [--linear]
+//! [--wrap repeat|mirror|clamp] [--alpha-coverage T]`
+//!
+//! Builds the pyramid with the library and writes DIR/level-00.png,
+//! level-01.png, ... (`.exr` for float input), one line per level.
 
-use crate::CliResult;
-use std::path::PathBuf;
+use crate::{CliError, CliResult};
+use parvo::{
+    ColorSpace, Image, LoadOptions, MipKernel, MipOptions, MipPyramid, SampleFormat, Wrap,
+};
+use std::path::{Path, PathBuf};
+
+/// Reduction kernel on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
+pub enum KernelArg {
+    /// The lecture's 2x2 box (polyphase 3-tap box on odd sizes).
+    #[default]
+    Box,
+    /// Kaiser-windowed sinc (alpha 4, 3 lobes).
+    Kaiser,
+    /// Lanczos-3.
+    Lanczos,
+}
+
+/// Wrap mode for the sinc kernels' taps beyond the border.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, Default)]
+pub enum WrapArg {
+    /// Tile (GL_REPEAT).
+    #[default]
+    Repeat,
+    /// Tile mirrored (GL_MIRRORED_REPEAT).
+    Mirror,
+    /// Repeat the edge texels (GL_CLAMP_TO_EDGE).
+    Clamp,
+}
 
 /// Arguments of `parvo mipmap`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The input image (PNG, JPEG, EXR, HDR).
     pub input: PathBuf,
-    /// Output folder for level-00.png, level-01.png, ...
+    /// Output folder for level-00.png, level-01.png, ... (created if missing).
     #[arg(short, long)]
     pub output: PathBuf,
+    /// Reduction kernel.
+    #[arg(long, value_enum, default_value_t = KernelArg::Box)]
+    pub kernel: KernelArg,
+    /// Treat the samples as linear data (heights, normals, masks) instead of
+    /// the default rule (integer images sRGB, float images linear).
+    #[arg(long)]
+    pub linear: bool,
+    /// Wrap mode for the sinc kernels' taps beyond the border, both axes (the
+    /// box never reads beyond the border).
+    #[arg(long, value_enum, default_value_t = WrapArg::Repeat)]
+    pub wrap: WrapArg,
+    /// Keep the fraction of texels with alpha >= T the same on every level.
+    #[arg(long, value_name = "T")]
+    pub alpha_coverage: Option<f32>,
+    /// Largest decoded input size accepted, in bytes.
+    #[arg(long, default_value_t = LoadOptions::DEFAULT_MAX_BYTES)]
+    pub max_bytes: u64,
 }
 
 pub fn run(args: Args) -> CliResult {
-    let _ = args;
-    Err(crate::CliError::Msg("mipmap: not built yet".into()))
+    if let Some(t) = args.alpha_coverage {
+        if !(t > 0.0 && t <= 1.0) {
+            return Err(CliError::Msg(format!(
+                "--alpha-coverage {t}: expected a threshold in (0, 1]"
+            )));
+        }
+    }
+    let load = LoadOptions {
+        color_space: args.linear.then_some(ColorSpace::Linear),
+        max_bytes: args.max_bytes,
+    };
+    let base = Image::open(&args.input, &load)?;
+    let ext = match base.format() {
+        SampleFormat::F32 => "exr",
+        _ => "png",
+    };
+    let sizes = MipPyramid::level_sizes(base.width(), base.height());
+    let paths: Vec<PathBuf> = (0..sizes.len())
+        .map(|d| args.output.join(format!("level-{d:02}.{ext}")))
+        .collect();
+    refuse_to_overwrite(&args.input, &paths)?;
+
+    let wrap = match args.wrap {
+        WrapArg::Repeat => Wrap::Repeat,
+        WrapArg::Mirror => Wrap::MirroredRepeat,
+        WrapArg::Clamp => Wrap::ClampToEdge,
+    };
+    let options = MipOptions {
+        kernel: match args.kernel {
+            KernelArg::Box => MipKernel::Box,
+            KernelArg::Kaiser => MipKernel::Kaiser,
+            KernelArg::Lanczos => MipKernel::Lanczos,
+        },
+        wrap: [wrap; 2],
+        alpha_coverage: args.alpha_coverage,
+    };
+    std::fs::create_dir_all(&args.output).map_err(|e| parvo::Error::io(&args.output, e))?;
+    let pyramid = MipPyramid::build(base, &options)?;
+    for (d, (level, path)) in pyramid.levels().iter().zip(&paths).enumerate() {
+        level.save(path)?;
+        println!(
+            "level {d:2}: {:>5} x {:<5} {}",
+            level.width(),
+            level.height(),
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+/// Fails if any output path is the input file itself (compared by canonical
+/// path, so `./a/../in.png` and symbolic links are caught).
+fn refuse_to_overwrite(input: &Path, outputs: &[PathBuf]) -> CliResult {
+    let input_canonical = input
+        .canonicalize()
+        .map_err(|e| parvo::Error::io(input, e))?;
+    for out in outputs {
+        if let Ok(c) = out.canonicalize() {
+            if c == input_canonical {
+                return Err(CliError::Msg(format!(
+                    "{}: refusing to overwrite the input {}; choose another output folder",
+                    out.display(),
+                    input.display()
+                )));
+            }
+        }
+    }
+    Ok(())
 }

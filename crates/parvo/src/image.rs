@@ -115,6 +115,58 @@ impl Image {
         })
     }
 
+    /// An image whose stored (encoded) samples are `f(x, y)[0..channels]`,
+    /// normalised to [0, 1] for the integer formats: they are quantised with
+    /// round-to-nearest, `floor(max * v + 0.5)`, clamped; float samples are
+    /// stored as they are. No colour conversion is applied.
+    pub fn from_fn(
+        width: u32,
+        height: u32,
+        channels: u8,
+        format: SampleFormat,
+        color_space: ColorSpace,
+        f: impl Fn(u32, u32) -> [f32; 4],
+    ) -> Result<Image> {
+        if !(1..=4).contains(&channels) || width == 0 || height == 0 {
+            // Let `new` produce the error message.
+            return Image::new(
+                width,
+                height,
+                channels,
+                color_space,
+                TexelData::U8(Vec::new()),
+            );
+        }
+        let c = channels as usize;
+        let n = (width as usize)
+            .checked_mul(height as usize)
+            .and_then(|n| n.checked_mul(c))
+            .ok_or_else(|| Error::Limits(format!("image size {width}x{height} overflows")))?;
+        let mut values = Vec::with_capacity(n);
+        for y in 0..height {
+            for x in 0..width {
+                values.extend_from_slice(&f(x, y)[..c]);
+            }
+        }
+        let quantise = |v: f32, max: f32| {
+            let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+            (max * v + 0.5).floor()
+        };
+        let data = match format {
+            SampleFormat::U8 => {
+                TexelData::U8(values.iter().map(|&v| quantise(v, 255.0) as u8).collect())
+            }
+            SampleFormat::U16 => TexelData::U16(
+                values
+                    .iter()
+                    .map(|&v| quantise(v, 65535.0) as u16)
+                    .collect(),
+            ),
+            SampleFormat::F32 => TexelData::F32(values),
+        };
+        Image::new(width, height, channels, color_space, data)
+    }
+
     /// Width in texels.
     pub fn width(&self) -> u32 {
         self.width
@@ -150,6 +202,11 @@ impl Image {
     /// The samples.
     pub fn data(&self) -> &TexelData {
         &self.data
+    }
+
+    /// The samples, mutable (same length; used by the pyramid builder).
+    pub(crate) fn data_mut(&mut self) -> &mut TexelData {
+        &mut self.data
     }
 
     /// Consumes the image, returning its samples.

@@ -7,19 +7,53 @@
 #![warn(missing_docs)]
 
 mod color;
+mod compare;
 mod error;
 mod image;
+mod io;
 mod mipmap;
+pub mod noise;
+mod procedural;
 mod sampler;
 mod texture;
+// The renderer.
+mod geometry;
+mod light;
+mod material;
+mod math;
+pub mod raster;
+mod render;
+mod scene;
+mod shading;
 
 pub use color::{
     linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,
 };
+pub use compare::{
+    compare, error_heatmap, error_stats, error_stats_masked, heat_ramp, image_to_rgb8,
+    max_abs_error, psnr_from_mse, psnr_linear, psnr_srgb, ssim, ssim_masked, Band, Comparison,
+    ErrorStats, HeatmapOptions, Mask, PixelMask, Rgb8View, SsimWindow,
+};
 pub use error::{Error, Result};
 pub use image::{Image, SampleFormat, TexelData};
+pub use io::{ImageInfo, LoadOptions};
 pub use mipmap::{MipKernel, MipOptions, MipPyramid};
+pub use procedural::{
+    CellFeature, Cellular, Checker, Dots, LectureWood, Marble, Noise, Procedural, Ramp, Space,
+    Stop, Stripes, Wood,
+};
 pub use sampler::{Filter, Sampler, TexCoord2D, Wrap};
-pub use texture::TextureEvalContext;
+pub use texture::{Texture, TextureEvalContext};
+// The renderer.
+pub use geometry::{Mesh, MeshData};
+pub use light::{Exponent, Light, LightKind, PreparedLight};
+pub use material::{Material, TextureLayer, TextureMode, UvTransform};
+pub use math::{look_at, perspective, Transform};
+pub use render::{
+    render, sample_offsets, Camera, Encoding, ImageSettings, PixelFormat, RenderLimits,
+    RenderOptions, RenderStats, Rendered,
+};
+pub use scene::{Object, Scene, SceneLimits};
+pub use shading::{light_sums, LightSums, ShadingMode};
 
 pub use glam;

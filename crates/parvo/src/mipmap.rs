@@ -2,10 +2,59 @@
 //!
 //! Lecture: C_mip^0[i,j] = C[i,j];
 //! C_mip^d[i,j] = 1/4 (C^{d-1}[2i,2j] + C^{d-1}[2i+1,2j] + C^{d-1}[2i,2j+1] + C^{d-1}[2i+1,2j+1]).
+//!
+//! # Rules
+//!
+//! - **Level sizes** (as OpenGL): level `d` is `max(1, floor(w / 2^d)) x
+//!   max(1, floor(h / 2^d))`, down to 1x1. A side that has reached 1 stays 1
+//!   (1x37 -> 1x18 -> 1x9 -> 1x4 -> 1x2 -> 1x1).
+//! - **Linear space**: each level is made from the one above, decoded to
+//!   linear (sRGB codes through [`srgb8_decode_table`]), filtered, and stored
+//!   again in the sample format, channels and colour space of level 0 (8 bit
+//!   with the exact round-to-nearest [`linear_to_srgb8`] or [`unorm8`],
+//!   16 bit rounded to nearest, float as is).
+//! - **Alpha**: colour is filtered premultiplied by alpha and divided by the
+//!   filtered alpha before it is stored (alpha 0 gives colour 0), so
+//!   transparent texels do not darken or tint their neighbours.
+//! - **Box kernel** ([`MipKernel::Box`]), separable in x and y. An even side
+//!   uses the lecture's weights (1/2, 1/2) per axis, so an even level is
+//!   exactly 1/4 (a + b + c + d). An odd side n = 2m + 1 gives m texels,
+//!   output i reading input texels 2i, 2i+1, 2i+2 with weights
+//!   ((m - i), m, (i + 1)) / (2m + 1): the polyphase box, which uses every
+//!   input texel with total weight m / (2m + 1) and so keeps the mean
+//!   exactly. A side of 1 is copied. The box never reads beyond the border,
+//!   so `wrap` does not affect it.
+//! - **Windowed sinc** ([`MipKernel::Kaiser`], [`MipKernel::Lanczos`]):
+//!   output texel i has its centre at input position
+//!   (i + 1/2) n_in / n_out − 1/2 (exactly 2i + 1/2 for even sides), and the
+//!   kernel is stretched by
+//!   the reduction factor s = n_in / n_out. Lanczos-3: sinc(x) sinc(x/3),
+//!   |x| < 3. Kaiser: sinc(x) I0(alpha sqrt(1 - (x/3)^2)) / I0(alpha), |x| < 3,
+//!   with alpha = 4 (the parameters of NVIDIA Texture Tools). Weights are
+//!   normalised to sum 1; taps beyond the border follow `options.wrap`
+//!   (clamp-to-border is treated as clamp-to-edge: the border colour is the
+//!   sampler's, not the image's). These kernels may overshoot: results are
+//!   clamped to the storage range (integer formats to [0, 1], float colour
+//!   to >= 0, alpha to [0, 1]). The box is a convex combination and is
+//!   never clamped, so float data passes through exactly.
+//! - **Alpha coverage** (`options.alpha_coverage = Some(t)`): after each level
+//!   is built, its alpha is multiplied by the factor s (then clamped and
+//!   stored) for which the fraction of texels with `alpha >= t` is closest to
+//!   level 0's; s is found by bisection, as in NVIDIA Texture Tools (I.
+//!   Castaño, "Computing alpha mipmaps", 2010). The next level is made from
+//!   the scaled one.
+//! - **Determinism**: rows are filtered in parallel with rayon, but each
+//!   texel is computed by the same operations in the same order whatever the
+//!   thread count, so the bytes never depend on it.
 
-use crate::error::Result;
-use crate::image::Image;
+use crate::color::{
+    linear_to_srgb, linear_to_srgb8, srgb8_decode_table, srgb_to_linear, unorm8, ColorSpace,
+};
+use crate::error::{Error, Result};
+use crate::image::{Image, SampleFormat, TexelData};
 use crate::sampler::Wrap;
+use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// The reduction kernel used to build each level from the one above.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -58,16 +107,39 @@ impl MipPyramid {
     /// `max(1, floor(w / 2^d)) x max(1, floor(h / 2^d))`.
     pub fn from_levels(levels: Vec<Image>) -> Result<MipPyramid> {
         if levels.is_empty() {
-            return Err(crate::Error::Parameter("a pyramid needs at least one level".into()));
+            return Err(crate::Error::Parameter(
+                "a pyramid needs at least one level".into(),
+            ));
         }
         Ok(MipPyramid { levels })
     }
 
-    /// Builds the full chain from `base`.
+    /// Builds the full chain from `base`, following the rules of the module
+    /// documentation. Fails only on an invalid `alpha_coverage` threshold
+    /// (it must be in (0, 1]).
     pub fn build(base: Image, options: &MipOptions) -> Result<MipPyramid> {
-        let _ = options;
-        // Filled in by the mip-map construction work.
-        Ok(MipPyramid::single(base))
+        build_with(base, options, true)
+    }
+
+    /// The level sizes of a `width x height` image, level 0 first, down to 1x1.
+    pub fn level_sizes(width: u32, height: u32) -> Vec<(u32, u32)> {
+        let (mut w, mut h) = (width.max(1), height.max(1));
+        let mut sizes = vec![(w, h)];
+        while w > 1 || h > 1 {
+            w = (w / 2).max(1);
+            h = (h / 2).max(1);
+            sizes.push((w, h));
+        }
+        sizes
+    }
+
+    /// Bytes of texel storage of a full pyramid of `width x height` texels
+    /// of `channels` samples in `format`, computed from the level sizes.
+    pub fn byte_size_for(width: u32, height: u32, channels: u8, format: SampleFormat) -> u64 {
+        MipPyramid::level_sizes(width, height)
+            .iter()
+            .map(|&(w, h)| w as u64 * h as u64 * channels as u64 * format.bytes() as u64)
+            .sum()
     }
 
     /// All levels, level 0 first.
@@ -88,5 +160,875 @@ impl MipPyramid {
     /// Bytes of texel storage, all levels.
     pub fn byte_size(&self) -> usize {
         self.levels.iter().map(Image::byte_size).sum()
+    }
+}
+
+/// [`MipPyramid::build`], with the 8-bit sRGB fast path optional (tests check
+/// that it gives the same bytes as the general path).
+fn build_with(base: Image, options: &MipOptions, allow_fast: bool) -> Result<MipPyramid> {
+    if let Some(t) = options.alpha_coverage {
+        if !(t > 0.0 && t <= 1.0) {
+            return Err(Error::Parameter(format!(
+                "alpha coverage threshold {t}: expected a value in (0, 1]"
+            )));
+        }
+    }
+    let sizes = MipPyramid::level_sizes(base.width(), base.height());
+    let coverage = match options.alpha_coverage {
+        Some(t) if base.has_alpha() => Some((t, alpha_coverage(&base, t, 1.0))),
+        _ => None,
+    };
+    let mut levels = Vec::with_capacity(sizes.len());
+    levels.push(base);
+    for &(w, h) in &sizes[1..] {
+        let prev = levels.last().expect("level 0 is present");
+        let mut next = reduce(prev, w, h, options, allow_fast);
+        if let Some((t, target)) = coverage {
+            scale_alpha_to_coverage(&mut next, t, target);
+        }
+        levels.push(next);
+    }
+    Ok(MipPyramid { levels })
+}
+
+// ---------------------------------------------------------------------------
+// Samples: decode to linear, encode back
+// ---------------------------------------------------------------------------
+
+/// The 65536 linear values of the 16-bit sRGB codes, computed in f64.
+fn srgb16_decode_table() -> &'static [f32] {
+    static TABLE: OnceLock<Vec<f32>> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        (0..=u16::MAX)
+            .map(|i| {
+                let c = i as f64 / 65535.0;
+                (if c <= 0.04045 {
+                    c / 12.92
+                } else {
+                    ((c + 0.055) / 1.055).powf(2.4)
+                }) as f32
+            })
+            .collect()
+    })
+}
+
+/// `1/255 * a` for each 8-bit alpha code, as `a as f32 / 255.0`.
+fn alpha8_table() -> &'static [f32; 256] {
+    static TABLE: OnceLock<[f32; 256]> = OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = [0.0f32; 256];
+        for (i, v) in t.iter_mut().enumerate() {
+            *v = i as f32 / 255.0;
+        }
+        t
+    })
+}
+
+/// A branch-free twin of [`linear_to_srgb8`] for the inner loops, built
+/// from that function itself so it returns the same code for every f32:
+/// one table entry per 2^15 float bit patterns (all 2^17 of them, so the
+/// index needs no bounds check) gives the code of the bucket's lowest value,
+/// and since no bucket spans more than one code boundary (checked when the
+/// table is built), one threshold comparison finishes the job.
+struct Srgb8Encoder {
+    /// Code of the lowest value of each bucket of `bits >> 15`.
+    bucket: Box<[u8; ENC_BUCKETS]>,
+    /// `threshold[k]`: smallest f32 whose code is `k + 1`; `threshold[255]` is
+    /// NaN, which no value reaches.
+    threshold: [f32; 256],
+}
+
+const ENC_SHIFT: u32 = 15;
+const ENC_BUCKETS: usize = 1 << (32 - ENC_SHIFT);
+
+impl Srgb8Encoder {
+    fn get() -> &'static Srgb8Encoder {
+        static ENC: OnceLock<Srgb8Encoder> = OnceLock::new();
+        ENC.get_or_init(|| {
+            let mut threshold = [f32::NAN; 256];
+            for (k, t) in threshold.iter_mut().enumerate().take(255) {
+                // Bisection over the bit patterns of [0, 1]: the code is monotone.
+                let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
+                while lo < hi {
+                    let mid = lo + (hi - lo) / 2;
+                    if (linear_to_srgb8(f32::from_bits(mid)) as usize) > k {
+                        hi = mid;
+                    } else {
+                        lo = mid + 1;
+                    }
+                }
+                *t = f32::from_bits(lo);
+            }
+            let mut bucket = Box::new([0u8; ENC_BUCKETS]);
+            for (b, code) in bucket.iter_mut().enumerate() {
+                *code = linear_to_srgb8(f32::from_bits((b as u32) << ENC_SHIFT));
+            }
+            // Within [0, 1] a bucket holds at most one code boundary.
+            let one = (1.0f32.to_bits() >> ENC_SHIFT) as usize;
+            debug_assert!((0..one).all(|b| {
+                let last = f32::from_bits(((b as u32 + 1) << ENC_SHIFT) - 1);
+                linear_to_srgb8(last) as u32 <= bucket[b] as u32 + 1
+            }));
+            Srgb8Encoder { bucket, threshold }
+        })
+    }
+
+    /// Exactly `linear_to_srgb8(c)`.
+    #[inline(always)]
+    fn encode(&self, c: f32) -> u8 {
+        // `max` maps NaN (and negatives) to 0; above 1 the buckets hold 255,
+        // and no value compares >= the NaN threshold of 255.
+        let c = c.max(0.0);
+        let code = self.bucket[(c.to_bits() >> ENC_SHIFT) as usize];
+        code + (c >= self.threshold[code as usize]) as u8
+    }
+}
+
+#[inline]
+fn unorm16(c: f32) -> u16 {
+    let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
+    (65535.0 * c + 0.5) as u16
+}
+
+/// A storage sample type: decoding to linear and encoding back.
+trait Sample: Copy + Send + Sync {
+    /// Linear value; `srgb` = this is a colour sample of an sRGB image.
+    fn decode(self, srgb: bool) -> f32;
+    /// Back to storage; integer formats clamp to [0, 1].
+    fn encode(v: f32, srgb: bool) -> Self;
+    /// The stored value normalised to [0, 1] (integers) or as is (float).
+    fn unorm(self) -> f32;
+    /// The data of an image of this type.
+    fn slice(data: &TexelData) -> &[Self];
+    /// Wraps samples as texel data.
+    fn wrap(v: Vec<Self>) -> TexelData;
+}
+
+impl Sample for u8 {
+    #[inline]
+    fn decode(self, srgb: bool) -> f32 {
+        if srgb {
+            srgb8_decode_table()[self as usize]
+        } else {
+            alpha8_table()[self as usize]
+        }
+    }
+    #[inline]
+    fn encode(v: f32, srgb: bool) -> Self {
+        if srgb {
+            Srgb8Encoder::get().encode(v)
+        } else {
+            unorm8(v)
+        }
+    }
+    #[inline]
+    fn unorm(self) -> f32 {
+        self as f32 / 255.0
+    }
+    fn slice(data: &TexelData) -> &[Self] {
+        match data {
+            TexelData::U8(d) => d,
+            _ => &[],
+        }
+    }
+    fn wrap(v: Vec<Self>) -> TexelData {
+        TexelData::U8(v)
+    }
+}
+
+impl Sample for u16 {
+    #[inline]
+    fn decode(self, srgb: bool) -> f32 {
+        if srgb {
+            srgb16_decode_table()[self as usize]
+        } else {
+            self as f32 / 65535.0
+        }
+    }
+    #[inline]
+    fn encode(v: f32, srgb: bool) -> Self {
+        if srgb {
+            unorm16(linear_to_srgb(v))
+        } else {
+            unorm16(v)
+        }
+    }
+    #[inline]
+    fn unorm(self) -> f32 {
+        self as f32 / 65535.0
+    }
+    fn slice(data: &TexelData) -> &[Self] {
+        match data {
+            TexelData::U16(d) => d,
+            _ => &[],
+        }
+    }
+    fn wrap(v: Vec<Self>) -> TexelData {
+        TexelData::U16(v)
+    }
+}
+
+impl Sample for f32 {
+    #[inline]
+    fn decode(self, srgb: bool) -> f32 {
+        if srgb {
+            srgb_to_linear(self)
+        } else {
+            self
+        }
+    }
+    #[inline]
+    fn encode(v: f32, srgb: bool) -> Self {
+        if srgb {
+            linear_to_srgb(v)
+        } else {
+            v
+        }
+    }
+    #[inline]
+    fn unorm(self) -> f32 {
+        self
+    }
+    fn slice(data: &TexelData) -> &[Self] {
+        match data {
+            TexelData::F32(d) => d,
+            _ => &[],
+        }
+    }
+    fn wrap(v: Vec<Self>) -> TexelData {
+        TexelData::F32(v)
+    }
+}
+
+/// The index of the alpha sample within a texel, if any.
+fn alpha_index(channels: usize) -> Option<usize> {
+    match channels {
+        2 => Some(1),
+        4 => Some(3),
+        _ => None,
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Filter taps along one axis
+// ---------------------------------------------------------------------------
+
+/// For each output texel, `n` (input index, weight) pairs, flattened.
+struct Taps {
+    n: usize,
+    index: Vec<u32>,
+    weight: Vec<f32>,
+}
+
+impl Taps {
+    fn new(kernel: MipKernel, n_in: u32, n_out: u32, wrap: Wrap) -> Taps {
+        if n_in == 1 || n_in == n_out {
+            return Taps {
+                n: 1,
+                index: (0..n_out).collect(),
+                weight: vec![1.0; n_out as usize],
+            };
+        }
+        match kernel {
+            MipKernel::Box => Taps::box_filter(n_in, n_out),
+            MipKernel::Kaiser => Taps::windowed_sinc(n_in, n_out, wrap, kaiser),
+            MipKernel::Lanczos => Taps::windowed_sinc(n_in, n_out, wrap, lanczos3),
+        }
+    }
+
+    /// Even: (2i, 2i+1) with 1/2 each. Odd 2m+1: (2i, 2i+1, 2i+2) with
+    /// ((m - i), m, (i + 1)) / (2m + 1).
+    fn box_filter(n_in: u32, n_out: u32) -> Taps {
+        if n_in % 2 == 0 {
+            debug_assert_eq!(n_out, n_in / 2);
+            return Taps {
+                n: 2,
+                index: (0..n_in).collect(),
+                weight: vec![0.5; n_in as usize],
+            };
+        }
+        let m = n_in / 2;
+        debug_assert_eq!(n_out, m);
+        let d = (2 * m + 1) as f32;
+        let mut index = Vec::with_capacity(3 * m as usize);
+        let mut weight = Vec::with_capacity(3 * m as usize);
+        for i in 0..m {
+            index.extend_from_slice(&[2 * i, 2 * i + 1, 2 * i + 2]);
+            weight.extend_from_slice(&[(m - i) as f32 / d, m as f32 / d, (i + 1) as f32 / d]);
+        }
+        Taps {
+            n: 3,
+            index,
+            weight,
+        }
+    }
+
+    fn windowed_sinc(n_in: u32, n_out: u32, wrap: Wrap, k: fn(f64) -> f64) -> Taps {
+        let s = n_in as f64 / n_out as f64;
+        let support = SINC_RADIUS * s;
+        let lists: Vec<Vec<(u32, f64)>> = (0..n_out)
+            .map(|i| {
+                let centre = (i as f64 + 0.5) * s - 0.5;
+                let lo = (centre - support).floor() as i64;
+                let hi = (centre + support).ceil() as i64;
+                let mut taps: Vec<(u32, f64)> = (lo..=hi)
+                    .map(|j| (wrap_index(j, n_in, wrap), k((j as f64 - centre) / s)))
+                    .filter(|&(_, w)| w != 0.0)
+                    .collect();
+                let sum: f64 = taps.iter().map(|t| t.1).sum();
+                for t in &mut taps {
+                    t.1 /= sum;
+                }
+                taps
+            })
+            .collect();
+        let n = lists.iter().map(Vec::len).max().unwrap_or(1);
+        let mut index = Vec::with_capacity(n * n_out as usize);
+        let mut weight = Vec::with_capacity(n * n_out as usize);
+        for list in &lists {
+            for t in 0..n {
+                let (j, w) = list.get(t).copied().unwrap_or((list[0].0, 0.0));
+                index.push(j);
+                weight.push(w as f32);
+            }
+        }
+        Taps { n, index, weight }
+    }
+
+    #[inline]
+    fn of(&self, i: usize) -> (&[u32], &[f32]) {
+        let r = i * self.n..(i + 1) * self.n;
+        (&self.index[r.clone()], &self.weight[r])
+    }
+}
+
+/// Half-width of the windowed sincs, in output texels.
+const SINC_RADIUS: f64 = 3.0;
+/// Kaiser window parameter (NVIDIA Texture Tools' default).
+const KAISER_ALPHA: f64 = 4.0;
+
+fn sinc(x: f64) -> f64 {
+    if x.abs() < 1e-9 {
+        1.0
+    } else {
+        let px = std::f64::consts::PI * x;
+        px.sin() / px
+    }
+}
+
+fn lanczos3(x: f64) -> f64 {
+    if x.abs() >= SINC_RADIUS {
+        0.0
+    } else {
+        sinc(x) * sinc(x / SINC_RADIUS)
+    }
+}
+
+/// Modified Bessel function of the first kind, order 0 (power series).
+fn bessel_i0(x: f64) -> f64 {
+    let (mut sum, mut term) = (1.0, 1.0);
+    let q = x * x / 4.0;
+    for k in 1..64 {
+        term *= q / (k * k) as f64;
+        sum += term;
+        if term < 1e-17 * sum {
+            break;
+        }
+    }
+    sum
+}
+
+fn kaiser(x: f64) -> f64 {
+    let t = x / SINC_RADIUS;
+    if t.abs() >= 1.0 {
+        0.0
+    } else {
+        sinc(x) * bessel_i0(KAISER_ALPHA * (1.0 - t * t).sqrt()) / bessel_i0(KAISER_ALPHA)
+    }
+}
+
+/// An index beyond [0, n) mapped back by the wrap mode (clamp-to-border as
+/// clamp-to-edge).
+fn wrap_index(j: i64, n: u32, wrap: Wrap) -> u32 {
+    let n = n as i64;
+    (match wrap {
+        Wrap::Repeat => j.rem_euclid(n),
+        Wrap::MirroredRepeat => {
+            let k = j.rem_euclid(2 * n);
+            if k < n {
+                k
+            } else {
+                2 * n - 1 - k
+            }
+        }
+        Wrap::ClampToEdge | Wrap::ClampToBorder => j.clamp(0, n - 1),
+    }) as u32
+}
+
+// ---------------------------------------------------------------------------
+// One level from the one above
+// ---------------------------------------------------------------------------
+
+fn reduce(src: &Image, ow: u32, oh: u32, options: &MipOptions, allow_fast: bool) -> Image {
+    let (w, h, c) = (src.width(), src.height(), src.channels());
+    let fast = allow_fast
+        && options.kernel == MipKernel::Box
+        && src.color_space() == ColorSpace::Srgb
+        && (c == 3 || c == 4)
+        && w % 2 == 0
+        && h % 2 == 0;
+    let data = match src.data() {
+        TexelData::U8(d) if fast => TexelData::U8(reduce_srgb8_box2x2(d, w, c, ow, oh)),
+        TexelData::U8(_) => reduce_generic::<u8>(src, ow, oh, options),
+        TexelData::U16(_) => reduce_generic::<u16>(src, ow, oh, options),
+        TexelData::F32(_) => reduce_generic::<f32>(src, ow, oh, options),
+    };
+    Image::new(ow, oh, c, src.color_space(), data).expect("level sizes are consistent")
+}
+
+/// The general path: decode each row to linear premultiplied float, filter
+/// horizontally into a buffer of `h x ow` texels, then vertically, divide by
+/// alpha and encode.
+fn reduce_generic<S: Sample>(src: &Image, ow: u32, oh: u32, options: &MipOptions) -> TexelData {
+    let (w, h) = (src.width() as usize, src.height() as usize);
+    let c = src.channels() as usize;
+    let alpha = alpha_index(c);
+    let srgb = src.color_space() == ColorSpace::Srgb;
+    let sinc = options.kernel != MipKernel::Box;
+    let taps_x = Taps::new(options.kernel, w as u32, ow, options.wrap[0]);
+    let taps_y = Taps::new(options.kernel, h as u32, oh, options.wrap[1]);
+    let (ow, oh) = (ow as usize, oh as usize);
+    let data = S::slice(src.data());
+
+    // Horizontal pass.
+    let mut inter = vec![0.0f32; h * ow * c];
+    inter.par_chunks_mut(ow * c).enumerate().for_each_init(
+        || vec![0.0f32; w * c],
+        |row, (y, out)| {
+            let texels = &data[y * w * c..(y + 1) * w * c];
+            match (c, srgb) {
+                (1, false) => decode_row::<S, 1, false>(texels, row),
+                (1, true) => decode_row::<S, 1, true>(texels, row),
+                (2, false) => decode_row::<S, 2, false>(texels, row),
+                (2, true) => decode_row::<S, 2, true>(texels, row),
+                (3, false) => decode_row::<S, 3, false>(texels, row),
+                (3, true) => decode_row::<S, 3, true>(texels, row),
+                (_, false) => decode_row::<S, 4, false>(texels, row),
+                (_, true) => decode_row::<S, 4, true>(texels, row),
+            }
+            match c {
+                1 => filter_row::<1>(&taps_x, row, out),
+                2 => filter_row::<2>(&taps_x, row, out),
+                3 => filter_row::<3>(&taps_x, row, out),
+                _ => filter_row::<4>(&taps_x, row, out),
+            }
+        },
+    );
+
+    // Vertical pass, un-premultiply, encode.
+    let mut out = vec![S::encode(0.0, false); oh * ow * c];
+    out.par_chunks_mut(ow * c).enumerate().for_each_init(
+        || vec![0.0f32; ow * c],
+        |acc, (y, dst)| {
+            acc.fill(0.0);
+            let (index, weight) = taps_y.of(y);
+            for (&j, &wt) in index.iter().zip(weight) {
+                let row = &inter[j as usize * ow * c..(j as usize + 1) * ow * c];
+                for (a, &v) in acc.iter_mut().zip(row) {
+                    *a += wt * v;
+                }
+            }
+            for (d, t) in dst.chunks_exact_mut(c).zip(acc.chunks_exact(c)) {
+                finish_texel(d, t, alpha, srgb, sinc);
+            }
+        },
+    );
+    S::wrap(out)
+}
+
+/// Decodes one row to linear, colour premultiplied by alpha (`C` channels,
+/// `SRGB` colour: constants, so the loops unroll and the branches go).
+fn decode_row<S: Sample, const C: usize, const SRGB: bool>(texels: &[S], row: &mut [f32]) {
+    let alpha = alpha_index(C);
+    for (dst, s) in row.chunks_exact_mut(C).zip(texels.chunks_exact(C)) {
+        let a = alpha.map_or(1.0, |k| s[k].decode(false));
+        for k in 0..C {
+            dst[k] = if Some(k) == alpha {
+                a
+            } else {
+                s[k].decode(SRGB) * a
+            };
+        }
+    }
+}
+
+/// One row of the horizontal pass, `C` channels a texel (a constant, so the
+/// channel loop unrolls).
+fn filter_row<const C: usize>(taps: &Taps, row: &[f32], out: &mut [f32]) {
+    for (x, o) in out.chunks_exact_mut(C).enumerate() {
+        let (index, weight) = taps.of(x);
+        let mut acc = [0.0f32; C];
+        for (&j, &wt) in index.iter().zip(weight) {
+            let j = j as usize * C;
+            let t: &[f32; C] = row[j..j + C].try_into().expect("C samples");
+            for k in 0..C {
+                acc[k] += wt * t[k];
+            }
+        }
+        o.copy_from_slice(&acc);
+    }
+}
+
+/// Stores one filtered, premultiplied texel `t` into `dst`.
+#[inline]
+fn finish_texel<S: Sample>(dst: &mut [S], t: &[f32], alpha: Option<usize>, srgb: bool, sinc: bool) {
+    let clamp_colour = |v: f32| if sinc { v.max(0.0) } else { v };
+    match alpha {
+        None => {
+            for (d, &v) in dst.iter_mut().zip(t) {
+                *d = S::encode(clamp_colour(v), srgb);
+            }
+        }
+        Some(ka) => {
+            let a = if sinc { t[ka].clamp(0.0, 1.0) } else { t[ka] };
+            for k in 0..t.len() {
+                dst[k] = if k == ka {
+                    S::encode(a, false)
+                } else if t[ka] > 0.0 {
+                    S::encode(clamp_colour(t[k] / t[ka]), srgb)
+                } else {
+                    S::encode(0.0, srgb)
+                };
+            }
+        }
+    }
+}
+
+/// The fast path for even-sized 8-bit sRGB RGB(A) images and the box kernel:
+/// the same arithmetic as the general path (so the same bytes), without the
+/// intermediate buffer.
+fn reduce_srgb8_box2x2(src: &[u8], w: u32, c: u8, ow: u32, oh: u32) -> Vec<u8> {
+    let lut = srgb8_decode_table();
+    let alut = alpha8_table();
+    let enc = Srgb8Encoder::get();
+    let (w, c, ow, oh) = (w as usize, c as usize, ow as usize, oh as usize);
+    debug_assert_eq!(w, 2 * ow);
+    let row_in = w * c;
+    let mut out = vec![0u8; ow * oh * c];
+    out.par_chunks_mut(ow * c).enumerate().for_each(|(y, dst)| {
+        let r0 = &src[2 * y * row_in..(2 * y + 1) * row_in];
+        let r1 = &src[(2 * y + 1) * row_in..(2 * y + 2) * row_in];
+        let l = |v: u8| lut[v as usize];
+        if c == 3 {
+            for ((o, p), q) in dst
+                .chunks_exact_mut(3)
+                .zip(r0.chunks_exact(6))
+                .zip(r1.chunks_exact(6))
+            {
+                for k in 0..3 {
+                    let sum = (l(p[k]) + l(p[k + 3])) + (l(q[k]) + l(q[k + 3]));
+                    o[k] = enc.encode(sum * 0.25);
+                }
+            }
+            return;
+        }
+        for ((o, p), q) in dst
+            .chunks_exact_mut(4)
+            .zip(r0.chunks_exact(8))
+            .zip(r1.chunks_exact(8))
+        {
+            // Opaque quads skip the weights (they are exactly 1, so the result
+            // is the same). Otherwise one formula without branches: with four
+            // transparent texels it is 0 / 0 = NaN, which encodes to 0.
+            if p[3] & p[7] & q[3] & q[7] == 255 {
+                for k in 0..3 {
+                    let sum = (l(p[k]) + l(p[k + 4])) + (l(q[k]) + l(q[k + 4]));
+                    o[k] = enc.encode(sum * 0.25);
+                }
+                o[3] = 255;
+                continue;
+            }
+            let f = [
+                alut[p[3] as usize],
+                alut[p[7] as usize],
+                alut[q[3] as usize],
+                alut[q[7] as usize],
+            ];
+            let a = ((f[0] + f[1]) + (f[2] + f[3])) * 0.25;
+            for k in 0..3 {
+                let sum =
+                    (l(p[k]) * f[0] + l(p[k + 4]) * f[1]) + (l(q[k]) * f[2] + l(q[k + 4]) * f[3]);
+                o[k] = enc.encode((sum * 0.25) / a);
+            }
+            o[3] = unorm8(a);
+        }
+    });
+    out
+}
+
+// ---------------------------------------------------------------------------
+// Alpha coverage
+// ---------------------------------------------------------------------------
+
+/// The fraction of texels of `img` whose alpha, scaled by `scale` and stored
+/// again, is at least `t`.
+fn alpha_coverage(img: &Image, t: f32, scale: f32) -> f64 {
+    let Some(ka) = alpha_index(img.channels() as usize) else {
+        return 1.0;
+    };
+    let c = img.channels() as usize;
+    let n = (img.width() as usize * img.height() as usize) as f64;
+    let count = match img.data() {
+        TexelData::U8(d) => count_histogram(&histogram(d, c, ka, 256), t, scale, 255.0),
+        TexelData::U16(d) => count_histogram(&histogram(d, c, ka, 65536), t, scale, 65535.0),
+        TexelData::F32(d) => d
+            .iter()
+            .skip(ka)
+            .step_by(c)
+            .filter(|&&a| scale_f32(a, scale) >= t)
+            .count(),
+    };
+    count as f64 / n
+}
+
+fn histogram<S: Sample + Into<u32>>(d: &[S], c: usize, ka: usize, bins: usize) -> Vec<usize> {
+    let mut hist = vec![0usize; bins];
+    for &a in d.iter().skip(ka).step_by(c) {
+        hist[a.into() as usize] += 1;
+    }
+    hist
+}
+
+/// An integer alpha code scaled and requantised, back as a normalised value.
+#[inline]
+fn scale_code(code: usize, scale: f32, max: f32) -> f32 {
+    let v = (code as f32 / max * scale).clamp(0.0, 1.0);
+    (max * v + 0.5).floor() / max
+}
+
+#[inline]
+fn scale_f32(a: f32, scale: f32) -> f32 {
+    (a * scale).clamp(0.0, 1.0)
+}
+
+fn count_histogram(hist: &[usize], t: f32, scale: f32, max: f32) -> usize {
+    hist.iter()
+        .enumerate()
+        .filter(|&(code, &n)| n > 0 && scale_code(code, scale, max) >= t)
+        .map(|(_, &n)| n)
+        .sum()
+}
+
+/// Bisection on the alpha scale so the level's coverage matches `target`.
+fn scale_alpha_to_coverage(img: &mut Image, t: f32, target: f64) {
+    let Some(ka) = alpha_index(img.channels() as usize) else {
+        return;
+    };
+    let c = img.channels() as usize;
+    let min_positive = match img.data() {
+        TexelData::U8(d) => d
+            .iter()
+            .skip(ka)
+            .step_by(c)
+            .filter(|&&a| a > 0)
+            .min()
+            .map(|&a| a.unorm()),
+        TexelData::U16(d) => d
+            .iter()
+            .skip(ka)
+            .step_by(c)
+            .filter(|&&a| a > 0)
+            .min()
+            .map(|&a| a.unorm()),
+        TexelData::F32(d) => d
+            .iter()
+            .skip(ka)
+            .step_by(c)
+            .copied()
+            .filter(|&a| a > 0.0)
+            .min_by(f32::total_cmp),
+    };
+    let Some(min_positive) = min_positive else {
+        return; // Fully transparent: no scale changes anything.
+    };
+    // At `hi`, every texel with a non-zero alpha passes.
+    let (mut lo, mut hi) = (0.0f32, (t / min_positive * 1.01).max(1.0));
+    let (mut best, mut best_err) = (1.0f32, (alpha_coverage(img, t, 1.0) - target).abs());
+    let mut scale = 1.0f32;
+    for _ in 0..32 {
+        let cov = alpha_coverage(img, t, scale);
+        let err = (cov - target).abs();
+        if err < best_err {
+            (best, best_err) = (scale, err);
+        }
+        if cov < target {
+            lo = scale;
+        } else if cov > target {
+            hi = scale;
+        } else {
+            break;
+        }
+        scale = 0.5 * (lo + hi);
+    }
+    if best == 1.0 {
+        return;
+    }
+    match img.data_mut() {
+        TexelData::U8(d) => {
+            for a in d.iter_mut().skip(ka).step_by(c) {
+                *a = (scale_code(*a as usize, best, 255.0) * 255.0).round() as u8;
+            }
+        }
+        TexelData::U16(d) => {
+            for a in d.iter_mut().skip(ka).step_by(c) {
+                *a = (scale_code(*a as usize, best, 65535.0) * 65535.0).round() as u16;
+            }
+        }
+        TexelData::F32(d) => {
+            for a in d.iter_mut().skip(ka).step_by(c) {
+                *a = scale_f32(*a, best);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hash(x: u32, y: u32, k: u32) -> u32 {
+        let mut h =
+            x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77) ^ k.wrapping_mul(0xC2B2_AE3D);
+        h ^= h >> 15;
+        h = h.wrapping_mul(0x2C1B_3C6D);
+        h ^= h >> 12;
+        h
+    }
+
+    fn noise_rgba8(w: u32, h: u32, c: u8, transparent_every: u32) -> Image {
+        Image::from_fn(w, h, c, SampleFormat::U8, ColorSpace::Srgb, |x, y| {
+            let mut v = [0.0; 4];
+            for (k, s) in v.iter_mut().enumerate() {
+                *s = (hash(x, y, k as u32) & 255) as f32 / 255.0;
+            }
+            // Mostly opaque, some partly and some fully transparent texels.
+            let r = hash(x, y, 9) % transparent_every;
+            v[3] = match r {
+                0 => 0.0,
+                1 => v[3],
+                _ => 1.0,
+            };
+            v
+        })
+        .unwrap()
+    }
+
+    #[test]
+    fn fast_path_gives_the_same_bytes_as_the_general_path() {
+        for (c, w, h) in [(4u8, 64u32, 32u32), (3, 32, 64), (4, 2, 2)] {
+            let img = noise_rgba8(w, h, c, 4);
+            let fast = build_with(img.clone(), &MipOptions::default(), true).unwrap();
+            let slow = build_with(img, &MipOptions::default(), false).unwrap();
+            assert_eq!(fast, slow, "{c} channels, {w}x{h}");
+        }
+    }
+
+    #[test]
+    fn same_bytes_on_one_and_many_threads() {
+        let img = noise_rgba8(96, 70, 4, 3);
+        for kernel in [MipKernel::Box, MipKernel::Kaiser, MipKernel::Lanczos] {
+            let options = MipOptions {
+                kernel,
+                ..Default::default()
+            };
+            let one = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap()
+                .install(|| MipPyramid::build(img.clone(), &options).unwrap());
+            let four = rayon::ThreadPoolBuilder::new()
+                .num_threads(4)
+                .build()
+                .unwrap()
+                .install(|| MipPyramid::build(img.clone(), &options).unwrap());
+            assert_eq!(one, four, "{kernel:?}");
+        }
+    }
+
+    #[test]
+    fn branch_free_encoder_matches_linear_to_srgb8() {
+        let enc = Srgb8Encoder::get();
+        for i in 0..=1_000_000u32 {
+            let c = i as f32 / 1_000_000.0;
+            assert_eq!(enc.encode(c), linear_to_srgb8(c), "c = {c}");
+        }
+        for &t in &enc.threshold[..255] {
+            for d in -4i32..=4 {
+                let c = f32::from_bits((t.to_bits() as i32 + d) as u32);
+                assert_eq!(enc.encode(c), linear_to_srgb8(c), "c = {c:e}");
+            }
+        }
+        for c in [
+            -1.0,
+            -0.0,
+            0.0,
+            1.0,
+            1.5,
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1e-30,
+        ] {
+            assert_eq!(enc.encode(c), linear_to_srgb8(c), "c = {c}");
+        }
+    }
+
+    #[test]
+    fn box_taps_for_odd_sizes_use_every_texel_equally() {
+        let taps = Taps::box_filter(7, 3);
+        let mut total = [0.0f32; 7];
+        for i in 0..3 {
+            let (index, weight) = taps.of(i);
+            assert!((weight.iter().sum::<f32>() - 1.0).abs() < 1e-6);
+            for (&j, &w) in index.iter().zip(weight) {
+                total[j as usize] += w;
+            }
+        }
+        for t in total {
+            assert!((t - 3.0 / 7.0).abs() < 1e-6, "{total:?}");
+        }
+    }
+
+    #[test]
+    fn sinc_taps_are_normalised_and_wrap() {
+        for kernel in [MipKernel::Kaiser, MipKernel::Lanczos] {
+            for wrap in [Wrap::Repeat, Wrap::MirroredRepeat, Wrap::ClampToEdge] {
+                for (n_in, n_out) in [(16, 8), (9, 4), (3, 1), (2, 1)] {
+                    let taps = Taps::new(kernel, n_in, n_out, wrap);
+                    for i in 0..n_out as usize {
+                        let (index, weight) = taps.of(i);
+                        assert!((weight.iter().sum::<f32>() - 1.0).abs() < 1e-5);
+                        assert!(index.iter().all(|&j| j < n_in));
+                    }
+                }
+            }
+        }
+        assert_eq!(wrap_index(-1, 4, Wrap::Repeat), 3);
+        assert_eq!(wrap_index(-1, 4, Wrap::MirroredRepeat), 0);
+        assert_eq!(wrap_index(4, 4, Wrap::MirroredRepeat), 3);
+        assert_eq!(wrap_index(9, 4, Wrap::MirroredRepeat), 1);
+        assert_eq!(wrap_index(-5, 4, Wrap::ClampToEdge), 0);
+        assert_eq!(wrap_index(7, 4, Wrap::ClampToBorder), 3);
+    }
+
+    #[test]
+    fn kaiser_and_lanczos_are_one_at_zero_and_zero_at_integers() {
+        for k in [kaiser as fn(f64) -> f64, lanczos3] {
+            assert!((k(0.0) - 1.0).abs() < 1e-12);
+            for x in [1.0, 2.0, -1.0, -2.0, 3.0, 4.0] {
+                assert!(k(x).abs() < 1e-12, "{x}");
+            }
+        }
+        assert!((bessel_i0(1.0) - 1.266_065_877_752_008_4).abs() < 1e-12);
     }
 }

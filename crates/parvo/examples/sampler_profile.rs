@@ -1,0 +1,117 @@
+use parvo::{linear_to_srgb8, ColorSpace, Filter, Image, MipPyramid, Sampler, TexCoord2D, TexelData};
+#[allow(dead_code)]
+/// The plane_grazing texture: 1024^2 sRGB8 RGB checker of 8-texel squares,
+/// with a plain 2x2 box pyramid built here (the bench measures sampling only).
+fn checker_pyramid() -> MipPyramid {
+    let n = 1024u32;
+    let mut d = vec![0u8; (n * n * 3) as usize];
+    for y in 0..n {
+        for x in 0..n {
+            let v = if (x / 8 + y / 8) % 2 == 0 { 255 } else { 0 };
+            let i = ((y * n + x) * 3) as usize;
+            d[i..i + 3].fill(v);
+        }
+    }
+    let mut levels = vec![Image::new(n, n, 3, ColorSpace::Srgb, TexelData::U8(d)).unwrap()];
+    while levels.last().unwrap().width() > 1 {
+        let p = levels.last().unwrap();
+        let w = p.width() / 2;
+        let mut o = vec![0u8; (w * w * 3) as usize];
+        for y in 0..w {
+            for x in 0..w {
+                let c = (p.texel(2 * x, 2 * y)
+                    + p.texel(2 * x + 1, 2 * y)
+                    + p.texel(2 * x, 2 * y + 1)
+                    + p.texel(2 * x + 1, 2 * y + 1))
+                    * 0.25;
+                let i = ((y * w + x) * 3) as usize;
+                o[i] = linear_to_srgb8(c.x);
+                o[i + 1] = linear_to_srgb8(c.y);
+                o[i + 2] = linear_to_srgb8(c.z);
+            }
+        }
+        levels.push(Image::new(w, w, 3, ColorSpace::Srgb, TexelData::U8(o)).unwrap());
+    }
+    MipPyramid::from_levels(levels).unwrap()
+}
+
+/// A small deterministic generator (xorshift), so runs compare.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f32 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+/// Random positions with random footprints of 0.25 to 64 texels, aniso up to 16.
+fn random_coords(n: usize) -> Vec<TexCoord2D> {
+    let mut r = Rng(0x9E37_79B9_7F4A_7C15);
+    let texel = 1.0 / 1024.0;
+    (0..n)
+        .map(|_| {
+            let size = (r.next() * 8.0 - 2.0).exp2() * texel;
+            let aniso = 1.0 + 15.0 * r.next();
+            let a = r.next() * std::f32::consts::TAU;
+            let (c, s) = (a.cos(), a.sin());
+            TexCoord2D {
+                u: r.next() * 4.0,
+                v: r.next() * 4.0,
+                dudx: size * aniso * c,
+                dvdx: size * aniso * s,
+                dudy: -size * s,
+                dvdy: size * c,
+            }
+        })
+        .collect()
+}
+
+/// The footprints of every 4th pixel of plane_grazing's rows 385..1079 at
+/// 1920x1080 (exact ray-plane intersection, derivatives by the chain rule).
+fn grazing_coords() -> Vec<TexCoord2D> {
+    let (w, h) = (1920.0f64, 1080.0f64);
+    let t = (30f64).to_radians().tan();
+    let (sp, cp) = ((-10f64).to_radians().sin(), (10f64).to_radians().cos());
+    let f = [0.0, sp, -cp];
+    let up = [0.0, cp, sp]; // right x forward, right = +x
+    let uv = |px: f64, py: f64| {
+        let x = (2.0 * px / w - 1.0) * t * w / h;
+        let y = (1.0 - 2.0 * py / h) * t;
+        let d = [x, f[1] + up[1] * y, f[2] + up[2] * y];
+        let s = -1.0 / d[1];
+        ((d[0] * s + 100.0) / 2.0, (d[2] * s + 100.0) / 2.0)
+    };
+    let mut out = Vec::new();
+    for j in (385..1080).step_by(2) {
+        for i in (0..1920).step_by(2) {
+            let (px, py) = (i as f64 + 0.5, j as f64 + 0.5);
+            let (u, v) = uv(px, py);
+            let e = 1e-3;
+            let (ux, vx) = uv(px + e, py);
+            let (uy, vy) = uv(px, py + e);
+            out.push(TexCoord2D {
+                u: u as f32,
+                v: v as f32,
+                dudx: ((ux - u) / e) as f32,
+                dvdx: ((vx - v) / e) as f32,
+                dudy: ((uy - u) / e) as f32,
+                dvdy: ((vy - v) / e) as f32,
+            });
+        }
+    }
+    out
+}
+
+
+fn main() {
+    let f = Filter::from_name(&std::env::args().nth(1).unwrap()).unwrap();
+    let tex = checker_pyramid();
+    let coords = grazing_coords();
+    let mut out = vec![parvo::glam::Vec4::ZERO; coords.len()];
+    let t = std::time::Instant::now();
+    Sampler::new(f).sample_batch(&tex, &coords, &mut out);
+    let s: f32 = out.iter().map(|v| v.x).sum();
+    eprintln!("{} samples, {:.1} ns/sample, checksum {s}", coords.len(), t.elapsed().as_secs_f64() * 1e9 / coords.len() as f64);
+}

@@ -1,0 +1,360 @@
+//! Image files: PNG, JPEG, OpenEXR and Radiance HDR in, PNG and OpenEXR out.
+//!
+//! Loading keeps the file's channels (1 to 4) and sample type (8-bit, 16-bit
+//! or float) so an RGBA8 texture costs 4 bytes a texel. The colour space
+//! follows one default rule, which [`LoadOptions::color_space`] overrides:
+//! integer images (8 and 16 bit) are sRGB, float images (EXR, HDR) linear.
+//!
+//! The size is checked against [`LoadOptions::max_bytes`] from the header,
+//! before anything is allocated. Writing is atomic: the file is written
+//! under a temporary name in the same folder, then renamed.
+
+use crate::color::{linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace};
+use crate::error::{Error, Result};
+use crate::image::{Image, SampleFormat, TexelData};
+use image::{ColorType, DynamicImage, ExtendedColorType, ImageDecoder, ImageEncoder, ImageError};
+use std::io::{BufReader, Cursor, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// How an image file is loaded.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// The colour space of the samples; `None` = the default rule (8-bit and
+    /// 16-bit integer images are sRGB, float images are linear). Set
+    /// `Some(ColorSpace::Linear)` for data textures (heights, normals, masks).
+    pub color_space: Option<ColorSpace>,
+    /// Largest decoded size accepted, in bytes (width x height x channels x
+    /// bytes per sample). Checked from the header, before allocating.
+    pub max_bytes: u64,
+}
+
+impl LoadOptions {
+    /// The default limit on the decoded size: 4 GiB.
+    pub const DEFAULT_MAX_BYTES: u64 = 4 << 30;
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions {
+            color_space: None,
+            max_bytes: LoadOptions::DEFAULT_MAX_BYTES,
+        }
+    }
+}
+
+/// What an image file holds, read from its header only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ImageInfo {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Channels per texel (1 to 4).
+    pub channels: u8,
+    /// The sample format the image is stored in once loaded.
+    pub format: SampleFormat,
+    /// The colour space after the default rule or the override.
+    pub color_space: ColorSpace,
+}
+
+impl ImageInfo {
+    /// Bytes of the decoded level 0.
+    pub fn byte_size(&self) -> u64 {
+        self.width as u64 * self.height as u64 * self.channels as u64 * self.format.bytes() as u64
+    }
+}
+
+/// An open decoder with the facts read from its header.
+struct Header {
+    decoder: Box<dyn ImageDecoder>,
+    info: ImageInfo,
+}
+
+fn decoding(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::decoding(path, e.to_string())
+}
+
+/// Maps an `image` error met while reading `path` to ours. Truncated files
+/// surface as I/O errors from the decoders: they are decoding errors here.
+fn read_error(path: &Path, e: ImageError) -> Error {
+    match e {
+        ImageError::Limits(l) => Error::Limits(format!("{}: {l}", path.display())),
+        ImageError::IoError(io) => decoding(path, format!("truncated or unreadable data: {io}")),
+        ImageError::Unsupported(u) => decoding(path, format!("unsupported format: {u}")),
+        other => decoding(path, other),
+    }
+}
+
+fn open_header(path: &Path, options: &LoadOptions) -> Result<Header> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut reader = image::ImageReader::new(BufReader::new(file));
+    if let Ok(format) = image::ImageFormat::from_path(path) {
+        reader.set_format(format);
+    }
+    // Content wins over the extension.
+    let mut reader = reader
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?;
+    if reader.format().is_none() {
+        return Err(decoding(
+            path,
+            "unknown image format (expected PNG, JPEG, OpenEXR or Radiance HDR)",
+        ));
+    }
+    // Only the header is read here; the real limit is set below, once the
+    // size is known and checked.
+    reader.no_limits();
+    let decoder = reader.into_decoder().map_err(|e| read_error(path, e))?;
+    let (width, height) = decoder.dimensions();
+    if width == 0 || height == 0 {
+        return Err(decoding(
+            path,
+            format!("image size {width}x{height}: both sides must be at least 1"),
+        ));
+    }
+    let color_type = decoder.color_type();
+    let channels = color_type.channel_count();
+    let format = match color_type.bytes_per_pixel() / channels {
+        1 => SampleFormat::U8,
+        2 => SampleFormat::U16,
+        _ => SampleFormat::F32,
+    };
+    let default_space = match format {
+        SampleFormat::F32 => ColorSpace::Linear,
+        _ => ColorSpace::Srgb,
+    };
+    let info = ImageInfo {
+        width,
+        height,
+        channels,
+        format,
+        color_space: options.color_space.unwrap_or(default_space),
+    };
+    Ok(Header {
+        decoder: Box::new(decoder),
+        info,
+    })
+}
+
+fn check_limit(path: &Path, info: &ImageInfo, max_bytes: u64) -> Result<()> {
+    let bytes = info.byte_size();
+    if bytes > max_bytes {
+        return Err(Error::Limits(format!(
+            "{}: a {}x{} image with {} channels of {} bytes needs {bytes} bytes, more than the \
+             limit of {max_bytes} bytes (raise LoadOptions::max_bytes, or pass --max-bytes to parvo)",
+            path.display(),
+            info.width,
+            info.height,
+            info.channels,
+            info.format.bytes(),
+        )));
+    }
+    Ok(())
+}
+
+impl Image {
+    /// Reads an image file's size, channels and sample format from its header,
+    /// without decoding the texels.
+    pub fn probe(path: &Path, options: &LoadOptions) -> Result<ImageInfo> {
+        Ok(open_header(path, options)?.info)
+    }
+
+    /// Loads a PNG, JPEG, OpenEXR or Radiance HDR file.
+    ///
+    /// Channels and sample type are kept (grey, grey + alpha, RGB, RGBA; 8 or
+    /// 16 bit, or float); the colour space follows [`LoadOptions`]. Errors:
+    /// [`Error::Io`] if the file cannot be opened, [`Error::Limits`] if the
+    /// decoded size exceeds `options.max_bytes` (checked before allocating),
+    /// [`Error::Decoding`] for unknown formats, empty, truncated or corrupt
+    /// files. Every error names the file.
+    pub fn open(path: &Path, options: &LoadOptions) -> Result<Image> {
+        let Header { mut decoder, info } = open_header(path, options)?;
+        check_limit(path, &info, options.max_bytes)?;
+        // Decoders may need working memory beside the output (EXR, JPEG).
+        let mut limits = image::Limits::no_limits();
+        limits.max_alloc = Some(options.max_bytes.saturating_mul(2).saturating_add(64 << 20));
+        decoder
+            .set_limits(limits)
+            .map_err(|e| read_error(path, e))?;
+        let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| read_error(path, e))?;
+        let (width, height) = (dynamic.width(), dynamic.height());
+        if (width, height) != (info.width, info.height) {
+            return Err(decoding(path, "decoded size differs from the header"));
+        }
+        let (channels, data) = match dynamic {
+            DynamicImage::ImageLuma8(b) => (1, TexelData::U8(b.into_raw())),
+            DynamicImage::ImageLumaA8(b) => (2, TexelData::U8(b.into_raw())),
+            DynamicImage::ImageRgb8(b) => (3, TexelData::U8(b.into_raw())),
+            DynamicImage::ImageRgba8(b) => (4, TexelData::U8(b.into_raw())),
+            DynamicImage::ImageLuma16(b) => (1, TexelData::U16(b.into_raw())),
+            DynamicImage::ImageLumaA16(b) => (2, TexelData::U16(b.into_raw())),
+            DynamicImage::ImageRgb16(b) => (3, TexelData::U16(b.into_raw())),
+            DynamicImage::ImageRgba16(b) => (4, TexelData::U16(b.into_raw())),
+            DynamicImage::ImageRgb32F(b) => (3, TexelData::F32(b.into_raw())),
+            other => (4, TexelData::F32(other.into_rgba32f().into_raw())),
+        };
+        let space = options.color_space.unwrap_or(match data.format() {
+            SampleFormat::F32 => ColorSpace::Linear,
+            _ => ColorSpace::Srgb,
+        });
+        Image::new(width, height, channels, space, data).map_err(|e| decoding(path, e))
+    }
+
+    /// Writes the image; the format follows the extension: `.png` or `.exr`.
+    ///
+    /// - PNG: 8-bit and 16-bit images are written as they are (same channels,
+    ///   same codes; PNG stores no colour space, so a linear data texture must
+    ///   be loaded back with [`LoadOptions::color_space`]). Float images are
+    ///   written as 8 bit in the PNG convention, sRGB: a linear float image's
+    ///   colour is encoded with [`linear_to_srgb8`] (so loading the PNG with
+    ///   the default rule gives back the same linear colours to 8-bit
+    ///   precision), an sRGB float image's values are rounded with
+    ///   [`unorm8`]; alpha is always rounded with `unorm8`.
+    /// - EXR: float, always linear RGB or RGBA (grey is written as RGB, grey +
+    ///   alpha as RGBA). Integer and sRGB images are converted to linear float.
+    ///
+    /// The file appears atomically (a temporary file in the same folder is
+    /// renamed over it). Errors: [`Error::Io`] naming the path if the folder
+    /// cannot be written, [`Error::Unsupported`] for other extensions.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let bytes = match ext.as_deref() {
+            Some("png") => self.encode_png(path)?,
+            Some("exr") => self.encode_exr(path)?,
+            _ => {
+                return Err(Error::Unsupported(format!(
+                    "{}: cannot write this format (use .png or .exr)",
+                    path.display()
+                )))
+            }
+        };
+        write_atomically(path, &bytes)
+    }
+
+    fn encode_png(&self, path: &Path) -> Result<Vec<u8>> {
+        let c = self.channels();
+        let (buf, color): (Vec<u8>, ExtendedColorType) = match self.data() {
+            TexelData::U8(d) => (d.clone(), extended(c, 8)),
+            TexelData::U16(d) => (
+                d.iter().flat_map(|v| v.to_ne_bytes()).collect(),
+                extended(c, 16),
+            ),
+            TexelData::F32(d) => {
+                let linear = self.color_space() == ColorSpace::Linear;
+                let alpha = alpha_index(c);
+                let buf = d
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| {
+                        if linear && Some(i % c as usize) != alpha {
+                            linear_to_srgb8(v)
+                        } else {
+                            unorm8(v)
+                        }
+                    })
+                    .collect();
+                (buf, extended(c, 8))
+            }
+        };
+        let mut out = Vec::new();
+        image::codecs::png::PngEncoder::new(&mut out)
+            .write_image(&buf, self.width(), self.height(), color)
+            .map_err(|e| Error::encoding(path, e.to_string()))?;
+        Ok(out)
+    }
+
+    fn encode_exr(&self, path: &Path) -> Result<Vec<u8>> {
+        let c = self.channels() as usize;
+        let out_c = if self.has_alpha() { 4 } else { 3 };
+        let alpha = alpha_index(self.channels());
+        let srgb = self.color_space() == ColorSpace::Srgb;
+        let n = self.width() as usize * self.height() as usize;
+        let mut samples = Vec::with_capacity(n * out_c);
+        for t in 0..n {
+            let mut s = [0.0f32; 4];
+            for (k, v) in s.iter_mut().enumerate().take(c) {
+                let i = t * c + k;
+                let is_alpha = Some(k) == alpha;
+                *v = match self.data() {
+                    TexelData::U8(d) if srgb && !is_alpha => srgb8_to_linear(d[i]),
+                    TexelData::U8(d) => d[i] as f32 / 255.0,
+                    TexelData::U16(d) if srgb && !is_alpha => srgb_to_linear(d[i] as f32 / 65535.0),
+                    TexelData::U16(d) => d[i] as f32 / 65535.0,
+                    TexelData::F32(d) if srgb && !is_alpha => srgb_to_linear(d[i]),
+                    TexelData::F32(d) => d[i],
+                };
+            }
+            let rgba = match c {
+                1 => [s[0], s[0], s[0], 1.0],
+                2 => [s[0], s[0], s[0], s[1]],
+                _ => s,
+            };
+            samples.extend_from_slice(&rgba[..out_c]);
+        }
+        let buf: Vec<u8> = samples.iter().flat_map(|v| v.to_ne_bytes()).collect();
+        let color = if out_c == 4 {
+            ExtendedColorType::Rgba32F
+        } else {
+            ExtendedColorType::Rgb32F
+        };
+        let mut out = Cursor::new(Vec::new());
+        image::codecs::openexr::OpenExrEncoder::new(&mut out)
+            .write_image(&buf, self.width(), self.height(), color)
+            .map_err(|e| Error::encoding(path, e.to_string()))?;
+        Ok(out.into_inner())
+    }
+}
+
+/// The index of the alpha sample within a texel, if any.
+fn alpha_index(channels: u8) -> Option<usize> {
+    match channels {
+        2 => Some(1),
+        4 => Some(3),
+        _ => None,
+    }
+}
+
+fn extended(channels: u8, bits: u8) -> ExtendedColorType {
+    let ct = match (channels, bits) {
+        (1, 8) => ColorType::L8,
+        (2, 8) => ColorType::La8,
+        (3, 8) => ColorType::Rgb8,
+        (4, 8) => ColorType::Rgba8,
+        (1, _) => ColorType::L16,
+        (2, _) => ColorType::La16,
+        (3, _) => ColorType::Rgb16,
+        _ => ColorType::Rgba16,
+    };
+    ct.into()
+}
+
+/// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
+fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .ok_or_else(|| Error::Parameter(format!("{}: not a file path", path.display())))?;
+    let mut tmp_name = std::ffi::OsString::from(".");
+    tmp_name.push(name);
+    tmp_name.push(format!(
+        ".{}-{}.tmp",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ));
+    let tmp: PathBuf = path.with_file_name(tmp_name);
+    let result = std::fs::File::create(&tmp)
+        .and_then(|mut f| {
+            f.write_all(bytes)?;
+            f.sync_all()
+        })
+        .and_then(|()| std::fs::rename(&tmp, path));
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, e));
+    }
+    Ok(())
+}

@@ -1,0 +1,196 @@
+//! Light sources of the extended Blinn-Phong model: point, directional and
+//! spot lights with the lecture's colours `s_amb`, `s_diff`, `s_spec` and
+//! attenuation `d = 1 / (kc + kl·dist + kq·dist²)`.
+
+use glam::Vec3;
+
+/// Where a light is and where it shines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LightKind {
+    /// A point light at `position`, shining in all directions.
+    Point {
+        /// World position.
+        position: Vec3,
+    },
+    /// A light at infinity; `direction` points *towards* the light
+    /// (OpenGL's w = 0 convention). Attenuation and spot factor are 1.
+    Directional {
+        /// Direction towards the light (normalised when prepared).
+        direction: Vec3,
+    },
+    /// A point light restricted to a cone around `direction`.
+    Spot {
+        /// World position.
+        position: Vec3,
+        /// The cone axis, pointing away from the light (normalised when prepared).
+        direction: Vec3,
+        /// Half-angle of the cone in degrees; 180 = no cone.
+        cutoff_deg: f32,
+        /// Spot exponent: c_spot = cos(angle)^exponent inside the cone.
+        exponent: f32,
+    },
+}
+
+/// A light source.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    /// Position, direction and cone.
+    pub kind: LightKind,
+    /// Ambient colour `s_amb`.
+    pub s_amb: Vec3,
+    /// Diffuse colour `s_diff`.
+    pub s_diff: Vec3,
+    /// Specular colour `s_spec`.
+    pub s_spec: Vec3,
+    /// Constant attenuation.
+    pub kc: f32,
+    /// Linear attenuation.
+    pub kl: f32,
+    /// Quadratic attenuation.
+    pub kq: f32,
+}
+
+impl Default for Light {
+    fn default() -> Self {
+        Light {
+            kind: LightKind::Point {
+                position: Vec3::ZERO,
+            },
+            s_amb: Vec3::ZERO,
+            s_diff: Vec3::ONE,
+            s_spec: Vec3::ONE,
+            kc: 1.0,
+            kl: 0.0,
+            kq: 0.0,
+        }
+    }
+}
+
+/// An exponent `x^e` evaluated exactly by repeated squaring when `e` is a
+/// small whole number (all the usual shininess values), else by `powf`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Exponent {
+    /// A whole exponent.
+    Int(u32),
+    /// Any other exponent.
+    Real(f32),
+}
+
+impl Exponent {
+    /// The exponent `e`.
+    pub fn new(e: f32) -> Exponent {
+        if (0.0..=65536.0).contains(&e) && e.fract() == 0.0 {
+            Exponent::Int(e as u32)
+        } else {
+            Exponent::Real(e)
+        }
+    }
+
+    /// `x^e` for `x >= 0`.
+    #[inline(always)]
+    pub fn pow(self, x: f32) -> f32 {
+        match self {
+            Exponent::Int(mut n) => {
+                let mut base = x;
+                let mut acc = 1.0f32;
+                while n > 0 {
+                    if n & 1 == 1 {
+                        acc *= base;
+                    }
+                    base *= base;
+                    n >>= 1;
+                }
+                acc
+            }
+            Exponent::Real(e) => x.powf(e),
+        }
+    }
+}
+
+/// A light with everything the per-pixel loop needs precomputed (f32).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedLight {
+    /// Positional (point or spot) or directional.
+    pub positional: bool,
+    /// Position (positional lights).
+    pub position: Vec3,
+    /// Normalised direction towards the light (directional lights).
+    pub to_light: Vec3,
+    /// Whether there is a cone (spot light with cutoff < 180°).
+    pub has_cone: bool,
+    /// Normalised cone axis.
+    pub spot_dir: Vec3,
+    /// cos(cutoff).
+    pub cos_cutoff: f32,
+    /// Spot exponent.
+    pub spot_exp: Exponent,
+    /// Ambient colour.
+    pub s_amb: Vec3,
+    /// Diffuse colour.
+    pub s_diff: Vec3,
+    /// Specular colour.
+    pub s_spec: Vec3,
+    /// Attenuation coefficients.
+    pub kc: f32,
+    /// Linear attenuation.
+    pub kl: f32,
+    /// Quadratic attenuation.
+    pub kq: f32,
+}
+
+impl Light {
+    /// The light prepared for shading.
+    pub fn prepare(&self) -> PreparedLight {
+        let mut p = PreparedLight {
+            positional: true,
+            position: Vec3::ZERO,
+            to_light: Vec3::Y,
+            has_cone: false,
+            spot_dir: Vec3::NEG_Z,
+            cos_cutoff: -1.0,
+            spot_exp: Exponent::Int(0),
+            s_amb: self.s_amb,
+            s_diff: self.s_diff,
+            s_spec: self.s_spec,
+            kc: self.kc,
+            kl: self.kl,
+            kq: self.kq,
+        };
+        match self.kind {
+            LightKind::Point { position } => p.position = position,
+            LightKind::Directional { direction } => {
+                p.positional = false;
+                p.to_light = direction.normalize_or_zero();
+            }
+            LightKind::Spot {
+                position,
+                direction,
+                cutoff_deg,
+                exponent,
+            } => {
+                p.position = position;
+                if cutoff_deg < 180.0 {
+                    p.has_cone = true;
+                    p.spot_dir = direction.normalize_or_zero();
+                    p.cos_cutoff = (cutoff_deg as f64).to_radians().cos() as f32;
+                    p.spot_exp = Exponent::new(exponent);
+                }
+            }
+        }
+        p
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn integer_exponents_are_exact_products() {
+        let e = Exponent::new(5.0);
+        assert_eq!(e, Exponent::Int(5));
+        assert_eq!(e.pow(0.5), 0.03125);
+        assert_eq!(Exponent::new(0.0).pow(0.0), 1.0);
+        assert_eq!(Exponent::new(2.5), Exponent::Real(2.5));
+    }
+}

@@ -1,0 +1,449 @@
+//! The tiled rasterizer: homogeneous triangle setup, clipping, fixed-point
+//! edge functions with a top-left fill rule, binning to tiles and the
+//! per-tile depth (visibility) pass.
+//!
+//! Coverage is computed on clipped, snapped triangles (8 sub-pixel bits,
+//! exact 64-bit edge functions, so shared edges give neither cracks nor
+//! double hits). Attributes are *not* interpolated along clipped edges:
+//! every triangle keeps the homogeneous plane equations of its original
+//! three vertices (Olano & Greer 1997), `attr/w = a·X + b·Y + c` and
+//! `1/w = a_q·X + b_q·Y + c_q` in pixel coordinates, which are exact
+//! everywhere on the triangle, even for triangles that cross the near plane.
+
+pub mod clip;
+
+use glam::{DVec3, DVec4};
+
+/// Sub-pixel precision of the snapped vertex coordinates (bits).
+pub const SUBPIXEL_BITS: u32 = 8;
+/// One pixel in fixed-point units.
+pub const SUBPIXEL: i64 = 1 << SUBPIXEL_BITS;
+/// Tile side in pixels.
+pub const TILE_SIZE: u32 = 64;
+
+/// A linear function of the film position: `a·X + b·Y + c`, with `X, Y` in
+/// pixels (pixel (i, j)'s centre is (i + 0.5, j + 0.5)).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Plane {
+    /// d/dX.
+    pub a: f64,
+    /// d/dY.
+    pub b: f64,
+    /// Value at (0, 0).
+    pub c: f64,
+}
+
+impl Plane {
+    /// The value at `(x, y)`.
+    #[inline(always)]
+    pub fn at(&self, x: f64, y: f64) -> f64 {
+        self.a * x + self.b * y + self.c
+    }
+
+    /// This plane times `s`.
+    pub fn scaled(&self, s: f64) -> Plane {
+        Plane {
+            a: self.a * s,
+            b: self.b * s,
+            c: self.c * s,
+        }
+    }
+}
+
+/// The homogeneous interpolation setup of one triangle: the functions
+/// `k_i(X, Y) = λ_i / w` whose sum is `1/w` and with which any vertex
+/// attribute `f` gives `f/w = Σ k_i f_i`.
+#[derive(Clone, Copy, Debug)]
+pub struct Homogeneous {
+    r: [DVec3; 3],
+}
+
+impl Homogeneous {
+    /// Sets up the clip-space triangle `clip` for a `width x height` image.
+    /// `None` if the triangle is degenerate (zero area, or its plane
+    /// passes through the eye).
+    pub fn new(clip: &[DVec4; 3], width: u32, height: u32) -> Option<Homogeneous> {
+        let (hw, hh) = (width as f64 / 2.0, height as f64 / 2.0);
+        let c = clip.map(|p| DVec3::new(hw * (p.x + p.w), hh * (p.w - p.y), p.w));
+        let r0 = c[1].cross(c[2]);
+        let r1 = c[2].cross(c[0]);
+        let r2 = c[0].cross(c[1]);
+        let det = c[0].dot(r0);
+        let scale = c[0].length() * c[1].length() * c[2].length();
+        if !det.is_finite() || det.abs() <= 1e-14 * scale || scale == 0.0 {
+            return None;
+        }
+        let inv = 1.0 / det;
+        Some(Homogeneous {
+            r: [r0 * inv, r1 * inv, r2 * inv],
+        })
+    }
+
+    /// The plane of `f/w` for vertex values `f`.
+    #[inline]
+    pub fn plane(&self, f: [f64; 3]) -> Plane {
+        let v = self.r[0] * f[0] + self.r[1] * f[1] + self.r[2] * f[2];
+        Plane {
+            a: v.x,
+            b: v.y,
+            c: v.z,
+        }
+    }
+
+    /// The plane of `1/w`.
+    #[inline]
+    pub fn q(&self) -> Plane {
+        self.plane([1.0; 3])
+    }
+}
+
+/// A snapped triangle to rasterize: one piece of a (clipped) scene triangle,
+/// wound so that all three edge functions are positive inside.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RasterTri {
+    /// Vertices in fixed point (1/256 pixel).
+    pub v: [[i64; 2]; 3],
+    /// Per-edge bias: 0 for top and left edges, −1 otherwise (top-left rule).
+    pub bias: [i64; 3],
+    /// Index of the scene triangle (its interpolation planes).
+    pub tri: u32,
+}
+
+impl RasterTri {
+    /// A snapped triangle from fixed-point vertices. `None` if it has zero
+    /// area, or if it is back-facing (clockwise in NDC) and `cull_back` is set.
+    pub fn new(mut v: [[i64; 2]; 3], cull_back: bool, tri: u32) -> Option<RasterTri> {
+        let area =
+            (v[1][0] - v[0][0]) * (v[2][1] - v[0][1]) - (v[1][1] - v[0][1]) * (v[2][0] - v[0][0]);
+        if area == 0 {
+            return None;
+        }
+        // With y down, positive area is clockwise in NDC: a back face.
+        if area > 0 && cull_back {
+            return None;
+        }
+        if area < 0 {
+            v.swap(1, 2);
+        }
+        let mut bias = [0i64; 3];
+        for (k, b) in bias.iter_mut().enumerate() {
+            let (a, e) = (v[k], v[(k + 1) % 3]);
+            let (dx, dy) = (e[0] - a[0], e[1] - a[1]);
+            let top_left = dy < 0 || (dy == 0 && dx > 0);
+            *b = if top_left { 0 } else { -1 };
+        }
+        Some(RasterTri { v, bias, tri })
+    }
+
+    /// Fixed-point bounding box `[x0, y0, x1, y1]` (inclusive).
+    #[inline]
+    pub fn bounds(&self) -> [i64; 4] {
+        let xs = [self.v[0][0], self.v[1][0], self.v[2][0]];
+        let ys = [self.v[0][1], self.v[1][1], self.v[2][1]];
+        [
+            xs[0].min(xs[1]).min(xs[2]),
+            ys[0].min(ys[1]).min(ys[2]),
+            xs[0].max(xs[1]).max(xs[2]),
+            ys[0].max(ys[1]).max(ys[2]),
+        ]
+    }
+}
+
+/// Snaps a clipped polygon to fixed point and splits it into a fan of
+/// [`RasterTri`]s (the fan's inner edges are shared, so the fill rule
+/// covers every pixel of the polygon exactly once).
+pub fn snap_polygon(
+    poly: &clip::Polygon,
+    width: u32,
+    height: u32,
+    cull_back: bool,
+    tri: u32,
+    out: &mut Vec<RasterTri>,
+) {
+    let (hw, hh) = (width as f64 / 2.0, height as f64 / 2.0);
+    let mut s = [[0i64; 2]; clip::MAX_POLY];
+    for (k, p) in poly.v[..poly.len].iter().enumerate() {
+        let x = hw * (p.x / p.w + 1.0);
+        let y = hh * (1.0 - p.y / p.w);
+        s[k] = [
+            (x * SUBPIXEL as f64).round() as i64,
+            (y * SUBPIXEL as f64).round() as i64,
+        ];
+    }
+    for k in 1..poly.len - 1 {
+        if let Some(t) = RasterTri::new([s[0], s[k], s[k + 1]], cull_back, tri) {
+            out.push(t);
+        }
+    }
+}
+
+/// Triangles sorted into the tiles their bounding boxes touch, in
+/// submission order (so depth ties resolve the same way everywhere).
+#[derive(Clone, Debug, Default)]
+pub struct Bins {
+    /// Tiles per row.
+    pub tiles_x: u32,
+    /// Tile rows.
+    pub tiles_y: u32,
+    /// For each tile (row-major), indices into the [`RasterTri`] list.
+    pub bins: Vec<Vec<u32>>,
+}
+
+impl Bins {
+    /// Bins `tris` for a `width x height` image.
+    pub fn new(tris: &[RasterTri], width: u32, height: u32) -> Bins {
+        let tiles_x = width.div_ceil(TILE_SIZE);
+        let tiles_y = height.div_ceil(TILE_SIZE);
+        let mut bins = vec![Vec::new(); (tiles_x * tiles_y) as usize];
+        let tile_fixed = TILE_SIZE as i64 * SUBPIXEL;
+        for (i, t) in tris.iter().enumerate() {
+            let [x0, y0, x1, y1] = t.bounds();
+            let tx0 = (x0.div_euclid(tile_fixed)).max(0);
+            let ty0 = (y0.div_euclid(tile_fixed)).max(0);
+            let tx1 = (x1.div_euclid(tile_fixed)).min(tiles_x as i64 - 1);
+            let ty1 = (y1.div_euclid(tile_fixed)).min(tiles_y as i64 - 1);
+            for ty in ty0..=ty1 {
+                for tx in tx0..=tx1 {
+                    bins[(ty * tiles_x as i64 + tx) as usize].push(i as u32);
+                }
+            }
+        }
+        Bins {
+            tiles_x,
+            tiles_y,
+            bins,
+        }
+    }
+}
+
+/// A rectangle of pixels `[x0, x1) x [y0, y1)`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Rect {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl Rect {
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+}
+
+/// The "no triangle" id of the visibility buffer.
+pub const NO_TRIANGLE: u32 = u32::MAX;
+
+/// The visibility pass of one tile for one sample position: for every pixel
+/// of `rect`, the nearest triangle (depth test LESS against `depth`) of
+/// `bin` covering the sample at `(i, j) + offset/256`.
+///
+/// `depth` and `ids` are `rect.width() * rect.height()`, row-major; the
+/// caller clears them (1.0 and [`NO_TRIANGLE`]). `depth_planes[tri]` is the
+/// window depth (`z_ndc/2 + 1/2`) plane of scene triangle `tri`.
+#[allow(clippy::too_many_arguments)]
+pub fn rasterize_tile(
+    rect: Rect,
+    tris: &[RasterTri],
+    bin: &[u32],
+    depth_planes: &[Plane],
+    offset: [i64; 2],
+    depth: &mut [f32],
+    ids: &mut [u32],
+) {
+    let stride = rect.width() as usize;
+    debug_assert_eq!(depth.len(), stride * rect.height() as usize);
+    let (sx, sy) = (
+        offset[0] as f64 / SUBPIXEL as f64,
+        offset[1] as f64 / SUBPIXEL as f64,
+    );
+    for &ri in bin {
+        let t = &tris[ri as usize];
+        let [bx0, by0, bx1, by1] = t.bounds();
+        // Pixels whose sample lies inside the bounding box.
+        let ceil_px = |a: i64| -((-a) >> SUBPIXEL_BITS);
+        let px0 = ceil_px(bx0 - offset[0]).max(rect.x0 as i64);
+        let py0 = ceil_px(by0 - offset[1]).max(rect.y0 as i64);
+        let px1 = ((bx1 - offset[0]) >> SUBPIXEL_BITS).min(rect.x1 as i64 - 1);
+        let py1 = ((by1 - offset[1]) >> SUBPIXEL_BITS).min(rect.y1 as i64 - 1);
+        if px0 > px1 || py0 > py1 {
+            continue;
+        }
+        // Edge functions at the first sample, and their steps.
+        let p = [px0 * SUBPIXEL + offset[0], py0 * SUBPIXEL + offset[1]];
+        let mut e_row = [0i64; 3];
+        let mut step_x = [0i64; 3];
+        let mut step_y = [0i64; 3];
+        for k in 0..3 {
+            let a = t.v[k];
+            let b = t.v[(k + 1) % 3];
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            e_row[k] = dx * (p[1] - a[1]) - dy * (p[0] - a[0]) + t.bias[k];
+            step_x[k] = -dy * SUBPIXEL;
+            step_y[k] = dx * SUBPIXEL;
+        }
+        let zp = &depth_planes[t.tri as usize];
+        let za = zp.a as f32;
+        for y in py0..=py1 {
+            let row = (y as u32 - rect.y0) as usize * stride;
+            let z_row = zp.at(px0 as f64 + sx, y as f64 + sy) as f32;
+            let mut e = e_row;
+            let mut x = px0;
+            // Skip to the first covered sample, then run to the last.
+            while x <= px1 && (e[0] | e[1] | e[2]) < 0 {
+                e[0] += step_x[0];
+                e[1] += step_x[1];
+                e[2] += step_x[2];
+                x += 1;
+            }
+            while x <= px1 && (e[0] | e[1] | e[2]) >= 0 {
+                let z = z_row + za * (x - px0) as f32;
+                let i = row + (x as u32 - rect.x0) as usize;
+                if z < depth[i] {
+                    depth[i] = z;
+                    ids[i] = t.tri;
+                }
+                e[0] += step_x[0];
+                e[1] += step_x[1];
+                e[2] += step_x[2];
+                x += 1;
+            }
+            e_row[0] += step_y[0];
+            e_row[1] += step_y[1];
+            e_row[2] += step_y[2];
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fixed(x: f64, y: f64) -> [i64; 2] {
+        [
+            (x * SUBPIXEL as f64).round() as i64,
+            (y * SUBPIXEL as f64).round() as i64,
+        ]
+    }
+
+    /// A fan of triangles around an inner point covering a square: every
+    /// pixel centre is covered exactly once (top-left rule, no cracks).
+    #[test]
+    fn fan_covers_every_pixel_exactly_once() {
+        let (w, h) = (64u32, 64u32);
+        for &(cx, cy, m) in &[(32.0, 32.0, 3usize), (20.5, 41.5, 2), (31.0, 30.0, 5)] {
+            // The square [8, 56]^2 (shifted by half a pixel below): its four
+            // corners and m - 1 more points per side, walked around. Vertices
+            // and the centre sit on pixel centres to provoke ties.
+            let n = 4 * m;
+            let mut pts = Vec::new();
+            for k in 0..n {
+                let (side, f) = (k / m, (k % m) as f64 / m as f64);
+                let s = 8.0 + 48.0 * f;
+                let p = match side {
+                    0 => (s, 8.0),
+                    1 => (56.0, s),
+                    2 => (64.0 - s, 56.0),
+                    _ => (8.0, 64.0 - s),
+                };
+                pts.push(fixed(p.0 + 0.5, p.1 + 0.5));
+            }
+            let centre = fixed(cx, cy);
+            let mut tris = Vec::new();
+            for k in 0..n {
+                let t = RasterTri::new([centre, pts[k], pts[(k + 1) % n]], false, k as u32);
+                tris.extend(t);
+            }
+            let planes = vec![Plane::default(); n];
+            let rect = Rect {
+                x0: 0,
+                y0: 0,
+                x1: w,
+                y1: h,
+            };
+            let mut count = vec![0u32; (w * h) as usize];
+            for t in &tris {
+                let mut depth = vec![1.0f32; (w * h) as usize];
+                let mut ids = vec![NO_TRIANGLE; (w * h) as usize];
+                rasterize_tile(
+                    rect,
+                    std::slice::from_ref(t),
+                    &[0],
+                    &planes,
+                    [SUBPIXEL / 2, SUBPIXEL / 2],
+                    &mut depth,
+                    &mut ids,
+                );
+                for (c, id) in count.iter_mut().zip(&ids) {
+                    *c += (*id != NO_TRIANGLE) as u32;
+                }
+            }
+            for y in 0..h {
+                for x in 0..w {
+                    let c = count[(y * w + x) as usize];
+                    // The square is [8.5, 56.5]^2: the centres of columns and
+                    // rows 8 and 56 lie on its edges; the left and top edges
+                    // are included, the right and bottom ones are not.
+                    let want = if (8..=55).contains(&x) && (8..=55).contains(&y) {
+                        1
+                    } else {
+                        0
+                    };
+                    assert_eq!(
+                        c, want,
+                        "pixel ({x}, {y}), fan centre ({cx}, {cy}), n = {n}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn culling_drops_clockwise_triangles_only() {
+        // Counter-clockwise in NDC = clockwise with y down = negative area here.
+        let ccw_ndc = [fixed(0.0, 10.0), fixed(10.0, 10.0), fixed(0.0, 0.0)];
+        assert!(RasterTri::new(ccw_ndc, true, 0).is_some());
+        let cw_ndc = [ccw_ndc[0], ccw_ndc[2], ccw_ndc[1]];
+        assert!(RasterTri::new(cw_ndc, true, 0).is_none());
+        assert!(RasterTri::new(cw_ndc, false, 0).is_some());
+        // Degenerate.
+        assert!(RasterTri::new(
+            [fixed(0.0, 0.0), fixed(1.0, 1.0), fixed(2.0, 2.0)],
+            false,
+            0
+        )
+        .is_none());
+    }
+
+    #[test]
+    fn homogeneous_planes_interpolate_perspective_correctly() {
+        // A triangle with different w: attribute = vertex index.
+        let clip = [
+            DVec4::new(-1.0, -1.0, 0.0, 1.0),
+            DVec4::new(3.0, -3.0, 0.0, 3.0),
+            DVec4::new(-2.0, 2.0, 0.0, 2.0),
+        ];
+        let h = Homogeneous::new(&clip, 100, 100).unwrap();
+        let q = h.q();
+        // At each vertex's screen position, 1/w and f/w reproduce it.
+        for (i, p) in clip.iter().enumerate() {
+            let x = 50.0 * (p.x / p.w + 1.0);
+            let y = 50.0 * (1.0 - p.y / p.w);
+            assert!((q.at(x, y) - 1.0 / p.w).abs() < 1e-12);
+            let mut f = [0.0; 3];
+            f[i] = 1.0;
+            let fp = h.plane(f);
+            assert!((fp.at(x, y) / q.at(x, y) - 1.0).abs() < 1e-12);
+        }
+    }
+}

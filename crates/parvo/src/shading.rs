@@ -1,0 +1,496 @@
+//! The lecture's extended Blinn-Phong model (after Krömker 2001), in f32:
+//!
+//! ```text
+//! i_tot = m_emi + a_glob ⊗ m_amb + Σ_k c_spot^k (i_amb^k + d^k (i_diff^k + i_spec^k))
+//! i_amb  = m_amb ⊗ s_amb
+//! i_diff = max(n·l, 0) m_diff ⊗ s_diff
+//! i_spec = f · max(n·h, 0)^m_shi m_spec ⊗ s_spec,   f = (n·l > 0)
+//! ```
+//!
+//! with a local viewer (`v = normalize(eye − p)`, `h = normalize(l + v)`),
+//! one-sided lighting, `d = 1 / (kc + kl·dist + kq·dist²)` for positional
+//! lights and `c_spot = c^exponent` when `c = −l·spot_dir ≥ cos(cutoff)`
+//! (else 0). Directional lights have `d = c_spot = 1`.
+//!
+//! The sum is linear in the three material colours, so it is evaluated as
+//! [`LightSums`]: `i_tot = m_emi + m_amb ⊗ amb + m_diff ⊗ diff + m_spec ⊗ spec`.
+//! That one evaluation serves every shading mode and every texture mode
+//! (a texture that modulates `m_diff` just scales `diff`'s coefficient).
+
+// The span loops index several parallel lane arrays with one counter, the
+// form that vectorises; iterator zips of five arrays would only obscure it.
+#![allow(clippy::needless_range_loop)]
+
+use crate::light::{Exponent, PreparedLight};
+use glam::Vec3;
+
+/// Where the lighting is evaluated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum ShadingMode {
+    /// One normal per triangle (the face normal), lit once at its centroid.
+    Flat,
+    /// Lit per vertex, the total colour interpolated (texture modes that
+    /// change material colours act as `modulate`, as the lecture notes).
+    Gouraud,
+    /// Lit per vertex, ambient + diffuse and specular interpolated
+    /// separately, so `diffuse` texturing leaves highlights untouched.
+    GouraudSeparate,
+    /// Lit per pixel with the interpolated, renormalised normal.
+    #[default]
+    Phong,
+}
+
+impl ShadingMode {
+    /// All modes.
+    pub const ALL: [ShadingMode; 4] = [
+        ShadingMode::Flat,
+        ShadingMode::Gouraud,
+        ShadingMode::GouraudSeparate,
+        ShadingMode::Phong,
+    ];
+
+    /// The mode's name in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadingMode::Flat => "flat",
+            ShadingMode::Gouraud => "gouraud",
+            ShadingMode::GouraudSeparate => "gouraud-separate",
+            ShadingMode::Phong => "phong",
+        }
+    }
+
+    /// The mode called `name`.
+    pub fn from_name(name: &str) -> Option<ShadingMode> {
+        ShadingMode::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
+/// The light-dependent factors of `i_tot`: the coefficients of `m_amb`,
+/// `m_diff` and `m_spec`.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct LightSums {
+    /// `a_glob + Σ c_spot s_amb`.
+    pub amb: Vec3,
+    /// `Σ c_spot d max(n·l, 0) s_diff`.
+    pub diff: Vec3,
+    /// `Σ c_spot d f max(n·h, 0)^m_shi s_spec`.
+    pub spec: Vec3,
+}
+
+impl LightSums {
+    /// `i_tot = m_emi + m_amb ⊗ amb + m_diff ⊗ diff + m_spec ⊗ spec`.
+    #[inline(always)]
+    pub fn total(&self, m_emi: Vec3, m_amb: Vec3, m_diff: Vec3, m_spec: Vec3) -> Vec3 {
+        m_emi + m_amb * self.amb + m_diff * self.diff + m_spec * self.spec
+    }
+}
+
+/// Evaluates the lights at world point `p` with unit normal `n`, seen from `eye`.
+#[inline(always)]
+pub fn light_sums(
+    lights: &[PreparedLight],
+    a_glob: Vec3,
+    p: Vec3,
+    n: Vec3,
+    eye: Vec3,
+    shininess: Exponent,
+) -> LightSums {
+    let v = (eye - p).normalize_or_zero();
+    let mut s = LightSums {
+        amb: a_glob,
+        diff: Vec3::ZERO,
+        spec: Vec3::ZERO,
+    };
+    for l in lights {
+        let (dir, att, spot) = if l.positional {
+            let vp = l.position - p;
+            let dist = vp.length();
+            let dir = if dist > 0.0 { vp / dist } else { Vec3::ZERO };
+            let att = 1.0 / (l.kc + l.kl * dist + l.kq * dist * dist);
+            let spot = if l.has_cone {
+                let c = (-dir).dot(l.spot_dir);
+                if c >= l.cos_cutoff {
+                    l.spot_exp.pow(c.max(0.0))
+                } else {
+                    0.0
+                }
+            } else {
+                1.0
+            };
+            (dir, att, spot)
+        } else {
+            (l.to_light, 1.0, 1.0)
+        };
+        if spot == 0.0 {
+            continue;
+        }
+        s.amb += spot * l.s_amb;
+        let ndl = n.dot(dir);
+        if ndl > 0.0 {
+            let h = (dir + v).normalize_or_zero();
+            let nh = n.dot(h).max(0.0);
+            let sd = spot * att;
+            s.diff += (sd * ndl) * l.s_diff;
+            s.spec += (sd * shininess.pow(nh)) * l.s_spec;
+        }
+    }
+    s
+}
+
+/// Samples per span of the span-wise (structure-of-arrays) shader.
+pub(crate) const SPAN: usize = 64;
+
+/// Inputs, outputs and temporaries of [`light_sums_span`], one lane per
+/// sample, so that the per-light loops vectorise.
+#[derive(Clone)]
+pub(crate) struct SpanLighting {
+    /// World positions (x, y, z lanes).
+    pub p: [[f32; SPAN]; 3],
+    /// Normals, not necessarily unit length (normalised here).
+    pub n: [[f32; SPAN]; 3],
+    /// Output [`LightSums::amb`].
+    pub amb: [[f32; SPAN]; 3],
+    /// Output [`LightSums::diff`].
+    pub diff: [[f32; SPAN]; 3],
+    /// Output [`LightSums::spec`].
+    pub spec: [[f32; SPAN]; 3],
+    v: [[f32; SPAN]; 3],
+    l: [[f32; SPAN]; 3],
+    att: [f32; SPAN],
+    spot: [f32; SPAN],
+    ndl: [f32; SPAN],
+    nh: [f32; SPAN],
+}
+
+impl Default for SpanLighting {
+    fn default() -> Self {
+        let z = [[0.0; SPAN]; 3];
+        SpanLighting {
+            p: z,
+            n: z,
+            amb: z,
+            diff: z,
+            spec: z,
+            v: z,
+            l: z,
+            att: [0.0; SPAN],
+            spot: [0.0; SPAN],
+            ndl: [0.0; SPAN],
+            nh: [0.0; SPAN],
+        }
+    }
+}
+
+/// `x[k] = x[k]^e` for the first `len` lanes, with the same operations
+/// (and so the same results) as [`Exponent::pow`].
+#[inline(always)]
+fn pow_lanes(e: Exponent, x: &mut [f32; SPAN], len: usize) {
+    let len = len.min(SPAN);
+    match e {
+        Exponent::Int(mut n) => {
+            let mut base = *x;
+            let mut acc = [1.0f32; SPAN];
+            while n > 0 {
+                if n & 1 == 1 {
+                    for k in 0..len {
+                        acc[k] *= base[k];
+                    }
+                }
+                for k in 0..len {
+                    base[k] *= base[k];
+                }
+                n >>= 1;
+            }
+            x[..len].copy_from_slice(&acc[..len]);
+        }
+        Exponent::Real(p) => {
+            for v in &mut x[..len] {
+                *v = v.powf(p);
+            }
+        }
+    }
+}
+
+/// Normalises lanes like `Vec3::normalize_or_zero`.
+#[inline(always)]
+fn normalize_lanes(v: &mut [[f32; SPAN]; 3], len: usize) {
+    let [x, y, z] = v;
+    for k in 0..len.min(SPAN) {
+        let rcp = 1.0 / (x[k] * x[k] + y[k] * y[k] + z[k] * z[k]).sqrt();
+        let ok = rcp.is_finite() && rcp > 0.0;
+        let r = if ok { rcp } else { 0.0 };
+        x[k] *= r;
+        y[k] *= r;
+        z[k] *= r;
+    }
+}
+
+/// [`light_sums`] for the first `len` lanes of `s` (positions `s.p`,
+/// normals `s.n`), writing `s.amb`, `s.diff`, `s.spec`. The same formula,
+/// evaluated light by light over all lanes.
+///
+/// On x86-64 CPUs with AVX2 the same code is compiled a second time for
+/// 8-wide vectors and chosen at run time. No fused multiply-adds are formed
+/// (Rust never contracts `a * b + c`), so both versions give identical results.
+pub(crate) fn light_sums_span(
+    lights: &[PreparedLight],
+    a_glob: Vec3,
+    eye: Vec3,
+    shininess: Exponent,
+    s: &mut SpanLighting,
+    len: usize,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2, checked just above.
+            unsafe { light_sums_span_avx2(lights, a_glob, eye, shininess, s, len) };
+            return;
+        }
+    }
+    light_sums_span_impl(lights, a_glob, eye, shininess, s, len);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn light_sums_span_avx2(
+    lights: &[PreparedLight],
+    a_glob: Vec3,
+    eye: Vec3,
+    shininess: Exponent,
+    s: &mut SpanLighting,
+    len: usize,
+) {
+    light_sums_span_impl(lights, a_glob, eye, shininess, s, len);
+}
+
+#[inline(always)]
+fn light_sums_span_impl(
+    lights: &[PreparedLight],
+    a_glob: Vec3,
+    eye: Vec3,
+    shininess: Exponent,
+    s: &mut SpanLighting,
+    len: usize,
+) {
+    let len = len.min(SPAN);
+    normalize_lanes(&mut s.n, len);
+    for c in 0..3 {
+        for k in 0..len {
+            s.v[c][k] = eye[c] - s.p[c][k];
+        }
+    }
+    normalize_lanes(&mut s.v, len);
+    for c in 0..3 {
+        s.amb[c][..len].fill(a_glob[c]);
+        s.diff[c][..len].fill(0.0);
+        s.spec[c][..len].fill(0.0);
+    }
+    for l in lights {
+        // Direction, attenuation and spot factor
+        if l.positional {
+            let [lx, ly, lz] = &mut s.l;
+            for k in 0..len {
+                let (x, y, z) = (
+                    l.position.x - s.p[0][k],
+                    l.position.y - s.p[1][k],
+                    l.position.z - s.p[2][k],
+                );
+                let dist = (x * x + y * y + z * z).sqrt();
+                let inv = if dist > 0.0 { 1.0 / dist } else { 0.0 };
+                lx[k] = x * inv;
+                ly[k] = y * inv;
+                lz[k] = z * inv;
+                s.att[k] = 1.0 / (l.kc + l.kl * dist + l.kq * dist * dist);
+            }
+            if l.has_cone {
+                let sd = l.spot_dir;
+                let mut inside = [false; SPAN];
+                for k in 0..len {
+                    let c = -(lx[k] * sd.x + ly[k] * sd.y + lz[k] * sd.z);
+                    inside[k] = c >= l.cos_cutoff;
+                    s.spot[k] = c.max(0.0);
+                }
+                if !inside[..len].iter().any(|&b| b) {
+                    continue;
+                }
+                pow_lanes(l.spot_exp, &mut s.spot, len);
+                for k in 0..len {
+                    if !inside[k] {
+                        s.spot[k] = 0.0;
+                    }
+                }
+            } else {
+                s.spot[..len].fill(1.0);
+            }
+        } else {
+            for c in 0..3 {
+                s.l[c][..len].fill(l.to_light[c]);
+            }
+            s.att[..len].fill(1.0);
+            s.spot[..len].fill(1.0);
+        }
+        // n·l and n·h
+        {
+            let [lx, ly, lz] = &s.l;
+            let [nx, ny, nz] = &s.n;
+            let [vx, vy, vz] = &s.v;
+            for k in 0..len {
+                s.ndl[k] = nx[k] * lx[k] + ny[k] * ly[k] + nz[k] * lz[k];
+                let (hx, hy, hz) = (lx[k] + vx[k], ly[k] + vy[k], lz[k] + vz[k]);
+                let rcp = 1.0 / (hx * hx + hy * hy + hz * hz).sqrt();
+                let r = if rcp.is_finite() && rcp > 0.0 {
+                    rcp
+                } else {
+                    0.0
+                };
+                s.nh[k] = (nx[k] * hx * r + ny[k] * hy * r + nz[k] * hz * r).max(0.0);
+            }
+        }
+        pow_lanes(shininess, &mut s.nh, len);
+        // Accumulate c_spot (i_amb + d (i_diff + i_spec))
+        for k in 0..len {
+            let spot = s.spot[k];
+            let lit = s.ndl[k] > 0.0;
+            let sd = spot * s.att[k];
+            let fd = if lit { sd * s.ndl[k] } else { 0.0 };
+            let fs = if lit { sd * s.nh[k] } else { 0.0 };
+            for c in 0..3 {
+                s.amb[c][k] += spot * l.s_amb[c];
+                s.diff[c][k] += fd * l.s_diff[c];
+                s.spec[c][k] += fs * l.s_spec[c];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::light::{Light, LightKind};
+
+    #[test]
+    fn head_on_point_light_is_hand_computable() {
+        // Light 2 units above the surface, kc=1, kl=0.5, kq=0.25: d = 1/(1+1+1) = 1/3.
+        let l = Light {
+            kind: LightKind::Point {
+                position: Vec3::new(0.0, 2.0, 0.0),
+            },
+            s_amb: Vec3::splat(0.1),
+            s_diff: Vec3::ONE,
+            s_spec: Vec3::ONE,
+            kc: 1.0,
+            kl: 0.5,
+            kq: 0.25,
+        }
+        .prepare();
+        let s = light_sums(
+            &[l],
+            Vec3::splat(0.2),
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::new(0.0, 5.0, 0.0),
+            Exponent::new(8.0),
+        );
+        assert!((s.amb.x - 0.3).abs() < 1e-6);
+        assert!((s.diff.x - 1.0 / 3.0).abs() < 1e-6);
+        assert!((s.spec.x - 1.0 / 3.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn spot_cutoff_switches_the_light() {
+        let l = Light {
+            kind: LightKind::Spot {
+                position: Vec3::new(0.0, 1.0, 0.0),
+                direction: Vec3::NEG_Y,
+                cutoff_deg: 30.0,
+                exponent: 2.0,
+            },
+            ..Default::default()
+        }
+        .prepare();
+        let eval = |x: f32| {
+            light_sums(
+                &[l],
+                Vec3::ZERO,
+                Vec3::new(x, 0.0, 0.0),
+                Vec3::Y,
+                Vec3::new(0.0, 10.0, 0.0),
+                Exponent::new(1.0),
+            )
+            .diff
+            .x
+        };
+        // 20° off-axis: inside; c = cos 20°, n·l = cos 20°, d = 1.
+        let x_in = 20f32.to_radians().tan();
+        let c = 20f32.to_radians().cos();
+        assert!((eval(x_in) - c * c * c).abs() < 1e-5);
+        // 40° off-axis: outside the 30° cone.
+        assert_eq!(eval(40f32.to_radians().tan()), 0.0);
+    }
+
+    #[test]
+    fn span_evaluation_matches_the_scalar_formula() {
+        let lights = [
+            Light {
+                kind: LightKind::Point {
+                    position: Vec3::new(4.0, 5.0, 4.0),
+                },
+                kl: 0.05,
+                kq: 0.01,
+                ..Default::default()
+            }
+            .prepare(),
+            Light {
+                kind: LightKind::Directional {
+                    direction: Vec3::new(-0.5, 1.0, 0.3),
+                },
+                s_amb: Vec3::splat(0.05),
+                ..Default::default()
+            }
+            .prepare(),
+            Light {
+                kind: LightKind::Spot {
+                    position: Vec3::new(0.0, 6.0, 3.0),
+                    direction: Vec3::new(0.0, -6.0, -2.5),
+                    cutoff_deg: 20.0,
+                    exponent: 16.0,
+                },
+                kq: 0.01,
+                ..Default::default()
+            }
+            .prepare(),
+        ];
+        let eye = Vec3::new(0.0, 3.0, 9.0);
+        let mut s = SpanLighting::default();
+        let len = 37;
+        for k in 0..len {
+            let t = k as f32 / len as f32;
+            let p = Vec3::new(-3.0 + 6.0 * t, 0.5 * t, 2.0 - 3.0 * t);
+            let n = Vec3::new(0.3 - t, 1.0, t * t - 0.2);
+            for c in 0..3 {
+                s.p[c][k] = p[c];
+                s.n[c][k] = n[c];
+            }
+        }
+        let a_glob = Vec3::splat(0.15);
+        let shi = Exponent::new(32.0);
+        let inputs: Vec<(Vec3, Vec3)> = (0..len)
+            .map(|k| {
+                (
+                    Vec3::new(s.p[0][k], s.p[1][k], s.p[2][k]),
+                    Vec3::new(s.n[0][k], s.n[1][k], s.n[2][k]).normalize_or_zero(),
+                )
+            })
+            .collect();
+        light_sums_span(&lights, a_glob, eye, shi, &mut s, len);
+        for (k, (p, n)) in inputs.into_iter().enumerate() {
+            let want = light_sums(&lights, a_glob, p, n, eye, shi);
+            for c in 0..3 {
+                assert!((s.amb[c][k] - want.amb[c]).abs() < 1e-6, "amb lane {k}");
+                assert!((s.diff[c][k] - want.diff[c]).abs() < 1e-5, "diff lane {k}");
+                assert!((s.spec[c][k] - want.spec[c]).abs() < 1e-5, "spec lane {k}");
+            }
+        }
+    }
+}
