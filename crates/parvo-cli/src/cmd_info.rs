@@ -4,6 +4,7 @@
 
 use crate::CliResult;
 use parvo::{ColorSpace, Image, LoadOptions, MipPyramid, SampleFormat};
+use std::io::Write;
 use std::path::PathBuf;
 
 /// Arguments of `parvo info`.
@@ -40,18 +41,27 @@ pub fn run(args: Args) -> CliResult {
     let levels = MipPyramid::level_sizes(info.width, info.height).len();
     let base = info.byte_size();
     let pyramid = MipPyramid::byte_size_for(info.width, info.height, info.channels, info.format);
-    println!("file:         {}", args.file.display());
-    println!("size:         {} x {}", info.width, info.height);
-    println!("channels:     {} ({channels})", info.channels);
-    println!("bit depth:    {depth}");
-    println!("colour space: {space}");
-    println!("mip levels:   {levels}");
-    println!("memory:       {} (level 0 only)", bytes(base));
-    println!(
-        "              {} (with the pyramid, +{:.1} %)",
-        bytes(pyramid),
-        (pyramid - base) as f64 / base as f64 * 100.0
-    );
+    let lines = [
+        format!("file:         {}", args.file.display()),
+        format!("size:         {} x {}", info.width, info.height),
+        format!("channels:     {} ({channels})", info.channels),
+        format!("bit depth:    {depth}"),
+        format!("colour space: {space}"),
+        format!("mip levels:   {levels}"),
+        format!("memory:       {} (level 0 only)", bytes(base)),
+        format!(
+            "              {} (with the pyramid, +{:.1} %)",
+            bytes(pyramid),
+            (pyramid - base) as f64 / base as f64 * 100.0
+        ),
+    ];
+    // Printing to a closed pipe (`parvo info X | head -1`) is not an error.
+    let mut stdout = std::io::stdout().lock();
+    for line in lines {
+        if writeln!(stdout, "{line}").is_err() {
+            break;
+        }
+    }
     Ok(())
 }
 

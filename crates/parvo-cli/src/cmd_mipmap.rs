@@ -8,6 +8,7 @@ use crate::{CliError, CliResult};
 use parvo::{
     ColorSpace, Image, LoadOptions, MipKernel, MipOptions, MipPyramid, SampleFormat, Wrap,
 };
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Reduction kernel on the command line.
@@ -100,9 +101,12 @@ pub fn run(args: Args) -> CliResult {
     };
     std::fs::create_dir_all(&args.output).map_err(|e| parvo::Error::io(&args.output, e))?;
     let pyramid = MipPyramid::build(base, &options)?;
+    // A closed stdout (`parvo mipmap ... | head -1`) must not stop the writing.
+    let mut stdout = std::io::stdout().lock();
     for (d, (level, path)) in pyramid.levels().iter().zip(&paths).enumerate() {
         level.save(path)?;
-        println!(
+        let _ = writeln!(
+            stdout,
             "level {d:2}: {:>5} x {:<5} {}",
             level.width(),
             level.height(),

@@ -7,6 +7,19 @@
 //! platform-dependent maths), so a seed gives the same values everywhere:
 //! `mix(mix(seed) ^ (x PX + y PY + z PZ))` with odd multipliers and a
 //! full-avalanche finaliser.
+//!
+//! ```
+//! use parvo::glam::Vec3;
+//! use parvo::noise::{perlin3, perlin3_d, FractalNoise};
+//!
+//! let p = Vec3::new(0.5, 1.25, -2.0);
+//! let (n, grad) = perlin3_d(p, 7);
+//! assert!(n.abs() <= 1.0 && n == perlin3(p, 7) && grad.is_finite());
+//! let fbm = FractalNoise::fbm(6, 7);
+//! // A point sample, and a footprint of 100 cells: every octave faded to its mean.
+//! assert!(fbm.eval3(p, 0.0).abs() <= 1.0);
+//! assert_eq!(fbm.eval3(p, 100.0), 0.0);
+//! ```
 //! 2D lattices may be wrapped with a period, which makes the noise tile.
 
 use glam::{Vec2, Vec3};

@@ -29,7 +29,23 @@ fn solid() -> Space {
 
 /// A procedural texture: a closed set of patterns, each a value with its
 /// parameters (all optional, see each struct's defaults). Deserialises from
-/// `{ kind = "checker", scale = 4 }` and the like.
+/// `{ kind = "checker", scale = 4 }` and the like; call
+/// [`Procedural::validate`] after deserialising.
+///
+/// ```
+/// use parvo::{glam::Vec4, Procedural, TexCoord2D, TextureEvalContext};
+///
+/// let tex = Procedural::from_settings("checker", &[("scale", "2")]).unwrap();
+/// // A point sample inside the first square: the even colour.
+/// let ctx = TextureEvalContext { uv: TexCoord2D::point(0.25, 0.25), ..Default::default() };
+/// assert_eq!(tex.eval(&ctx), Vec4::new(0.8, 0.8, 0.8, 1.0));
+/// // A footprint straddling the edge at u = 0.5, half on each colour.
+/// let ctx = TextureEvalContext {
+///     uv: TexCoord2D { u: 0.5, v: 0.25, dudx: 0.2, dvdy: 0.1, ..Default::default() },
+///     ..Default::default()
+/// };
+/// assert!((tex.eval(&ctx).x - 0.5).abs() < 1e-6);
+/// ```
 #[derive(Clone, Debug, PartialEq, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum Procedural {
@@ -98,7 +114,21 @@ impl Ramp {
 
     /// The colour at `t`.
     pub fn eval(&self, t: f32) -> Vec3 {
-        let s = &self.0;
+        Stops(&self.0).eval(t)
+    }
+
+    fn sine_mean(&self) -> Vec3 {
+        Stops(&self.0).sine_mean()
+    }
+}
+
+/// A borrowed ramp (so fixed default ramps need no allocation).
+#[derive(Clone, Copy)]
+struct Stops<'a>(&'a [Stop]);
+
+impl Stops<'_> {
+    fn eval(&self, t: f32) -> Vec3 {
+        let s = self.0;
         let Some(first) = s.first() else {
             return Vec3::ZERO;
         };
@@ -116,7 +146,7 @@ impl Ramp {
 
     /// `integral_0^t ramp(s) ds` for `t` in [0, 1] (exact: piecewise quadratic).
     fn integral(&self, t: f32) -> Vec3 {
-        let s = &self.0;
+        let s = self.0;
         let Some(first) = s.first() else {
             return Vec3::ZERO;
         };
@@ -137,10 +167,12 @@ impl Ramp {
     /// The ramp over [0, 1) repeated with period 1, box-filtered over
     /// `[x - w/2, x + w/2]`; `w = 0` is `ramp(frac(x))`.
     fn periodic_box(&self, x: f32, w: f32) -> Vec3 {
-        if w.is_nan() || w <= 1e-6 {
-            return self.eval(x - x.floor());
+        if w >= HUGE_FOOTPRINT {
+            return self.integral(1.0);
         }
-        let (x0, x1) = (x - 0.5 * w, x + 0.5 * w);
+        let Some((x0, x1)) = interval(x, w) else {
+            return self.eval(x - x.floor());
+        };
         let (n0, n1) = (x0.floor(), x1.floor());
         let whole = self.integral(1.0);
         ((n1 - n0) * whole + self.integral(x1 - n1) - self.integral(x0 - n0)) / (x1 - x0)
@@ -260,6 +292,10 @@ fn fractal_at(
     }
 }
 
+/// Footprints at least this many periods wide are the pattern's mean (also
+/// keeps infinite footprints finite).
+const HUGE_FOOTPRINT: f32 = 1e6;
+
 fn opaque(c: Vec3) -> Vec4 {
     c.extend(1.0)
 }
@@ -282,14 +318,23 @@ fn square_wave_integral(x: f32) -> f32 {
 
 /// The square wave `s(x)` box-filtered over `[x - w/2, x + w/2]`; `w = 0` is a point sample.
 fn filtered_square_wave(x: f32, w: f32) -> f32 {
-    if w > 1e-6 {
-        let (x0, x1) = (x - 0.5 * w, x + 0.5 * w);
-        ((square_wave_integral(x1) - square_wave_integral(x0)) / w).clamp(-1.0, 1.0)
-    } else if x.rem_euclid(2.0) < 1.0 {
-        1.0
-    } else {
-        -1.0
+    if w >= HUGE_FOOTPRINT {
+        return 0.0;
     }
+    match interval(x, w) {
+        Some((x0, x1)) => {
+            ((square_wave_integral(x1) - square_wave_integral(x0)) / (x1 - x0)).clamp(-1.0, 1.0)
+        }
+        None if x.rem_euclid(2.0) < 1.0 => 1.0,
+        None => -1.0,
+    }
+}
+
+/// The interval `[x - w/2, x + w/2]`, or `None` for a point sample (a
+/// footprint below 1e-6 or below the precision of `x`).
+fn interval(x: f32, w: f32) -> Option<(f32, f32)> {
+    let (x0, x1) = (x - 0.5 * w, x + 0.5 * w);
+    (w > 1e-6 && x1 > x0).then_some((x0, x1))
 }
 
 /// `G(x) = integral_0^x integral_0^t pulse(s) ds dt` for the pulse train of
@@ -310,10 +355,15 @@ fn pulse_integral2(x: f64, d: f64) -> f64 {
 /// in closed form from the second antiderivative.
 fn filtered_pulse2(x: f32, d: f32, a: f32, b: f32) -> f32 {
     let (a, b) = if a >= b { (a, b) } else { (b, a) };
+    if a >= HUGE_FOOTPRINT {
+        return d;
+    }
     if b <= 1e-3 * a || b <= 1e-6 {
         return filtered_pulse(x, d, a);
     }
-    let (x, d, a, b) = (x as f64, d as f64, a as f64, b as f64);
+    // The filtered train is periodic: work near 0, where G is small and the
+    // differences keep their precision.
+    let (x, d, a, b) = ((x - x.floor()) as f64, d as f64, a as f64, b as f64);
     let g = |t: f64| pulse_integral2(t, d);
     let v = (g(x + 0.5 * (a + b)) - g(x + 0.5 * (a - b)) - g(x - 0.5 * (a - b))
         + g(x - 0.5 * (a + b)))
@@ -324,14 +374,16 @@ fn filtered_pulse2(x: f32, d: f32, a: f32, b: f32) -> f32 {
 /// Fraction of `[x - w/2, x + w/2]` covered by the pulse train of duty `d`
 /// (1 on `[k, k + d)`); `w = 0` is a point sample.
 fn filtered_pulse(x: f32, d: f32, w: f32) -> f32 {
-    if w > 1e-6 {
-        let (x0, x1) = (x - 0.5 * w, x + 0.5 * w);
-        let (n0, n1) = (x0.floor(), x1.floor());
-        (((n1 - n0) * d + (x1 - n1).min(d) - (x0 - n0).min(d)) / (x1 - x0)).clamp(0.0, 1.0)
-    } else if x - x.floor() < d {
-        1.0
-    } else {
-        0.0
+    if w >= HUGE_FOOTPRINT {
+        return d;
+    }
+    match interval(x, w) {
+        Some((x0, x1)) => {
+            let (n0, n1) = (x0.floor(), x1.floor());
+            (((n1 - n0) * d + (x1 - n1).min(d) - (x0 - n0).min(d)) / (x1 - x0)).clamp(0.0, 1.0)
+        }
+        None if x - x.floor() < d => 1.0,
+        None => 0.0,
     }
 }
 
@@ -918,13 +970,17 @@ impl Wood {
         Ok(())
     }
 
-    /// The ring profile.
+    /// The ring profile: `ramp`, or the default built from `light` and `dark`.
     pub fn profile(&self) -> Ramp {
-        if let Some(r) = &self.ramp {
-            return r.clone();
+        match &self.ramp {
+            Some(r) => r.clone(),
+            None => Ramp(self.default_profile().to_vec()),
         }
+    }
+
+    fn default_profile(&self) -> [Stop; 4] {
         let (l, d) = (Vec3::from(self.light), Vec3::from(self.dark));
-        Ramp(vec![
+        [
             Stop {
                 at: 0.0,
                 color: self.light,
@@ -941,7 +997,7 @@ impl Wood {
                 at: 1.0,
                 color: self.dark,
             },
-        ])
+        ]
     }
 
     /// The ring coordinate `R` and its gradient with respect to the pattern coordinates.
@@ -978,7 +1034,14 @@ impl Wood {
         // Filter the periodic ring profile over the footprint's extent in R;
         // rings finer than the footprint average to the profile's mean colour.
         let (a, b) = fp.edge_changes(grad);
-        let profile = self.profile();
+        let default;
+        let profile = Stops(match &self.ramp {
+            Some(r) => &r.0,
+            None => {
+                default = self.default_profile();
+                &default
+            }
+        });
         opaque(parallelogram_filter(ring, a, b, |x, w| {
             profile.periodic_box(x, w)
         }))

@@ -315,7 +315,6 @@ struct Frame<'a> {
     depth_planes: Vec<Plane>,
     raster: Vec<RasterTri>,
     bins: Bins,
-    format: PixelFormat,
 }
 
 /// Sample positions inside a pixel in fixed point (0..256 per axis):
@@ -363,6 +362,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let t0 = Instant::now();
     let img = scene.image;
     options.limits.check(&img)?;
+    check_references(scene)?;
     let (width, height) = (img.width, img.height);
 
     // Camera and lights
@@ -436,7 +436,6 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         depth_planes,
         raster: rasters,
         bins,
-        format: options.format,
     };
 
     // Tiles in parallel
@@ -490,6 +489,49 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         tiles,
     };
     Ok(Rendered { image, stats })
+}
+
+/// Refuses scenes built in code whose indices point nowhere (files are
+/// checked when loaded), so that rendering never panics.
+fn check_references(scene: &Scene) -> Result<()> {
+    for (i, m) in scene.materials.iter().enumerate() {
+        for l in &m.layers {
+            if l.texture >= scene.textures.len() {
+                return Err(Error::Parameter(format!(
+                    "material {i}: layer texture {} of {}",
+                    l.texture,
+                    scene.textures.len()
+                )));
+            }
+        }
+    }
+    for o in &scene.objects {
+        let mesh = &o.mesh;
+        let n = mesh.positions.len();
+        if o.material >= scene.materials.len() {
+            return Err(Error::Parameter(format!(
+                "object `{}`: material {} of {}",
+                o.name,
+                o.material,
+                scene.materials.len()
+            )));
+        }
+        if mesh.normals.len() != n || mesh.uvs.len() != n {
+            return Err(Error::Parameter(format!(
+                "object `{}`: {n} positions but {} normals and {} uvs",
+                o.name,
+                mesh.normals.len(),
+                mesh.uvs.len()
+            )));
+        }
+        if mesh.indices.iter().flatten().any(|&i| i as usize >= n) {
+            return Err(Error::Parameter(format!(
+                "object `{}`: a triangle index is out of range ({n} vertices)",
+                o.name
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn ms(t: Instant) -> f64 {

@@ -815,7 +815,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
             lod: lod.max(0.0),
             probes: ratio,
         };
-        if !(l_major > EWA_MAGNIFY_VAR) {
+        if l_major.is_nan() || l_major <= EWA_MAGNIFY_VAR {
             // The whole footprint is smaller than a texel (sigma < 1/2):
             // magnification, where GL's bilinear is the reference.
             return (self.bilinear::<REP>(0, s, border, tc.u, tc.v), info);
@@ -862,7 +862,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let s01 = (lmaj - lmin) * ex * ey * kx * ky;
         let s11 = ((lmaj * ey * ey + lmin * ex * ex) * ky * ky - mip_var).max(min_var);
         let mut det = s00 * s11 - s01 * s01;
-        if !(det > 0.0) {
+        if det.is_nan() || det <= 0.0 {
             return self.bilinear::<REP>(d, s, border, tc.u, tc.v);
         }
         // Bound the work: the truncated ellipse covers pi R2 sqrt(det) texels.
@@ -925,7 +925,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
 /// NaN for NaN. Avoids a libm call per lookup.
 #[inline(always)]
 fn fast_log2(x: f32) -> f32 {
-    if !(x > 0.0) || !x.is_finite() {
+    if x.is_nan() || x <= 0.0 || x == f32::INFINITY {
         return if x == 0.0 {
             f32::NEG_INFINITY
         } else {

@@ -260,3 +260,25 @@ fn a_constant_pattern_is_its_constant_at_any_footprint() {
         }
     }
 }
+
+#[test]
+fn stripes_far_from_the_origin_keep_their_filtered_value() {
+    // The same stripe phase near 0 and 10^4 periods away, rotated footprint.
+    let p = parse(
+        "kind = \"stripes\"\nscale = 1.0\nwidth = 0.5\ncolor_a = [1, 1, 1]\ncolor_b = [0, 0, 0]",
+    );
+    let ctx = |u: f32| TextureEvalContext {
+        uv: TexCoord2D {
+            u,
+            v: 0.0,
+            dudx: 0.3,
+            dvdx: 0.0,
+            dudy: 0.2,
+            dvdy: 0.3,
+        },
+        ..Default::default()
+    };
+    let near = p.eval(&ctx(0.45)).x;
+    let far = p.eval(&ctx(10_000.45)).x;
+    assert!((near - far).abs() < 2e-3, "{near} vs {far}");
+}

@@ -248,6 +248,8 @@ fn triangle_crossing_the_near_plane_renders_without_garbage() {
 fn degenerate_triangles_are_skipped() {
     let mut mesh = square(0.0, 1.0);
     mesh.positions.push(Vec3::new(0.5, 0.5, 0.0));
+    mesh.normals.push(Vec3::Z);
+    mesh.uvs.push(Vec2::ZERO);
     // Repeated vertex, collinear vertices.
     mesh.indices.push([0, 0, 1]);
     mesh.indices.push([0, 4, 2]);
@@ -314,4 +316,17 @@ fn supersampling_averages_coverage_in_linear_space() {
     assert_eq!(px(0), 1.0);
     assert_eq!(px(4), 0.0);
     assert!((px(2) - 0.5).abs() < 1e-6, "half-covered pixel {}", px(2));
+}
+
+#[test]
+fn scenes_built_in_code_with_bad_indices_are_refused() {
+    let mut s = scene(8, 8, vec![(square(0.0, 1.0), unlit(Vec3::ONE))], vec![]);
+    s.objects[0].mesh.indices.push([0, 1, 9]);
+    assert!(matches!(
+        render(&s, &RenderOptions::default()),
+        Err(parvo::Error::Parameter(_))
+    ));
+    let mut s = scene(8, 8, vec![(square(0.0, 1.0), unlit(Vec3::ONE))], vec![]);
+    s.objects[0].material = 5;
+    assert!(render(&s, &RenderOptions::default()).is_err());
 }
