@@ -1155,6 +1155,78 @@ mod tests {
         MipPyramid::single(image_fn(3, 3, |x, y| [(x + 3 * y) as f32, 0.0, 0.0, 1.0]))
     }
 
+    /// An sRGB8 pyramid (RGB or RGBA) and the same texels decoded to linear f32.
+    fn srgb8_and_f32_twins(channels: u8) -> (MipPyramid, MipPyramid) {
+        let n = 64u32;
+        let mut levels8 = Vec::new();
+        let mut levels32 = Vec::new();
+        let mut size = n;
+        let mut seed = 7u32;
+        loop {
+            let mut d = Vec::new();
+            for _ in 0..size * size * channels as u32 {
+                seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                d.push((seed >> 24) as u8);
+            }
+            let lut = srgb8_decode_table();
+            let f: Vec<f32> = d
+                .iter()
+                .enumerate()
+                .map(|(i, &b)| {
+                    if channels == 4 && i % 4 == 3 {
+                        b as f32 / 255.0
+                    } else {
+                        lut[b as usize]
+                    }
+                })
+                .collect();
+            levels8.push(Image::new(size, size, channels, ColorSpace::Srgb, TexelData::U8(d)).unwrap());
+            levels32.push(Image::new(size, size, channels, ColorSpace::Linear, TexelData::F32(f)).unwrap());
+            if size == 1 {
+                break;
+            }
+            size /= 2;
+        }
+        (
+            MipPyramid::from_levels(levels8).unwrap(),
+            MipPyramid::from_levels(levels32).unwrap(),
+        )
+    }
+
+    #[test]
+    fn srgb8_textures_filter_like_their_decoded_f32_twins() {
+        for channels in [3u8, 4] {
+            let (t8, t32) = srgb8_and_f32_twins(channels);
+            let coords: Vec<TexCoord2D> = (0..203)
+                .map(|k| {
+                    let k = k as f32;
+                    let s = (0.37 * k).sin().abs() * 0.3 + 0.001;
+                    TexCoord2D {
+                        u: 0.013 * k - 1.3,
+                        v: 0.71 - 0.029 * k,
+                        dudx: s * (0.1 * k).cos(),
+                        dvdx: s * (0.1 * k).sin() * 0.2,
+                        dudy: -0.05 * s * (0.3 * k).sin(),
+                        dvdy: 0.08 * s,
+                    }
+                })
+                .collect();
+            for f in [Filter::Trilinear, Filter::Fpa] {
+                let sampler = Sampler::new(f);
+                let mut fast = vec![Vec4::ZERO; coords.len()];
+                let mut reference = vec![Vec4::ZERO; coords.len()];
+                sampler.sample_batch(&t8, &coords, &mut fast);
+                sampler.sample_batch(&t32, &coords, &mut reference);
+                for (k, (a, b)) in fast.iter().zip(&reference).enumerate() {
+                    assert!((*a - *b).abs().max_element() < 2e-5, "{f:?} C={channels} #{k}: {a} vs {b}");
+                    // One-at-a-time agrees with the batch.
+                    let one = sampler.sample(&t8, coords[k]);
+                    assert!((one - *a).abs().max_element() < 2e-5, "{f:?} single vs batch #{k}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn fast_log2_is_close_exact_at_powers_of_two_and_monotonic() {
         let mut prev = f32::NEG_INFINITY;
