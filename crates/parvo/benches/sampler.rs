@@ -122,9 +122,11 @@ fn bench(c: &mut Criterion) {
         let mut out = vec![parvo::glam::Vec4::ZERO; coords.len()];
         for f in Filter::ALL {
             let s = Sampler::new(f);
-            g.bench_with_input(BenchmarkId::from_parameter(f.name()), &coords, |b, coords| {
-                b.iter(|| s.sample_batch(&tex, coords, &mut out))
-            });
+            g.bench_with_input(
+                BenchmarkId::from_parameter(f.name()),
+                &coords,
+                |b, coords| b.iter(|| s.sample_batch(&tex, coords, &mut out)),
+            );
         }
         g.finish();
     }

@@ -64,21 +64,28 @@ pub fn srgb8_to_linear(v: u8) -> f32 {
     srgb8_decode_table()[v as usize]
 }
 
+/// The exact 8-bit encoder, branch-free: one table entry per 2^15 float bit
+/// patterns (all 2^17 of them, so the index needs no bounds check) holds the
+/// code of the bucket's lowest value; no bucket in [0, 1] spans more than one
+/// code boundary (a bucket is 0.4 % wide, codes at least 0.9 % apart; tested),
+/// so one threshold comparison finishes the job.
 struct Srgb8Encoder {
-    /// `thresholds[k]` is the smallest linear value whose code is `k + 1`.
-    thresholds: [f32; 255],
-    /// For each bucket of the float's top bits, the code of the bucket's lowest value.
-    buckets: Vec<u8>,
+    /// Code of the lowest value of each bucket of `bits >> 15`.
+    buckets: Box<[u8; BUCKETS]>,
+    /// `thresholds[k]`: the smallest f32 whose code is `k + 1`;
+    /// `thresholds[255]` is NaN, which no value reaches.
+    thresholds: [f32; 256],
 }
 
 const BUCKET_SHIFT: u32 = 15;
+const BUCKETS: usize = 1 << (32 - BUCKET_SHIFT);
 
 fn encoder() -> &'static Srgb8Encoder {
     static ENC: OnceLock<Srgb8Encoder> = OnceLock::new();
     ENC.get_or_init(|| {
         // Code k is chosen when 255 * srgb(c) + 0.5 >= k, i.e. srgb(c) >= (k - 0.5) / 255.
-        let mut thresholds = [0.0f32; 255];
-        for (k, t) in thresholds.iter_mut().enumerate() {
+        let mut thresholds = [f32::NAN; 256];
+        for (k, t) in thresholds.iter_mut().enumerate().take(255) {
             let s = (k as f64 + 0.5) / 255.0;
             let lin = if s <= 0.04045 {
                 s / 12.92
@@ -92,35 +99,29 @@ fn encoder() -> &'static Srgb8Encoder {
             }
             *t = f;
         }
-        let n = (1.0f32.to_bits() >> BUCKET_SHIFT) as usize + 1;
-        let mut buckets = vec![0u8; n];
+        let mut buckets = Box::new([0u8; BUCKETS]);
         for (b, code) in buckets.iter_mut().enumerate() {
             let lo = f32::from_bits((b as u32) << BUCKET_SHIFT);
-            *code = thresholds.partition_point(|&t| t <= lo) as u8;
+            *code = thresholds[..255].partition_point(|&t| t <= lo) as u8;
         }
         Srgb8Encoder {
-            thresholds,
             buckets,
+            thresholds,
         }
     })
 }
 
 /// Linear value to an 8-bit sRGB code, exactly `floor(255 * linear_to_srgb(c) + 0.5)`
-/// evaluated in f64 (a table lookup and at most a few comparisons).
+/// evaluated in f64 (a table lookup and one comparison, no branches).
+/// Negative values and NaN give 0, values above 1 give 255.
 #[inline]
 pub fn linear_to_srgb8(c: f32) -> u8 {
-    if c.is_nan() || c <= 0.0 {
-        return 0;
-    }
-    if c >= 1.0 {
-        return 255;
-    }
     let enc = encoder();
-    let mut code = enc.buckets[(c.to_bits() >> BUCKET_SHIFT) as usize] as usize;
-    while code < 255 && c >= enc.thresholds[code] {
-        code += 1;
-    }
-    code as u8
+    // `max` maps NaN and negatives to 0; above 1 the buckets hold 255, and no
+    // value compares >= the NaN threshold of 255.
+    let c = c.max(0.0);
+    let code = enc.buckets[(c.to_bits() >> BUCKET_SHIFT) as usize];
+    code + (c >= enc.thresholds[code as usize]) as u8
 }
 
 #[cfg(test)]
@@ -153,11 +154,24 @@ mod tests {
             let c = i as f32 / 200_000.0;
             assert_eq!(linear_to_srgb8(c), reference_encode(c as f64), "c = {c}");
         }
-        for &t in encoder().thresholds.iter() {
+        for &t in encoder().thresholds[..255].iter() {
             for d in -3i32..=3 {
                 let c = f32::from_bits((t.to_bits() as i32 + d) as u32);
                 assert_eq!(linear_to_srgb8(c), reference_encode(c as f64), "c = {c:e}");
             }
+        }
+    }
+
+    #[test]
+    fn no_bucket_in_0_1_spans_two_code_boundaries() {
+        let enc = encoder();
+        let one = (1.0f32.to_bits() >> BUCKET_SHIFT) as usize;
+        for b in 0..one {
+            let last = f32::from_bits(((b as u32 + 1) << BUCKET_SHIFT) - 1);
+            assert!(
+                reference_encode(last as f64) as u32 <= enc.buckets[b] as u32 + 1,
+                "bucket {b}"
+            );
         }
     }
 

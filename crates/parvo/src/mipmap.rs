@@ -224,66 +224,6 @@ fn alpha8_table() -> &'static [f32; 256] {
     })
 }
 
-/// A branch-free twin of [`linear_to_srgb8`] for the inner loops, built
-/// from that function itself so it returns the same code for every f32:
-/// one table entry per 2^15 float bit patterns (all 2^17 of them, so the
-/// index needs no bounds check) gives the code of the bucket's lowest value,
-/// and since no bucket spans more than one code boundary (checked when the
-/// table is built), one threshold comparison finishes the job.
-struct Srgb8Encoder {
-    /// Code of the lowest value of each bucket of `bits >> 15`.
-    bucket: Box<[u8; ENC_BUCKETS]>,
-    /// `threshold[k]`: smallest f32 whose code is `k + 1`; `threshold[255]` is
-    /// NaN, which no value reaches.
-    threshold: [f32; 256],
-}
-
-const ENC_SHIFT: u32 = 15;
-const ENC_BUCKETS: usize = 1 << (32 - ENC_SHIFT);
-
-impl Srgb8Encoder {
-    fn get() -> &'static Srgb8Encoder {
-        static ENC: OnceLock<Srgb8Encoder> = OnceLock::new();
-        ENC.get_or_init(|| {
-            let mut threshold = [f32::NAN; 256];
-            for (k, t) in threshold.iter_mut().enumerate().take(255) {
-                // Bisection over the bit patterns of [0, 1]: the code is monotone.
-                let (mut lo, mut hi) = (0u32, 1.0f32.to_bits());
-                while lo < hi {
-                    let mid = lo + (hi - lo) / 2;
-                    if (linear_to_srgb8(f32::from_bits(mid)) as usize) > k {
-                        hi = mid;
-                    } else {
-                        lo = mid + 1;
-                    }
-                }
-                *t = f32::from_bits(lo);
-            }
-            let mut bucket = Box::new([0u8; ENC_BUCKETS]);
-            for (b, code) in bucket.iter_mut().enumerate() {
-                *code = linear_to_srgb8(f32::from_bits((b as u32) << ENC_SHIFT));
-            }
-            // Within [0, 1] a bucket holds at most one code boundary.
-            let one = (1.0f32.to_bits() >> ENC_SHIFT) as usize;
-            debug_assert!((0..one).all(|b| {
-                let last = f32::from_bits(((b as u32 + 1) << ENC_SHIFT) - 1);
-                linear_to_srgb8(last) as u32 <= bucket[b] as u32 + 1
-            }));
-            Srgb8Encoder { bucket, threshold }
-        })
-    }
-
-    /// Exactly `linear_to_srgb8(c)`.
-    #[inline(always)]
-    fn encode(&self, c: f32) -> u8 {
-        // `max` maps NaN (and negatives) to 0; above 1 the buckets hold 255,
-        // and no value compares >= the NaN threshold of 255.
-        let c = c.max(0.0);
-        let code = self.bucket[(c.to_bits() >> ENC_SHIFT) as usize];
-        code + (c >= self.threshold[code as usize]) as u8
-    }
-}
-
 #[inline]
 fn unorm16(c: f32) -> u16 {
     let c = if c.is_nan() { 0.0 } else { c.clamp(0.0, 1.0) };
@@ -316,7 +256,7 @@ impl Sample for u8 {
     #[inline]
     fn encode(v: f32, srgb: bool) -> Self {
         if srgb {
-            Srgb8Encoder::get().encode(v)
+            linear_to_srgb8(v)
         } else {
             unorm8(v)
         }
@@ -710,7 +650,6 @@ fn finish_texel<S: Sample>(dst: &mut [S], t: &[f32], alpha: Option<usize>, srgb:
 fn reduce_srgb8_box2x2(src: &[u8], w: u32, c: u8, ow: u32, oh: u32) -> Vec<u8> {
     let lut = srgb8_decode_table();
     let alut = alpha8_table();
-    let enc = Srgb8Encoder::get();
     let (w, c, ow, oh) = (w as usize, c as usize, ow as usize, oh as usize);
     debug_assert_eq!(w, 2 * ow);
     let row_in = w * c;
@@ -727,7 +666,7 @@ fn reduce_srgb8_box2x2(src: &[u8], w: u32, c: u8, ow: u32, oh: u32) -> Vec<u8> {
             {
                 for k in 0..3 {
                     let sum = (l(p[k]) + l(p[k + 3])) + (l(q[k]) + l(q[k + 3]));
-                    o[k] = enc.encode(sum * 0.25);
+                    o[k] = linear_to_srgb8(sum * 0.25);
                 }
             }
             return;
@@ -743,7 +682,7 @@ fn reduce_srgb8_box2x2(src: &[u8], w: u32, c: u8, ow: u32, oh: u32) -> Vec<u8> {
             if p[3] & p[7] & q[3] & q[7] == 255 {
                 for k in 0..3 {
                     let sum = (l(p[k]) + l(p[k + 4])) + (l(q[k]) + l(q[k + 4]));
-                    o[k] = enc.encode(sum * 0.25);
+                    o[k] = linear_to_srgb8(sum * 0.25);
                 }
                 o[3] = 255;
                 continue;
@@ -758,7 +697,7 @@ fn reduce_srgb8_box2x2(src: &[u8], w: u32, c: u8, ow: u32, oh: u32) -> Vec<u8> {
             for k in 0..3 {
                 let sum =
                     (l(p[k]) * f[0] + l(p[k + 4]) * f[1]) + (l(q[k]) * f[2] + l(q[k + 4]) * f[3]);
-                o[k] = enc.encode((sum * 0.25) / a);
+                o[k] = linear_to_srgb8((sum * 0.25) / a);
             }
             o[3] = unorm8(a);
         }
@@ -952,34 +891,6 @@ mod tests {
                 .unwrap()
                 .install(|| MipPyramid::build(img.clone(), &options).unwrap());
             assert_eq!(one, four, "{kernel:?}");
-        }
-    }
-
-    #[test]
-    fn branch_free_encoder_matches_linear_to_srgb8() {
-        let enc = Srgb8Encoder::get();
-        for i in 0..=1_000_000u32 {
-            let c = i as f32 / 1_000_000.0;
-            assert_eq!(enc.encode(c), linear_to_srgb8(c), "c = {c}");
-        }
-        for &t in &enc.threshold[..255] {
-            for d in -4i32..=4 {
-                let c = f32::from_bits((t.to_bits() as i32 + d) as u32);
-                assert_eq!(enc.encode(c), linear_to_srgb8(c), "c = {c:e}");
-            }
-        }
-        for c in [
-            -1.0,
-            -0.0,
-            0.0,
-            1.0,
-            1.5,
-            f32::NAN,
-            f32::INFINITY,
-            f32::NEG_INFINITY,
-            1e-30,
-        ] {
-            assert_eq!(enc.encode(c), linear_to_srgb8(c), "c = {c}");
         }
     }
 

@@ -34,7 +34,6 @@ use crate::texture::{Texture, TextureEvalContext};
 use glam::{DMat4, DVec3, DVec4, Vec3, Vec4};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
-use std::sync::OnceLock;
 use std::time::Instant;
 
 /// A perspective camera: `gluLookAt(eye, target, up)` and
@@ -786,7 +785,6 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     // Box filter and encode
     let ta = Instant::now();
     let inv = 1.0 / frame.spp as f32;
-    let lut = srgb8_lut();
     for row in 0..th {
         let acc = &s.accum[row * tw..(row + 1) * tw];
         match *target {
@@ -798,9 +796,9 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                     Encoding::Srgb => {
                         for (o, c) in px {
                             let c = *c * inv;
-                            o[0] = lut.encode(c.x);
-                            o[1] = lut.encode(c.y);
-                            o[2] = lut.encode(c.z);
+                            o[0] = linear_to_srgb8(c.x);
+                            o[1] = linear_to_srgb8(c.y);
+                            o[2] = linear_to_srgb8(c.z);
                         }
                     }
                     Encoding::Linear => {
@@ -1053,89 +1051,5 @@ fn fill_contexts(frame: &Frame, at: usize, x0: f64, y: f64, len: usize, fp: f32,
             n: n.normalize_or_zero(),
             uv: s.coords[k],
         };
-    }
-}
-
-/// An exact, branch-light form of [`linear_to_srgb8`] for the output pass:
-/// the floats in [2^-13, 1) fall into buckets of 2^12 consecutive bit
-/// patterns; each bucket holds the code of its first value and the one
-/// threshold (if any) inside it where the code goes up by one. Built from
-/// `linear_to_srgb8` itself, so it gives the same code for every input.
-struct Srgb8Lut {
-    code: Vec<u8>,
-    threshold: Vec<f32>,
-}
-
-/// Smallest float handled by the table; below it every code is 0.
-const LUT_MIN_BITS: u32 = 114 << 23;
-const LUT_SHIFT: u32 = 12;
-
-fn srgb8_lut() -> &'static Srgb8Lut {
-    static LUT: OnceLock<Srgb8Lut> = OnceLock::new();
-    LUT.get_or_init(|| {
-        let n = ((1.0f32.to_bits() - LUT_MIN_BITS) >> LUT_SHIFT) as usize;
-        let mut code = vec![0u8; n];
-        let mut threshold = vec![f32::INFINITY; n];
-        for b in 0..n {
-            let lo = LUT_MIN_BITS + ((b as u32) << LUT_SHIFT);
-            let hi = lo + (1 << LUT_SHIFT) - 1;
-            let c_lo = linear_to_srgb8(f32::from_bits(lo));
-            code[b] = c_lo;
-            if linear_to_srgb8(f32::from_bits(hi)) != c_lo {
-                // First bit pattern in the bucket with a higher code.
-                let (mut a, mut z) = (lo, hi);
-                while a < z {
-                    let m = a + (z - a) / 2;
-                    if linear_to_srgb8(f32::from_bits(m)) != c_lo {
-                        z = m;
-                    } else {
-                        a = m + 1;
-                    }
-                }
-                threshold[b] = f32::from_bits(a);
-            }
-        }
-        Srgb8Lut { code, threshold }
-    })
-}
-
-impl Srgb8Lut {
-    #[inline(always)]
-    fn encode(&self, c: f32) -> u8 {
-        // NaN, negatives and tiny values: 0.
-        if c.is_nan() || c < f32::from_bits(LUT_MIN_BITS) {
-            return 0;
-        }
-        if c >= 1.0 {
-            return 255;
-        }
-        let i = ((c.to_bits() - LUT_MIN_BITS) >> LUT_SHIFT) as usize;
-        self.code[i] + (c >= self.threshold[i]) as u8
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn output_lut_matches_linear_to_srgb8() {
-        let lut = srgb8_lut();
-        // Every 97th bit pattern in [0, 1], and the neighbourhood of every threshold.
-        let mut bits = 0u32;
-        while bits <= 1.0f32.to_bits() {
-            let c = f32::from_bits(bits);
-            assert_eq!(lut.encode(c), linear_to_srgb8(c), "c = {c:e}");
-            bits += 97;
-        }
-        for &t in lut.threshold.iter().filter(|t| t.is_finite()) {
-            for d in -2i64..=2 {
-                let c = f32::from_bits((t.to_bits() as i64 + d) as u32);
-                assert_eq!(lut.encode(c), linear_to_srgb8(c), "c = {c:e}");
-            }
-        }
-        for c in [f32::NAN, -1.0, 0.0, 1.0, 2.0, f32::INFINITY, 1e-30] {
-            assert_eq!(lut.encode(c), linear_to_srgb8(c), "c = {c:e}");
-        }
     }
 }

@@ -1180,8 +1180,12 @@ mod tests {
                     }
                 })
                 .collect();
-            levels8.push(Image::new(size, size, channels, ColorSpace::Srgb, TexelData::U8(d)).unwrap());
-            levels32.push(Image::new(size, size, channels, ColorSpace::Linear, TexelData::F32(f)).unwrap());
+            levels8.push(
+                Image::new(size, size, channels, ColorSpace::Srgb, TexelData::U8(d)).unwrap(),
+            );
+            levels32.push(
+                Image::new(size, size, channels, ColorSpace::Linear, TexelData::F32(f)).unwrap(),
+            );
             if size == 1 {
                 break;
             }
@@ -1218,10 +1222,16 @@ mod tests {
                 sampler.sample_batch(&t8, &coords, &mut fast);
                 sampler.sample_batch(&t32, &coords, &mut reference);
                 for (k, (a, b)) in fast.iter().zip(&reference).enumerate() {
-                    assert!((*a - *b).abs().max_element() < 2e-5, "{f:?} C={channels} #{k}: {a} vs {b}");
+                    assert!(
+                        (*a - *b).abs().max_element() < 2e-5,
+                        "{f:?} C={channels} #{k}: {a} vs {b}"
+                    );
                     // One-at-a-time agrees with the batch.
                     let one = sampler.sample(&t8, coords[k]);
-                    assert!((one - *a).abs().max_element() < 2e-5, "{f:?} single vs batch #{k}");
+                    assert!(
+                        (one - *a).abs().max_element() < 2e-5,
+                        "{f:?} single vs batch #{k}"
+                    );
                 }
             }
         }
