@@ -247,13 +247,15 @@ impl Sampler {
     /// for `i < min(coords.len(), out.len())`. The texel format is dispatched
     /// once per call, so batches are much faster than single samples.
     pub fn sample_batch(&self, texture: &MipPyramid, coords: &[TexCoord2D], out: &mut [Vec4]) {
-        dispatch(texture, |pyr| pyr.sample_batch(self, coords, out));
+        let s = self.sanitized();
+        dispatch(texture, |pyr| pyr.sample_batch(&s, coords, out));
     }
 
     /// Like [`Sampler::sample`], also telling which level and how many probes were used.
     pub fn sample_with_info(&self, texture: &MipPyramid, tc: TexCoord2D) -> (Vec4, LookupInfo) {
         let mut res = (Vec4::ZERO, LookupInfo::default());
-        dispatch(texture, |pyr| res = pyr.sample(self, tc));
+        let s = self.sanitized();
+        dispatch(texture, |pyr| res = pyr.sample(&s, tc));
         res
     }
 
@@ -262,7 +264,7 @@ impl Sampler {
     pub fn trilinear_lod(&self, texture: &MipPyramid, tc: TexCoord2D) -> f32 {
         let base = texture.base();
         let fp = Footprint::new(base.width() as f32, base.height() as f32, &tc);
-        self.clamp_lod(0.5 * fast_log2(fp.rho2()))
+        self.sanitized().clamp_lod(0.5 * fast_log2(fp.rho2()))
     }
 
     /// `max_aniso` clamped to [1, MAX_ANISO_LIMIT] (NaN counts as 1).
@@ -275,14 +277,30 @@ impl Sampler {
         }
     }
 
-    #[inline]
+    /// The sampler with NaN level-of-detail settings replaced by their
+    /// defaults, so that the hot paths can clamp with plain comparisons.
+    fn sanitized(&self) -> Sampler {
+        let d = Sampler::default();
+        let or = |x: f32, def: f32| if x.is_nan() { def } else { x };
+        Sampler {
+            lod_bias: or(self.lod_bias, d.lod_bias),
+            min_lod: or(self.min_lod, d.min_lod),
+            max_lod: or(self.max_lod, d.max_lod),
+            ..*self
+        }
+    }
+
+    /// lod + bias clamped to [min_lod, max_lod]; never NaN on a sanitized
+    /// sampler (a NaN lod falls to min_lod).
+    #[inline(always)]
     fn clamp_lod(&self, lod: f32) -> f32 {
         let l = lod + self.lod_bias;
-        // NaN (zero footprint gives -inf, which is fine) falls to min_lod.
-        if l.is_nan() {
-            return self.min_lod;
+        let l = if l > self.min_lod { l } else { self.min_lod };
+        if l < self.max_lod {
+            l
+        } else {
+            self.max_lod
         }
-        l.max(self.min_lod).min(self.max_lod)
     }
 }
 
@@ -1060,9 +1078,11 @@ impl<F: Format> Pyramid<'_, F> {
             Filter::Bilinear => {
                 pairs.for_each(|(o, tc)| *o = self.bilinear::<REP>(0, s, border, tc.u, tc.v))
             }
-            Filter::Trilinear => {
-                pairs.for_each(|(o, tc)| *o = self.trilinear::<REP>(s, border, &tc).0)
-            }
+            Filter::Trilinear => pairs.for_each(|(o, tc)| {
+                let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
+                let lod = s.clamp_lod(0.5 * fast_log2(fp.rho2()));
+                *o = self.trilinear_at::<REP>(lod, s, border, tc.u, tc.v)
+            }),
             Filter::Fpa => pairs.for_each(|(o, tc)| {
                 let fp = Footprint::new(self.levels[0].fw, self.levels[0].fh, &tc);
                 *o = self.fpa::<REP>(&fp, s, border, &tc).0
