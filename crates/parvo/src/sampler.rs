@@ -632,7 +632,19 @@ impl<'a, F: Format> Pyramid<'a, F> {
         u: f32,
         v: f32,
     ) -> Vec4 {
-        let l = &self.levels[d];
+        self.bilinear_on::<REP>(&self.levels[d], s, border, u, v)
+    }
+
+    /// GL_LINEAR on level `l`.
+    #[inline(always)]
+    fn bilinear_on<const REP: bool>(
+        &self,
+        l: &Level<'a, F::S>,
+        s: &Sampler,
+        border: Vec4,
+        u: f32,
+        v: f32,
+    ) -> Vec4 {
         let x = u * l.fw - 0.5;
         let y = v * l.fh - 0.5;
         let (x0, fx) = floor_frac(x);
@@ -678,11 +690,20 @@ impl<'a, F: Format> Pyramid<'a, F> {
         }
         let (d0, t) = floor_frac(lod);
         let d0 = d0 as usize;
-        let c0 = self.bilinear::<REP>(d0, s, border, u, v);
+        // 0 < lod < n - 1 <= MAX_LEVELS - 1, so d0 + 1 < MAX_LEVELS.
+        debug_assert!(d0 + 1 < self.n);
+        // SAFETY: d0 + 1 < n <= MAX_LEVELS, the array's length.
+        let (la, lb) = unsafe {
+            (
+                self.levels.get_unchecked(d0),
+                self.levels.get_unchecked(d0 + 1),
+            )
+        };
+        let c0 = self.bilinear_on::<REP>(la, s, border, u, v);
         if t == 0.0 {
             return c0;
         }
-        let c1 = self.bilinear::<REP>(d0 + 1, s, border, u, v);
+        let c1 = self.bilinear_on::<REP>(lb, s, border, u, v);
         c0 + (c1 - c0) * t
     }
 
@@ -778,10 +799,11 @@ impl<'a, F: Format> Pyramid<'a, F> {
         tc: &TexCoord2D,
     ) -> Vec4 {
         let inv = 1.0 / count as f32;
+        let l = &self.levels[d];
         let mut sum = Vec4::ZERO;
         for i in 0..count {
             let t = (i as f32 + 0.5) * inv - 0.5;
-            sum += self.bilinear::<REP>(d, s, border, tc.u + mu * t, tc.v + mv * t);
+            sum += self.bilinear_on::<REP>(l, s, border, tc.u + mu * t, tc.v + mv * t);
         }
         sum * inv
     }
