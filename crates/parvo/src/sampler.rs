@@ -390,11 +390,13 @@ impl<const C: usize> Format for U8Linear<C> {
     }
 }
 
-#[derive(Clone, Copy)]
-struct U16<const C: usize, const SRGB: bool>;
+/// 16-bit and float samples: 16-bit ones normalised to [0, 1], floats as they are.
+trait WideSample: Copy + 'static {
+    fn slice(data: &TexelData) -> &[Self];
+    fn unit(self) -> f32;
+}
 
-impl<const C: usize, const SRGB: bool> Format for U16<C, SRGB> {
-    type S = u16;
+impl WideSample for u16 {
     fn slice(data: &TexelData) -> &[u16] {
         match data {
             TexelData::U16(d) => d,
@@ -402,29 +404,12 @@ impl<const C: usize, const SRGB: bool> Format for U16<C, SRGB> {
         }
     }
     #[inline(always)]
-    fn fetch(self, data: &[u16], texel: usize) -> Vec4 {
-        // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
-        // samples, and every index reaching here was wrapped into 0..w, 0..h.
-        debug_assert!(texel * C + C <= data.len());
-        let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
-        let mut s = [0.0; 4];
-        for k in 0..C {
-            let f = b[k] as f32 * (1.0 / 65535.0);
-            s[k] = if SRGB && !is_alpha::<C>(k) {
-                crate::color::srgb_to_linear(f)
-            } else {
-                f
-            };
-        }
-        assemble::<C>(s)
+    fn unit(self) -> f32 {
+        self as f32 * (1.0 / 65535.0)
     }
 }
 
-#[derive(Clone, Copy)]
-struct F32<const C: usize, const SRGB: bool>;
-
-impl<const C: usize, const SRGB: bool> Format for F32<C, SRGB> {
-    type S = f32;
+impl WideSample for f32 {
     fn slice(data: &TexelData) -> &[f32] {
         match data {
             TexelData::F32(d) => d,
@@ -432,17 +417,37 @@ impl<const C: usize, const SRGB: bool> Format for F32<C, SRGB> {
         }
     }
     #[inline(always)]
-    fn fetch(self, data: &[f32], texel: usize) -> Vec4 {
+    fn unit(self) -> f32 {
+        self
+    }
+}
+
+/// 16-bit or float texels of `C` channels, sRGB-decoded per sample if `SRGB`.
+#[derive(Clone, Copy)]
+struct Wide<T, const C: usize, const SRGB: bool>(std::marker::PhantomData<T>);
+
+impl<T, const C: usize, const SRGB: bool> Wide<T, C, SRGB> {
+    const NEW: Self = Wide(std::marker::PhantomData);
+}
+
+impl<T: WideSample, const C: usize, const SRGB: bool> Format for Wide<T, C, SRGB> {
+    type S = T;
+    fn slice(data: &TexelData) -> &[T] {
+        T::slice(data)
+    }
+    #[inline(always)]
+    fn fetch(self, data: &[T], texel: usize) -> Vec4 {
         // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
         // samples, and every index reaching here was wrapped into 0..w, 0..h.
         debug_assert!(texel * C + C <= data.len());
         let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
         let mut s = [0.0; 4];
         for k in 0..C {
+            let f = b[k].unit();
             s[k] = if SRGB && !is_alpha::<C>(k) {
-                crate::color::srgb_to_linear(b[k])
+                crate::color::srgb_to_linear(f)
             } else {
-                b[k]
+                f
             };
         }
         assemble::<C>(s)
@@ -477,22 +482,22 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
         (SampleFormat::U8, 2, Linear) => go!(U8Linear::<2>),
         (SampleFormat::U8, 3, Linear) => go!(U8Linear::<3>),
         (SampleFormat::U8, _, Linear) => go!(U8Linear::<4>),
-        (SampleFormat::U16, 1, _) if srgb => go!(U16::<1, true>),
-        (SampleFormat::U16, 2, _) if srgb => go!(U16::<2, true>),
-        (SampleFormat::U16, 3, _) if srgb => go!(U16::<3, true>),
-        (SampleFormat::U16, _, _) if srgb => go!(U16::<4, true>),
-        (SampleFormat::U16, 1, _) => go!(U16::<1, false>),
-        (SampleFormat::U16, 2, _) => go!(U16::<2, false>),
-        (SampleFormat::U16, 3, _) => go!(U16::<3, false>),
-        (SampleFormat::U16, _, _) => go!(U16::<4, false>),
-        (SampleFormat::F32, 1, _) if srgb => go!(F32::<1, true>),
-        (SampleFormat::F32, 2, _) if srgb => go!(F32::<2, true>),
-        (SampleFormat::F32, 3, _) if srgb => go!(F32::<3, true>),
-        (SampleFormat::F32, _, _) if srgb => go!(F32::<4, true>),
-        (SampleFormat::F32, 1, _) => go!(F32::<1, false>),
-        (SampleFormat::F32, 2, _) => go!(F32::<2, false>),
-        (SampleFormat::F32, 3, _) => go!(F32::<3, false>),
-        (SampleFormat::F32, _, _) => go!(F32::<4, false>),
+        (SampleFormat::U16, 1, _) if srgb => go!(Wide::<u16, 1, true>::NEW),
+        (SampleFormat::U16, 2, _) if srgb => go!(Wide::<u16, 2, true>::NEW),
+        (SampleFormat::U16, 3, _) if srgb => go!(Wide::<u16, 3, true>::NEW),
+        (SampleFormat::U16, _, _) if srgb => go!(Wide::<u16, 4, true>::NEW),
+        (SampleFormat::U16, 1, _) => go!(Wide::<u16, 1, false>::NEW),
+        (SampleFormat::U16, 2, _) => go!(Wide::<u16, 2, false>::NEW),
+        (SampleFormat::U16, 3, _) => go!(Wide::<u16, 3, false>::NEW),
+        (SampleFormat::U16, _, _) => go!(Wide::<u16, 4, false>::NEW),
+        (SampleFormat::F32, 1, _) if srgb => go!(Wide::<f32, 1, true>::NEW),
+        (SampleFormat::F32, 2, _) if srgb => go!(Wide::<f32, 2, true>::NEW),
+        (SampleFormat::F32, 3, _) if srgb => go!(Wide::<f32, 3, true>::NEW),
+        (SampleFormat::F32, _, _) if srgb => go!(Wide::<f32, 4, true>::NEW),
+        (SampleFormat::F32, 1, _) => go!(Wide::<f32, 1, false>::NEW),
+        (SampleFormat::F32, 2, _) => go!(Wide::<f32, 2, false>::NEW),
+        (SampleFormat::F32, 3, _) => go!(Wide::<f32, 3, false>::NEW),
+        (SampleFormat::F32, _, _) => go!(Wide::<f32, 4, false>::NEW),
         (SampleFormat::U8, _, Srgb) => go!(U8Srgb::<4> {
             lut: srgb8_decode_table()
         }),
@@ -1407,6 +1412,35 @@ mod tests {
             .with_wrap(Wrap::ClampToEdge)
             .sample(&MipPyramid::single(img), TexCoord2D::point(0.5, 0.5));
         assert!((c.x - 0.1).abs() < 1e-7 && c.w == 1.0);
+    }
+
+    #[test]
+    fn sixteen_bit_textures_are_normalised_and_decoded() {
+        let s = Sampler::new(Filter::Bilinear).with_wrap(Wrap::ClampToEdge);
+        let at = TexCoord2D::point(0.5, 0.5);
+        let lin = Image::new(2, 1, 1, ColorSpace::Linear, TexelData::U16(vec![0, 65535])).unwrap();
+        assert_eq!(
+            s.sample(&MipPyramid::single(lin), at),
+            Vec4::new(0.5, 0.5, 0.5, 1.0)
+        );
+        // sRGB 16-bit: code 65535 decodes to 1, 0 to 0; grey + alpha premultiplies.
+        let la = Image::new(
+            1,
+            1,
+            2,
+            ColorSpace::Srgb,
+            TexelData::U16(vec![32768, 32768]),
+        )
+        .unwrap();
+        let c = s.sample(&MipPyramid::single(la), at);
+        let g = crate::color::srgb_to_linear(32768.0 / 65535.0) * (32768.0 / 65535.0);
+        assert!(
+            (c - Vec4::new(g, g, g, 32768.0 / 65535.0))
+                .abs()
+                .max_element()
+                < 1e-6,
+            "{c}"
+        );
     }
 
     fn checker(n: u32, check: u32) -> MipPyramid {
