@@ -55,26 +55,12 @@ pub struct Rgb8View<'a> {
 impl<'a> Rgb8View<'a> {
     /// A view of `data`; checks the channel count (3 or 4) and the length.
     pub fn new(width: u32, height: u32, channels: u8, data: &'a [u8]) -> Result<Self> {
-        if width == 0 || height == 0 {
-            return Err(Error::Parameter(format!(
-                "image size {width}x{height}: both sides must be at least 1"
-            )));
-        }
         if channels != 3 && channels != 4 {
             return Err(Error::Parameter(format!(
                 "{channels} channels: comparison expects RGB (3) or RGBA (4)"
             )));
         }
-        let expected = (width as usize)
-            .checked_mul(height as usize)
-            .and_then(|n| n.checked_mul(channels as usize))
-            .ok_or_else(|| Error::Limits(format!("image size {width}x{height} overflows")))?;
-        if data.len() != expected {
-            return Err(Error::Parameter(format!(
-                "{width}x{height}x{channels} image needs {expected} bytes, got {}",
-                data.len()
-            )));
-        }
+        crate::image::check_layout(width, height, channels, data.len(), "bytes")?;
         Ok(Rgb8View {
             width,
             height,

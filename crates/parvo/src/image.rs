@@ -86,26 +86,12 @@ impl Image {
         color_space: ColorSpace,
         data: TexelData,
     ) -> Result<Image> {
-        if width == 0 || height == 0 {
-            return Err(Error::Parameter(format!(
-                "image size {width}x{height}: both sides must be at least 1"
-            )));
-        }
         if !(1..=4).contains(&channels) {
             return Err(Error::Parameter(format!(
                 "{channels} channels: expected 1 to 4"
             )));
         }
-        let expected = (width as usize)
-            .checked_mul(height as usize)
-            .and_then(|n| n.checked_mul(channels as usize))
-            .ok_or_else(|| Error::Limits(format!("image size {width}x{height} overflows")))?;
-        if data.len() != expected {
-            return Err(Error::Parameter(format!(
-                "{width}x{height}x{channels} image needs {expected} samples, got {}",
-                data.len()
-            )));
-        }
+        check_layout(width, height, channels, data.len(), "samples")?;
         Ok(Image {
             width,
             height,
@@ -269,4 +255,31 @@ impl Image {
             _ => Vec4::new(s[0], s[1], s[2], s[3]),
         }
     }
+}
+
+/// Checks that a `width x height` image of `channels` samples a texel has
+/// sides of at least 1 and exactly `len` samples (`unit` names them in the
+/// message).
+pub(crate) fn check_layout(
+    width: u32,
+    height: u32,
+    channels: u8,
+    len: usize,
+    unit: &str,
+) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(Error::Parameter(format!(
+            "image size {width}x{height}: both sides must be at least 1"
+        )));
+    }
+    let expected = (width as usize)
+        .checked_mul(height as usize)
+        .and_then(|n| n.checked_mul(channels as usize))
+        .ok_or_else(|| Error::Limits(format!("image size {width}x{height} overflows")))?;
+    if len != expected {
+        return Err(Error::Parameter(format!(
+            "{width}x{height}x{channels} image needs {expected} {unit}, got {len}"
+        )));
+    }
+    Ok(())
 }

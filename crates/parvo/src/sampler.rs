@@ -334,41 +334,22 @@ fn is_alpha<const C: usize>(k: usize) -> bool {
     (C == 2 && k == 1) || (C == 4 && k == 3)
 }
 
+/// 8-bit texels of `C` channels; colour samples go through the sRGB decode
+/// table if `SRGB`, every other sample is v / 255.
 #[derive(Clone, Copy)]
-struct U8Srgb<const C: usize> {
+struct U8<const C: usize, const SRGB: bool> {
     lut: &'static [f32; 256],
 }
 
-impl<const C: usize> Format for U8Srgb<C> {
-    type S = u8;
-    fn slice(data: &TexelData) -> &[u8] {
-        match data {
-            TexelData::U8(d) => d,
-            _ => &[],
+impl<const C: usize, const SRGB: bool> U8<C, SRGB> {
+    fn new() -> Self {
+        U8 {
+            lut: srgb8_decode_table(),
         }
-    }
-    #[inline(always)]
-    fn fetch(self, data: &[u8], texel: usize) -> Vec4 {
-        // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
-        // samples, and every index reaching here was wrapped into 0..w, 0..h.
-        debug_assert!(texel * C + C <= data.len());
-        let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
-        let mut s = [0.0; 4];
-        for k in 0..C {
-            s[k] = if is_alpha::<C>(k) {
-                b[k] as f32 * (1.0 / 255.0)
-            } else {
-                self.lut[b[k] as usize]
-            };
-        }
-        assemble::<C>(s)
     }
 }
 
-#[derive(Clone, Copy)]
-struct U8Linear<const C: usize>;
-
-impl<const C: usize> Format for U8Linear<C> {
+impl<const C: usize, const SRGB: bool> Format for U8<C, SRGB> {
     type S = u8;
     fn slice(data: &TexelData) -> &[u8] {
         match data {
@@ -384,7 +365,11 @@ impl<const C: usize> Format for U8Linear<C> {
         let b = unsafe { data.get_unchecked(texel * C..texel * C + C) };
         let mut s = [0.0; 4];
         for k in 0..C {
-            s[k] = b[k] as f32 * (1.0 / 255.0);
+            s[k] = if SRGB && !is_alpha::<C>(k) {
+                self.lut[b[k] as usize]
+            } else {
+                b[k] as f32 * (1.0 / 255.0)
+            };
         }
         assemble::<C>(s)
     }
@@ -466,22 +451,14 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
         };
     }
     match (base.format(), base.channels(), base.color_space()) {
-        (SampleFormat::U8, 1, Srgb) => go!(U8Srgb::<1> {
-            lut: srgb8_decode_table()
-        }),
-        (SampleFormat::U8, 2, Srgb) => go!(U8Srgb::<2> {
-            lut: srgb8_decode_table()
-        }),
-        (SampleFormat::U8, 3, Srgb) => go!(U8Srgb::<3> {
-            lut: srgb8_decode_table()
-        }),
-        (SampleFormat::U8, 4, Srgb) => go!(U8Srgb::<4> {
-            lut: srgb8_decode_table()
-        }),
-        (SampleFormat::U8, 1, Linear) => go!(U8Linear::<1>),
-        (SampleFormat::U8, 2, Linear) => go!(U8Linear::<2>),
-        (SampleFormat::U8, 3, Linear) => go!(U8Linear::<3>),
-        (SampleFormat::U8, _, Linear) => go!(U8Linear::<4>),
+        (SampleFormat::U8, 1, Srgb) => go!(U8::<1, true>::new()),
+        (SampleFormat::U8, 2, Srgb) => go!(U8::<2, true>::new()),
+        (SampleFormat::U8, 3, Srgb) => go!(U8::<3, true>::new()),
+        (SampleFormat::U8, 4, Srgb) => go!(U8::<4, true>::new()),
+        (SampleFormat::U8, 1, Linear) => go!(U8::<1, false>::new()),
+        (SampleFormat::U8, 2, Linear) => go!(U8::<2, false>::new()),
+        (SampleFormat::U8, 3, Linear) => go!(U8::<3, false>::new()),
+        (SampleFormat::U8, _, Linear) => go!(U8::<4, false>::new()),
         (SampleFormat::U16, 1, _) if srgb => go!(Wide::<u16, 1, true>::NEW),
         (SampleFormat::U16, 2, _) if srgb => go!(Wide::<u16, 2, true>::NEW),
         (SampleFormat::U16, 3, _) if srgb => go!(Wide::<u16, 3, true>::NEW),
@@ -498,9 +475,7 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
         (SampleFormat::F32, 2, _) => go!(Wide::<f32, 2, false>::NEW),
         (SampleFormat::F32, 3, _) => go!(Wide::<f32, 3, false>::NEW),
         (SampleFormat::F32, _, _) => go!(Wide::<f32, 4, false>::NEW),
-        (SampleFormat::U8, _, Srgb) => go!(U8Srgb::<4> {
-            lut: srgb8_decode_table()
-        }),
+        (SampleFormat::U8, _, Srgb) => go!(U8::<4, true>::new()),
     }
 }
 
