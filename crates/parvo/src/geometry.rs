@@ -2,7 +2,7 @@
 //! sphere, cylinder, torus), tessellated in f64 and rounded once to f32.
 
 use crate::math::Transform;
-use glam::{DVec2, DVec3, Vec2, Vec3};
+use glam::{DVec2, DVec3, Vec2, Vec3, Vec4};
 use std::f64::consts::PI;
 
 /// A triangle mesh in f64, as generated or parsed, before it is placed in the world.
@@ -29,6 +29,10 @@ pub struct Mesh {
     pub uvs: Vec<Vec2>,
     /// Triangles (every index is in range).
     pub indices: Vec<[u32; 3]>,
+    /// Per-vertex tangents for normal mapping (xyz unit, w = ±1 the
+    /// bitangent's sign, `b = w · n × t`), as glTF's TANGENT attribute.
+    /// Empty: computed with MikkTSpace when a material needs them.
+    pub tangents: Vec<Vec4>,
 }
 
 impl Mesh {
@@ -106,6 +110,7 @@ impl MeshData {
             normals: normals.iter().map(|n| n.as_vec3()).collect(),
             uvs,
             indices: self.indices.clone(),
+            tangents: Vec::new(),
         }
     }
 }

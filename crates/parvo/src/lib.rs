@@ -17,6 +17,7 @@ mod procedural;
 mod sampler;
 mod texture;
 // The renderer.
+mod displace;
 mod geometry;
 mod light;
 mod material;
@@ -25,6 +26,7 @@ pub mod raster;
 mod render;
 mod scene;
 mod shading;
+mod tangent;
 
 pub use color::{
     linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,
@@ -45,12 +47,17 @@ pub use procedural::{
 pub use sampler::{Filter, Sampler, TexCoord2D, Wrap};
 pub use texture::{Texture, TextureEvalContext};
 // The renderer.
+pub use displace::{displace, View};
 pub use geometry::{Mesh, MeshData};
-pub use light::{Exponent, Light, LightKind, PreparedLight};
-pub use material::{Material, TextureLayer, TextureMode, UvTransform};
+pub use tangent::{mikktspace, uv_derivatives};
+pub use light::{Exponent, Light, LightKind, PreparedLight, Projector};
+pub use material::{
+    AlphaMode, Channel, GreenAxis, LengthSpace, Material, Tessellation, TextureLayer, TextureMode,
+    UvTransform,
+};
 pub use math::{look_at, perspective, Transform};
 pub use render::{
-    render, sample_offsets, Camera, Encoding, ImageSettings, PixelFormat, RenderLimits,
+    render, sample_offsets, Camera, DebugView, Encoding, ImageSettings, PixelFormat, RenderLimits,
     RenderOptions, RenderStats, Rendered,
 };
 pub use scene::{Object, Scene, SceneLimits};

@@ -48,6 +48,27 @@ pub struct Light {
     pub kl: f32,
     /// Quadratic attenuation.
     pub kq: f32,
+    /// A texture projected through the light's own frustum (the lecture's
+    /// mode 7, "Modulation einer Lichtquelle"); spot lights only.
+    pub projector: Option<Projector>,
+}
+
+/// A slide projector: the light's colours are multiplied by the texture
+/// seen through a perspective frustum from the light's position along its
+/// spot direction, `L ~ C_tex(F_invmap(L))`. Outside the frustum, and
+/// behind the light, the light is off.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Projector {
+    /// Index into the scene's textures.
+    pub texture: usize,
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+    /// Width over height of the projected image.
+    pub aspect: f32,
+    /// Up direction of the projected image.
+    pub up: Vec3,
+    /// Sampler replacing the texture's own.
+    pub sampler: Option<crate::sampler::Sampler>,
 }
 
 impl Default for Light {
@@ -62,6 +83,7 @@ impl Default for Light {
             kc: 1.0,
             kl: 0.0,
             kq: 0.0,
+            projector: None,
         }
     }
 }

@@ -1,11 +1,13 @@
 //! Materials of the extended Blinn-Phong model and their texture layers
 //! (the lecture's "Möglichkeiten der Beeinflussung der Beleuchtungsrechnung").
 
-use crate::sampler::Sampler;
+use crate::sampler::{Sampler, TexCoord2D};
 use glam::{Vec2, Vec3};
 
-/// How a texture layer's colour `c_tex` enters the lighting computation
-/// (numbered as in the lecture).
+/// What a texture layer drives (the lecture's "Möglichkeiten der
+/// Beeinflussung der Beleuchtungsrechnung", numbered as there). Mode 7,
+/// modulating a light source, belongs to the light: see
+/// [`crate::Projector`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[non_exhaustive]
 pub enum TextureMode {
@@ -16,14 +18,41 @@ pub enum TextureMode {
     /// 3. Modulate the surface colour: `m_amb ⊗= c_tex`, `m_diff ⊗= c_tex`;
     ///    specular and emission are untouched.
     Diffuse,
+    /// 4. Modulate the specular colour: `m_spec ⊗= c_tex`.
+    Specular,
+    /// 4b. A shininess map: `m_shi *= t` (scalar).
+    Shininess,
+    /// 5. Modulate the opacity: `opacity *= t` (scalar); cut-outs with
+    ///    [`AlphaMode::Mask`], blended transparency with [`AlphaMode::Blend`].
+    Alpha,
+    /// 6a. Perturb the normal by a height field (Blinn 1978): the scalar
+    ///     is a height, `factor` its scale in world units per texture unit.
+    Bump,
+    /// 6b. Perturb the normal by a tangent-space normal map (MikkTSpace
+    ///     tangents); `factor` is glTF's normal scale.
+    Normal,
+    /// 8. Displace the geometry: `f' = f + factor (t − midlevel) n`.
+    Displacement,
+    /// Modulate the emission: `m_emi ⊗= c_tex` (emission maps, as in glTF).
+    Emission,
+    /// Modulate the ambient term only: `m_amb ⊗= t` (glTF occlusion).
+    Occlusion,
 }
 
 impl TextureMode {
     /// All modes.
-    pub const ALL: [TextureMode; 3] = [
+    pub const ALL: [TextureMode; 11] = [
         TextureMode::Replace,
         TextureMode::Modulate,
         TextureMode::Diffuse,
+        TextureMode::Specular,
+        TextureMode::Shininess,
+        TextureMode::Alpha,
+        TextureMode::Bump,
+        TextureMode::Normal,
+        TextureMode::Displacement,
+        TextureMode::Emission,
+        TextureMode::Occlusion,
     ];
 
     /// The mode's name in scene files.
@@ -32,6 +61,14 @@ impl TextureMode {
             TextureMode::Replace => "replace",
             TextureMode::Modulate => "modulate",
             TextureMode::Diffuse => "diffuse",
+            TextureMode::Specular => "specular",
+            TextureMode::Shininess => "shininess",
+            TextureMode::Alpha => "alpha",
+            TextureMode::Bump => "bump",
+            TextureMode::Normal => "normal",
+            TextureMode::Displacement => "displacement",
+            TextureMode::Emission => "emission",
+            TextureMode::Occlusion => "occlusion",
         }
     }
 
@@ -39,6 +76,86 @@ impl TextureMode {
     pub fn from_name(name: &str) -> Option<TextureMode> {
         TextureMode::ALL.into_iter().find(|m| m.name() == name)
     }
+
+    /// Whether the layer's value is one number (picked by [`Channel`])
+    /// rather than a colour.
+    pub fn is_scalar(self) -> bool {
+        matches!(
+            self,
+            TextureMode::Shininess
+                | TextureMode::Alpha
+                | TextureMode::Bump
+                | TextureMode::Displacement
+                | TextureMode::Occlusion
+        )
+    }
+}
+
+/// Which number of a texel a scalar layer uses. Texels are linear RGBA
+/// with premultiplied alpha, as the sampler returns them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Channel {
+    /// Alpha for `alpha` layers on textures with an alpha channel,
+    /// otherwise the luminance.
+    #[default]
+    Auto,
+    /// Red.
+    R,
+    /// Green.
+    G,
+    /// Blue.
+    B,
+    /// Alpha.
+    A,
+    /// Rec. 709 luminance `0.2126 r + 0.7152 g + 0.0722 b`.
+    Luminance,
+}
+
+impl Channel {
+    /// The channel's name in scene files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Channel::Auto => "auto",
+            Channel::R => "r",
+            Channel::G => "g",
+            Channel::B => "b",
+            Channel::A => "a",
+            Channel::Luminance => "luminance",
+        }
+    }
+
+    /// The number this channel picks from texel `c`; [`Channel::Auto`]
+    /// counts as luminance (resolve it first with [`Channel::resolve`]).
+    #[inline]
+    pub fn pick(self, c: glam::Vec4) -> f32 {
+        match self {
+            Channel::R => c.x,
+            Channel::G => c.y,
+            Channel::B => c.z,
+            Channel::A => c.w,
+            Channel::Auto | Channel::Luminance => 0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z,
+        }
+    }
+
+    /// [`Channel::Auto`] made concrete for `mode` on a texture that has
+    /// (`has_alpha`) or lacks an alpha channel.
+    pub fn resolve(self, mode: TextureMode, has_alpha: bool) -> Channel {
+        match self {
+            Channel::Auto if mode == TextureMode::Alpha && has_alpha => Channel::A,
+            Channel::Auto => Channel::Luminance,
+            c => c,
+        }
+    }
+}
+
+/// The green axis of a tangent-space normal map.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum GreenAxis {
+    /// +Y up (OpenGL, glTF, Blender).
+    #[default]
+    Gl,
+    /// −Y (DirectX, Unreal): green is flipped.
+    Dx,
 }
 
 /// An affine map of texture coordinates: `uv' = R(rotation) (scale ⊗ uv) + offset`.
@@ -74,6 +191,20 @@ impl UvTransform {
     pub fn is_identity(&self) -> bool {
         *self == UvTransform::default()
     }
+
+    /// The transform applied to a coordinate and its screen derivatives.
+    #[inline]
+    pub fn apply(&self, c: TexCoord2D) -> TexCoord2D {
+        let [a, b, cc, d] = self.m;
+        TexCoord2D {
+            u: a * c.u + b * c.v + self.offset.x,
+            v: cc * c.u + d * c.v + self.offset.y,
+            dudx: a * c.dudx + b * c.dvdx,
+            dvdx: cc * c.dudx + d * c.dvdx,
+            dudy: a * c.dudy + b * c.dvdy,
+            dvdy: cc * c.dudy + d * c.dvdy,
+        }
+    }
 }
 
 /// One texture applied to a material.
@@ -81,12 +212,87 @@ impl UvTransform {
 pub struct TextureLayer {
     /// Index into the scene's textures.
     pub texture: usize,
-    /// How the texture enters the lighting.
+    /// What the texture drives.
     pub mode: TextureMode,
     /// Texture-coordinate transform.
     pub uv: UvTransform,
     /// Sampler replacing the texture's own (filter / wrap overrides).
     pub sampler: Option<Sampler>,
+    /// Strength. Colour and scalar targets blend towards the texture,
+    /// `x ⊗= mix(1, t, factor)` (1 = the texture as it is); `bump`: height
+    /// scale in world units; `normal`: glTF's normal scale;
+    /// `displacement`: world units per texture unit.
+    pub factor: f32,
+    /// Which number of the texel scalar targets use.
+    pub channel: Channel,
+    /// Green convention of normal maps.
+    pub green: GreenAxis,
+    /// Displacement and bump heights are `factor · (t − midlevel)`.
+    pub midlevel: f32,
+}
+
+impl TextureLayer {
+    /// A layer with texture `texture` in `mode` and defaults otherwise.
+    pub fn new(texture: usize, mode: TextureMode) -> TextureLayer {
+        TextureLayer {
+            texture,
+            mode,
+            uv: UvTransform::default(),
+            sampler: None,
+            factor: 1.0,
+            channel: Channel::Auto,
+            green: GreenAxis::Gl,
+            midlevel: 0.0,
+        }
+    }
+}
+
+/// How opacity is used.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum AlphaMode {
+    /// Opacity and `alpha` layers are ignored (glTF OPAQUE).
+    Opaque,
+    /// Alpha test: the surface is there where `opacity >= cutoff`, and
+    /// fully opaque there (cut-outs; glTF MASK).
+    Mask {
+        /// Threshold.
+        cutoff: f32,
+    },
+    /// Blended transparency, composited in depth order per sample. A
+    /// material whose opacity is 1 with no `alpha` layer renders as opaque.
+    #[default]
+    Blend,
+}
+
+/// Where displacement tessellation measures edge lengths.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum LengthSpace {
+    /// Pixels on screen.
+    #[default]
+    Screen,
+    /// World units.
+    World,
+}
+
+/// How a displaced surface is tessellated before displacement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tessellation {
+    /// Target edge length after subdivision.
+    pub edge_length: f32,
+    /// In pixels or in world units.
+    pub space: LengthSpace,
+    /// Cap on the triangles generated for one object.
+    pub max_triangles: usize,
+}
+
+impl Default for Tessellation {
+    fn default() -> Self {
+        Tessellation {
+            edge_length: 4.0,
+            space: LengthSpace::Screen,
+            max_triangles: 4_000_000,
+        }
+    }
 }
 
 /// A Blinn-Phong material with its texture layers.
@@ -102,13 +308,19 @@ pub struct Material {
     pub m_shi: f32,
     /// Emission `m_emi`.
     pub m_emi: Vec3,
-    /// Opacity (1 = opaque). Carried for the transparency mode; not blended yet.
+    /// Opacity `alpha_obj` (1 = opaque; the lecture's transparency is 1 − opacity).
     pub opacity: f32,
+    /// How opacity is used.
+    pub alpha_mode: AlphaMode,
+    /// Lit from both sides: back faces use the flipped normal.
+    pub double_sided: bool,
     /// No lighting: the colour is the (texture-modulated) `m_diff`, or the
     /// texture itself in `replace` mode.
     pub unlit: bool,
     /// Texture layers, applied in order.
     pub layers: Vec<TextureLayer>,
+    /// Tessellation for `displacement` layers.
+    pub tessellation: Tessellation,
 }
 
 impl Default for Material {
@@ -120,8 +332,18 @@ impl Default for Material {
             m_shi: 1.0,
             m_emi: Vec3::ZERO,
             opacity: 1.0,
+            alpha_mode: AlphaMode::Blend,
+            double_sided: false,
             unlit: false,
             layers: Vec::new(),
+            tessellation: Tessellation::default(),
         }
+    }
+}
+
+impl Material {
+    /// Whether any layer has `mode`.
+    pub fn has_layer(&self, mode: TextureMode) -> bool {
+        self.layers.iter().any(|l| l.mode == mode)
     }
 }

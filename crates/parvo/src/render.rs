@@ -187,9 +187,54 @@ fn frame_bytes(w: u32, h: u32) -> u64 {
     w as u64 * h as u64 * 12 * 2
 }
 
+/// False-colour views of the texture pipeline, instead of the shaded image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum DebugView {
+    /// The shaded image.
+    #[default]
+    Off,
+    /// The mip level the first image layer sampled, as a colour ramp.
+    MipLevel,
+    /// The footprint's anisotropy (probe count) of the first image layer.
+    Anisotropy,
+    /// Texture coordinates: (fract u, fract v, 0).
+    Uv,
+    /// The shading normal (after bump or normal mapping), `n/2 + 1/2`.
+    Normals,
+}
+
+impl DebugView {
+    /// All views.
+    pub const ALL: [DebugView; 5] = [
+        DebugView::Off,
+        DebugView::MipLevel,
+        DebugView::Anisotropy,
+        DebugView::Uv,
+        DebugView::Normals,
+    ];
+
+    /// The view's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            DebugView::Off => "off",
+            DebugView::MipLevel => "mip-level",
+            DebugView::Anisotropy => "anisotropy",
+            DebugView::Uv => "uv",
+            DebugView::Normals => "normals",
+        }
+    }
+
+    /// The view called `name`.
+    pub fn from_name(name: &str) -> Option<DebugView> {
+        DebugView::ALL.into_iter().find(|m| m.name() == name)
+    }
+}
+
 /// Per-render options that are not part of the scene.
 #[derive(Clone, Copy, Default)]
 pub struct RenderOptions<'a> {
+    /// A false-colour view instead of the shaded image.
+    pub debug: DebugView,
     /// Output sample type.
     pub format: PixelFormat,
     /// Limits checked before allocating.
@@ -886,7 +931,7 @@ fn shade_run(
                     } else {
                         let mut tmp = [TexCoord2D::default(); SPAN];
                         for k in 0..len {
-                            tmp[k] = transform_uv(&layer.uv, s.coords[k]);
+                            tmp[k] = layer.uv.apply(s.coords[k]);
                         }
                         sampler.sample_batch(pyramid, &tmp[..len], out);
                     }
@@ -895,7 +940,7 @@ fn shade_run(
                     for k in 0..len {
                         let mut c = s.ctxs[k];
                         if !identity {
-                            c.uv = transform_uv(&layer.uv, c.uv);
+                            c.uv = layer.uv.apply(c.uv);
                         }
                         out[k] = p.eval(&c);
                     }
@@ -1007,20 +1052,6 @@ fn shade_run(
                 acc[k] += modulate(k, c);
             }
         }
-    }
-}
-
-/// The layer's uv transform applied to a coordinate and its derivatives.
-#[inline]
-fn transform_uv(t: &crate::material::UvTransform, c: TexCoord2D) -> TexCoord2D {
-    let [a, b, cc, d] = t.m;
-    TexCoord2D {
-        u: a * c.u + b * c.v + t.offset.x,
-        v: cc * c.u + d * c.v + t.offset.y,
-        dudx: a * c.dudx + b * c.dvdx,
-        dvdx: cc * c.dudx + d * c.dvdx,
-        dudy: a * c.dudy + b * c.dvdy,
-        dvdy: cc * c.dudy + d * c.dvdy,
     }
 }
 

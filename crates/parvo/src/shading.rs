@@ -382,6 +382,7 @@ mod tests {
             kc: 1.0,
             kl: 0.5,
             kq: 0.25,
+            projector: None,
         }
         .prepare();
         let s = light_sums(

@@ -58,6 +58,14 @@ impl Texture {
         matches!(self, Texture::Procedural(_))
     }
 
+    /// Whether texels carry an alpha channel (2 or 4 channel images).
+    pub fn has_alpha(&self) -> bool {
+        match self {
+            Texture::Image { pyramid, .. } => pyramid.base().channels() % 2 == 0,
+            Texture::Procedural(_) => false,
+        }
+    }
+
     /// The image sampler, if this is an image texture.
     pub fn sampler_mut(&mut self) -> Option<&mut crate::sampler::Sampler> {
         match self {

@@ -31,6 +31,7 @@ fn square(z: f32, h: f32) -> Mesh {
         normals: vec![Vec3::Z; 4],
         uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
         indices: vec![[0, 1, 2], [0, 2, 3]],
+        ..Default::default()
     }
 }
 
@@ -115,6 +116,7 @@ fn head_on_point_light_gives_the_hand_computed_value() {
         kc: 1.0,
         kl: 0.5,
         kq: 0.25,
+        projector: None,
     };
     let s = scene(5, 5, vec![(square(0.0, 10.0), m)], vec![light]);
     // Pixel (2, 2) has its centre at NDC (0, 0): the ray hits (0, 0, 0).
@@ -218,6 +220,7 @@ fn triangle_crossing_the_near_plane_renders_without_garbage() {
         normals: vec![Vec3::Y; 3],
         uvs: vec![Vec2::ZERO; 3],
         indices: vec![[0, 1, 2]],
+        ..Default::default()
     };
     let s = scene(
         32,
@@ -307,6 +310,7 @@ fn supersampling_averages_coverage_in_linear_space() {
         normals: vec![Vec3::Z; 4],
         uvs: vec![Vec2::ZERO; 4],
         indices: vec![[0, 1, 2], [0, 2, 3]],
+        ..Default::default()
     };
     // 5 pixels wide: the middle pixel (2) straddles x = 0.
     let mut s = scene(5, 5, vec![(mesh, unlit(Vec3::ONE))], vec![]);

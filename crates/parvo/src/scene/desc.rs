@@ -231,6 +231,68 @@ pub enum ModeName {
     Modulate,
     #[default]
     Diffuse,
+    Specular,
+    Shininess,
+    Alpha,
+    Bump,
+    Normal,
+    Displacement,
+    Emission,
+    Occlusion,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ChannelName {
+    #[default]
+    Auto,
+    R,
+    G,
+    B,
+    A,
+    Luminance,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GreenName {
+    #[default]
+    Gl,
+    Dx,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum AlphaModeName {
+    Opaque,
+    Mask,
+    Blend,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpaceName {
+    #[default]
+    Screen,
+    World,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields, default)]
+pub struct TessellationDesc {
+    pub edge_length: F,
+    pub space: SpaceName,
+    pub max_triangles: u64,
+}
+
+impl Default for TessellationDesc {
+    fn default() -> Self {
+        TessellationDesc {
+            edge_length: F(4.0),
+            space: SpaceName::Screen,
+            max_triangles: 4_000_000,
+        }
+    }
 }
 
 #[derive(Deserialize, Debug)]
@@ -247,6 +309,14 @@ pub struct LayerDesc {
     pub rotation: F,
     pub filter: Option<FilterName>,
     pub wrap: Option<WrapName>,
+    #[serde(alias = "strength", alias = "scale_factor")]
+    pub factor: Option<F>,
+    #[serde(default)]
+    pub channel: ChannelName,
+    #[serde(default)]
+    pub green: GreenName,
+    #[serde(default = "zero1")]
+    pub midlevel: F,
 }
 
 fn one2() -> V2 {
@@ -273,6 +343,11 @@ pub struct MaterialDesc {
     #[serde(alias = "emission")]
     pub m_emi: Option<V3>,
     pub opacity: Option<F>,
+    pub alpha_mode: Option<AlphaModeName>,
+    pub alpha_cutoff: Option<F>,
+    #[serde(default)]
+    pub double_sided: bool,
+    pub tessellation: Option<TessellationDesc>,
     #[serde(default)]
     pub unlit: bool,
     #[serde(default)]
@@ -302,6 +377,8 @@ pub struct ObjectDesc {
     pub cylinder: Option<CylinderDesc>,
     pub torus: Option<TorusDesc>,
     pub mesh: Option<MeshDesc>,
+    /// An asset (OBJ, glTF, GLB) with its own materials.
+    pub file: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -434,6 +511,28 @@ pub struct LightDesc {
     pub cutoff: F,
     #[serde(default = "zero1")]
     pub exponent: F,
+    pub projector: Option<ProjectorDesc>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct ProjectorDesc {
+    pub texture: String,
+    #[serde(default = "fov30")]
+    pub fov_y: F,
+    #[serde(default = "one1")]
+    pub aspect: F,
+    #[serde(default = "up_y")]
+    pub up: V3,
+    pub filter: Option<FilterName>,
+    pub wrap: Option<WrapName>,
+}
+
+fn fov30() -> F {
+    F(30.0)
+}
+fn up_y() -> V3 {
+    v3(0.0, 1.0, 0.0)
 }
 
 fn zero3() -> V3 {

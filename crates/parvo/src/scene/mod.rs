@@ -12,8 +12,11 @@ use crate::error::{Error, Result};
 use crate::geometry::{self, Mesh, MeshData};
 use crate::image::{Image, TexelData};
 use crate::io::LoadOptions;
-use crate::light::{Light, LightKind};
-use crate::material::{Material, TextureLayer, TextureMode, UvTransform};
+use crate::light::{Light, LightKind, Projector};
+use crate::material::{
+    AlphaMode, Channel, GreenAxis, LengthSpace, Material, Tessellation, TextureLayer, TextureMode,
+    UvTransform,
+};
 use crate::math::Transform;
 use crate::mipmap::{MipOptions, MipPyramid};
 use crate::render::{Camera, Encoding, ImageSettings, RenderLimits};
@@ -79,6 +82,8 @@ pub struct SceneLimits {
     pub max_tessellation: u32,
     /// Largest generated pattern texture side.
     pub max_pattern_size: u32,
+    /// Largest `tessellation.max_triangles` a material may ask for.
+    pub max_displaced_triangles: usize,
 }
 
 impl Default for SceneLimits {
@@ -88,6 +93,7 @@ impl Default for SceneLimits {
             max_texture_bytes: LoadOptions::DEFAULT_MAX_BYTES,
             max_tessellation: 4096,
             max_pattern_size: 8192,
+            max_displaced_triangles: 64_000_000,
         }
     }
 }
@@ -322,7 +328,7 @@ impl Resolver<'_> {
         for (k, l) in file.lights.iter().enumerate() {
             scene
                 .lights
-                .push(self.light(k, l.get_ref(), l.span().start)?);
+                .push(self.light(k, l.get_ref(), l.span().start, &tex_index, &scene.textures)?);
         }
         Ok(scene)
     }
@@ -482,9 +488,63 @@ impl Resolver<'_> {
             m_shi: m.m_shi.map_or(d.m_shi, |v| v.0 as f32),
             m_emi: m.m_emi.as_ref().map_or(d.m_emi, fv3),
             opacity: m.opacity.map_or(1.0, |v| v.0 as f32),
+            alpha_mode: match m.alpha_mode {
+                Some(AlphaModeName::Opaque) => AlphaMode::Opaque,
+                Some(AlphaModeName::Mask) => AlphaMode::Mask {
+                    cutoff: m.alpha_cutoff.map_or(0.5, |v| v.0 as f32),
+                },
+                Some(AlphaModeName::Blend) | None if m.alpha_cutoff.is_some() => {
+                    AlphaMode::Mask {
+                        cutoff: m.alpha_cutoff.map_or(0.5, |v| v.0 as f32),
+                    }
+                }
+                Some(AlphaModeName::Blend) | None => AlphaMode::Blend,
+            },
+            double_sided: m.double_sided,
             unlit: m.unlit,
             layers: Vec::new(),
+            tessellation: Tessellation::default(),
         };
+        if m.alpha_mode == Some(AlphaModeName::Blend) && m.alpha_cutoff.is_some() {
+            return Err(self.err(
+                Some(at),
+                &format!("{field}.alpha_cutoff"),
+                "a cutoff needs alpha_mode = \"mask\" (blend has none)",
+            ));
+        }
+        if let AlphaMode::Mask { cutoff } = mat.alpha_mode {
+            if !(0.0..=1.0).contains(&cutoff) {
+                return Err(self.err(
+                    Some(at),
+                    &format!("{field}.alpha_cutoff"),
+                    "expected 0 to 1",
+                ));
+            }
+        }
+        if let Some(t) = &m.tessellation {
+            let max = self.limits.max_displaced_triangles;
+            if !(t.edge_length.0 > 0.0) {
+                return Err(self.err(
+                    Some(at),
+                    &format!("{field}.tessellation.edge_length"),
+                    "expected a length > 0",
+                ));
+            }
+            if t.max_triangles == 0 || t.max_triangles > max as u64 {
+                return Err(Error::Limits(format!(
+                    "{field}.tessellation.max_triangles = {}: expected 1 to {max} (SceneLimits::max_displaced_triangles)",
+                    t.max_triangles
+                )));
+            }
+            mat.tessellation = Tessellation {
+                edge_length: t.edge_length.0 as f32,
+                space: match t.space {
+                    SpaceName::Screen => LengthSpace::Screen,
+                    SpaceName::World => LengthSpace::World,
+                },
+                max_triangles: t.max_triangles as usize,
+            };
+        }
         if mat.m_shi < 0.0 {
             return Err(self.err(
                 Some(at),
@@ -524,15 +584,38 @@ impl Resolver<'_> {
             } else {
                 None
             };
+            let mode = match l.mode {
+                ModeName::Replace => TextureMode::Replace,
+                ModeName::Modulate => TextureMode::Modulate,
+                ModeName::Diffuse => TextureMode::Diffuse,
+                ModeName::Specular => TextureMode::Specular,
+                ModeName::Shininess => TextureMode::Shininess,
+                ModeName::Alpha => TextureMode::Alpha,
+                ModeName::Bump => TextureMode::Bump,
+                ModeName::Normal => TextureMode::Normal,
+                ModeName::Displacement => TextureMode::Displacement,
+                ModeName::Emission => TextureMode::Emission,
+                ModeName::Occlusion => TextureMode::Occlusion,
+            };
             mat.layers.push(TextureLayer {
                 texture: ti,
-                mode: match l.mode {
-                    ModeName::Replace => TextureMode::Replace,
-                    ModeName::Modulate => TextureMode::Modulate,
-                    ModeName::Diffuse => TextureMode::Diffuse,
-                },
+                mode,
                 uv: UvTransform::new(fv2(&l.scale), fv2(&l.offset), l.rotation.0 as f32),
                 sampler,
+                factor: l.factor.map_or(1.0, |v| v.0 as f32),
+                channel: match l.channel {
+                    ChannelName::Auto => Channel::Auto,
+                    ChannelName::R => Channel::R,
+                    ChannelName::G => Channel::G,
+                    ChannelName::B => Channel::B,
+                    ChannelName::A => Channel::A,
+                    ChannelName::Luminance => Channel::Luminance,
+                },
+                green: match l.green {
+                    GreenName::Gl => GreenAxis::Gl,
+                    GreenName::Dx => GreenAxis::Dx,
+                },
+                midlevel: l.midlevel.0 as f32,
             });
         }
         Ok(mat)
@@ -565,13 +648,18 @@ impl Resolver<'_> {
             + o.sphere.is_some() as u32
             + o.cylinder.is_some() as u32
             + o.torus.is_some() as u32
-            + o.mesh.is_some() as u32;
+            + o.mesh.is_some() as u32
+            + o.file.is_some() as u32;
         if shapes != 1 {
             return Err(self.err(
                 Some(at),
                 &field,
-                "an object needs exactly one shape: plane, box, sphere, cylinder, torus or mesh",
+                "an object needs exactly one shape: plane, box, sphere, cylinder, torus, mesh or file",
             ));
+        }
+        if o.file.is_some() {
+            // PLACEHOLDER: assets (helper A)
+            return Err(self.err(Some(at), &format!("{field}.file"), "assets are not supported yet"));
         }
         let max_t = self.limits.max_tessellation;
         let tess = |what: &str, v: u32, min: u32| -> Result<u32> {
@@ -672,7 +760,14 @@ impl Resolver<'_> {
         })
     }
 
-    fn light(&self, k: usize, l: &LightDesc, at: usize) -> Result<Light> {
+    fn light(
+        &self,
+        k: usize,
+        l: &LightDesc,
+        at: usize,
+        tex_index: &BTreeMap<String, usize>,
+        textures: &[Texture],
+    ) -> Result<Light> {
         let field = format!("lights[{k}]");
         let need = |v: &Option<V3>, what: &str| -> Result<Vec3> {
             v.as_ref().map(fv3).ok_or_else(|| {
@@ -716,7 +811,66 @@ impl Resolver<'_> {
                 "attenuation kc, kl, kq must be ≥ 0 and not all 0",
             ));
         }
+        let projector = match &l.projector {
+            None => None,
+            Some(p) => {
+                let pf = format!("{field}.projector");
+                if l.kind != LightType::Spot {
+                    return Err(self.err(
+                        Some(at),
+                        &pf,
+                        "only spot lights can project a texture",
+                    ));
+                }
+                let Some(&texture) = tex_index.get(&p.texture) else {
+                    let known: Vec<&str> = tex_index.keys().map(String::as_str).collect();
+                    return Err(self.err(
+                        Some(at),
+                        &format!("{pf}.texture"),
+                        format!(
+                            "no texture named `{}` (textures: {})",
+                            p.texture,
+                            known.join(", ")
+                        ),
+                    ));
+                };
+                if !(p.fov_y.0 > 0.0 && p.fov_y.0 < 180.0) {
+                    return Err(self.err(Some(at), &format!("{pf}.fov_y"), "expected degrees in (0, 180)"));
+                }
+                if !(p.aspect.0 > 0.0) {
+                    return Err(self.err(Some(at), &format!("{pf}.aspect"), "expected > 0"));
+                }
+                let up = fv3(&p.up);
+                let dir = need(&l.spot_direction, "spot_direction")?;
+                if up.cross(dir).length_squared() <= 1e-12 * up.length_squared() * dir.length_squared() {
+                    return Err(self.err(
+                        Some(at),
+                        &format!("{pf}.up"),
+                        "up must not be zero or along the spot direction",
+                    ));
+                }
+                let sampler = textures[texture].clone().sampler_mut().map(|s| {
+                    let mut s = *s;
+                    if let Some(f) = p.filter {
+                        s.filter = filter_of(f);
+                    }
+                    // Outside the slide the light is off.
+                    s.wrap_u = wrap_of(p.wrap.unwrap_or(WrapName::Border));
+                    s.wrap_v = s.wrap_u;
+                    s.border = glam::Vec4::ZERO;
+                    s
+                });
+                Some(Projector {
+                    texture,
+                    fov_y_deg: p.fov_y.0 as f32,
+                    aspect: p.aspect.0 as f32,
+                    up,
+                    sampler,
+                })
+            }
+        };
         Ok(Light {
+            projector,
             kind,
             s_amb: fv3(&l.s_amb),
             s_diff: fv3(&l.s_diff),
