@@ -158,6 +158,48 @@ pub struct PreparedLight {
     pub kl: f32,
     /// Quadratic attenuation.
     pub kq: f32,
+    /// The projected texture, if any.
+    pub projector: Option<PreparedProjector>,
+}
+
+/// A projector ready for lookups: rows 0, 1 and 3 of its
+/// `clip_from_world = perspective · lookAt(position, position + dir, up)`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PreparedProjector {
+    /// Index into the scene's textures.
+    pub texture: usize,
+    /// Sampler replacing the texture's own.
+    pub sampler: Option<crate::sampler::Sampler>,
+    /// Rows x, y and w of `clip_from_world`.
+    pub rows: [glam::Vec4; 3],
+}
+
+impl PreparedProjector {
+    /// Texture coordinates `(s, t)` of world point `p` with their screen
+    /// derivatives from `dpdx`, `dpdy`: `s = (1 + x/w)/2`, `t = (1 − y/w)/2`
+    /// (the image's top row towards `up`). `None` behind the projector.
+    #[inline]
+    pub fn coords(&self, p: Vec3, dpdx: Vec3, dpdy: Vec3) -> Option<crate::sampler::TexCoord2D> {
+        let [rx, ry, rw] = self.rows;
+        let h = p.extend(1.0);
+        let (x, y, w) = (rx.dot(h), ry.dot(h), rw.dot(h));
+        if !(w > 0.0) {
+            return None;
+        }
+        let inv = 1.0 / w;
+        let (sx, sy) = (x * inv, y * inv);
+        // d(x/w)/dp = (rx − (x/w) rw) / w
+        let gs = (rx.truncate() - sx * rw.truncate()) * (0.5 * inv);
+        let gt = (ry.truncate() - sy * rw.truncate()) * (-0.5 * inv);
+        Some(crate::sampler::TexCoord2D {
+            u: 0.5 + 0.5 * sx,
+            v: 0.5 - 0.5 * sy,
+            dudx: gs.dot(dpdx),
+            dvdx: gt.dot(dpdx),
+            dudy: gs.dot(dpdy),
+            dvdy: gt.dot(dpdy),
+        })
+    }
 }
 
 impl Light {
@@ -177,6 +219,7 @@ impl Light {
             kc: self.kc,
             kl: self.kl,
             kq: self.kq,
+            projector: None,
         };
         match self.kind {
             LightKind::Point { position } => p.position = position,
@@ -196,6 +239,23 @@ impl Light {
                     p.spot_dir = direction.normalize_or_zero();
                     p.cos_cutoff = (cutoff_deg as f64).to_radians().cos() as f32;
                     p.spot_exp = Exponent::new(exponent);
+                }
+                if let Some(pr) = &self.projector {
+                    let eye = position.as_dvec3();
+                    let dir = direction.as_dvec3();
+                    let view = crate::math::look_at(eye, eye + dir, pr.up.as_dvec3());
+                    let proj = crate::math::perspective(
+                        pr.fov_y_deg as f64,
+                        pr.aspect as f64,
+                        0.01,
+                        100.0,
+                    );
+                    let m = (proj * view).transpose();
+                    p.projector = Some(PreparedProjector {
+                        texture: pr.texture,
+                        sampler: pr.sampler,
+                        rows: [m.x_axis, m.y_axis, m.w_axis].map(|r| r.as_vec4()),
+                    });
                 }
             }
         }

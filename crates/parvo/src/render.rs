@@ -18,18 +18,23 @@
 // form that vectorises; iterator zips of five arrays would only obscure it.
 #![allow(clippy::needless_range_loop)]
 
-use crate::color::{linear_to_srgb8, unorm8, ColorSpace};
+use crate::color::{linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace};
+use crate::displace::{displace, View};
 use crate::error::{Error, Result};
+use crate::geometry::Mesh;
 use crate::image::{Image, TexelData};
-use crate::light::{Exponent, PreparedLight};
-use crate::material::{Material, TextureMode};
+use crate::light::{Exponent, LightKind, PreparedLight, PreparedProjector};
+use crate::material::{AlphaMode, Channel, GreenAxis, Material, TextureMode};
 use crate::math::{look_at, perspective};
 use crate::raster::{
-    self, Bins, Homogeneous, Plane, RasterTri, Rect, NO_TRIANGLE, SUBPIXEL, TILE_SIZE,
+    self, Bins, Fragment, Homogeneous, Plane, RasterTri, Rect, NO_TRIANGLE, SUBPIXEL, TILE_SIZE,
 };
 use crate::sampler::TexCoord2D;
 use crate::scene::Scene;
-use crate::shading::{light_sums, light_sums_span, ShadingMode, SpanLighting, SPAN};
+use crate::shading::{
+    light_sums_span, light_sums_tinted, LightSums, ShadingMode, SpanLighting, SPAN,
+};
+use crate::tangent::{mikktspace, uv_derivatives};
 use crate::texture::{Texture, TextureEvalContext};
 use glam::{DMat4, DVec3, DVec4, Vec3, Vec4};
 use rayon::prelude::*;
@@ -274,71 +279,251 @@ const A_U: usize = 0;
 const A_V: usize = 1;
 const A_P: usize = 2;
 const A_N: usize = 5;
-const A_AD: usize = 8;
-const A_SP: usize = 11;
-const N_ATTR: usize = 14;
+/// The light sums ([`crate::LightSums`]: ambient, diffuse and specular
+/// coefficients) per vertex (Gouraud) or per face (flat).
+const A_LA: usize = 8;
+const A_LD: usize = 11;
+const A_LS: usize = 14;
+const N_ATTR: usize = 17;
+
+/// Tangent-frame slots, for triangles whose material perturbs normals:
+/// Blinn's `dP/du`, `dP/dv` (bump) and the MikkTSpace `t`, `b` (normal maps).
+const F_PU: usize = 0;
+const F_PV: usize = 3;
+const F_T: usize = 6;
+const F_B: usize = 9;
+const N_FRAME: usize = 12;
+const NO_FRAME: u32 = u32::MAX;
 
 /// One set-up scene triangle: its material and the planes of `1/w` and
 /// `attr/w` for every attribute slot.
 #[derive(Clone, Copy, Debug)]
 struct TriSetup {
     material: u32,
+    /// Index into [`Frame::frames`], or [`NO_FRAME`].
+    frame: u32,
     q: Plane,
     attr: [Plane; N_ATTR],
 }
 
 /// What the shader needs of a material, decided once per render.
+///
+/// Layers of one target combine in order by multiplication, each blended
+/// towards the texture by its factor: `x ⊗= mix(1, t, factor)`.
 struct MaterialPlan {
     m: Material,
     shininess: Exponent,
-    /// Layers to sample (index into `m.layers`).
+    /// Layers looked up once per sample (index into `m.layers`).
     sampled: Vec<usize>,
     /// The last `replace` layer: lighting is skipped.
     replace: Option<usize>,
-    /// `diffuse` layers (before any replace).
-    diffuse: Vec<usize>,
     /// `modulate` layers after the last replace (or all, without one).
     modulate: Vec<usize>,
-    /// Whether any sampled texture needs positions (procedural).
+    diffuse: Vec<usize>,
+    specular: Vec<usize>,
+    shininess_maps: Vec<usize>,
+    alpha: Vec<usize>,
+    emission: Vec<usize>,
+    occlusion: Vec<usize>,
+    /// Normal perturbations (bump and normal layers), in order.
+    perturb: Vec<usize>,
+    has_bump: bool,
+    has_normal_map: bool,
+    displace: bool,
+    /// Per layer: the channel scalar targets read.
+    channels: Vec<Channel>,
+    /// Per layer: colour from premultiplied texels (divide by alpha).
+    straight: Vec<bool>,
+    /// Whether lookups need world positions (procedural textures, bump on
+    /// solid textures, projector lights).
     needs_context: bool,
+    /// Composited per sample in depth order (blend or mask), not in the
+    /// opaque pass.
+    transparent: bool,
+    /// Alpha test threshold (mask), if any.
+    cutoff: Option<f32>,
+    /// The first image layer, for the mip-level and anisotropy views.
+    debug_layer: Option<usize>,
 }
 
 impl MaterialPlan {
-    fn new(m: &Material, textures: &[Texture]) -> MaterialPlan {
+    fn new(m: &Material, textures: &[Texture], projectors: bool) -> MaterialPlan {
+        let of = |mode: TextureMode| -> Vec<usize> {
+            (0..m.layers.len())
+                .filter(|&i| m.layers[i].mode == mode)
+                .collect()
+        };
         let replace = m
             .layers
             .iter()
             .rposition(|l| l.mode == TextureMode::Replace);
         let start = replace.map_or(0, |r| r + 1);
-        let diffuse: Vec<usize> = if replace.is_some() {
-            Vec::new()
-        } else {
-            (0..m.layers.len())
-                .filter(|&i| m.layers[i].mode == TextureMode::Diffuse)
-                .collect()
-        };
         let modulate: Vec<usize> = (start..m.layers.len())
             .filter(|&i| m.layers[i].mode == TextureMode::Modulate)
             .collect();
+        let lit = replace.is_none();
+        let keep = |v: Vec<usize>| if lit { v } else { Vec::new() };
+        let diffuse = keep(of(TextureMode::Diffuse));
+        let specular = keep(of(TextureMode::Specular));
+        let shininess_maps = keep(of(TextureMode::Shininess));
+        let emission = keep(of(TextureMode::Emission));
+        let occlusion = keep(of(TextureMode::Occlusion));
+        let perturb: Vec<usize> = keep(
+            (0..m.layers.len())
+                .filter(|&i| matches!(m.layers[i].mode, TextureMode::Bump | TextureMode::Normal))
+                .collect(),
+        );
+        let (cutoff, alpha, transparent) = match m.alpha_mode {
+            AlphaMode::Opaque => (None, Vec::new(), false),
+            AlphaMode::Mask { cutoff } => (Some(cutoff), of(TextureMode::Alpha), true),
+            AlphaMode::Blend => {
+                let alpha = of(TextureMode::Alpha);
+                let t = m.opacity < 1.0 || !alpha.is_empty();
+                (None, alpha, t)
+            }
+        };
         let mut sampled: Vec<usize> = replace
             .into_iter()
-            .chain(diffuse.clone())
-            .chain(modulate.clone())
+            .chain(modulate.iter().copied())
+            .chain(diffuse.iter().copied())
+            .chain(specular.iter().copied())
+            .chain(shininess_maps.iter().copied())
+            .chain(alpha.iter().copied())
+            .chain(emission.iter().copied())
+            .chain(occlusion.iter().copied())
+            .chain(
+                perturb
+                    .iter()
+                    .copied()
+                    .filter(|&i| m.layers[i].mode == TextureMode::Normal),
+            )
             .collect();
         sampled.sort_unstable();
-        let needs_context = sampled
+        let has_bump = perturb
             .iter()
-            .any(|&i| textures[m.layers[i].texture].needs_context());
+            .any(|&i| m.layers[i].mode == TextureMode::Bump);
+        let has_normal_map = perturb
+            .iter()
+            .any(|&i| m.layers[i].mode == TextureMode::Normal);
+        let needs_context = projectors
+            || sampled
+                .iter()
+                .chain(perturb.iter())
+                .any(|&i| textures[m.layers[i].texture].needs_context());
+        let channels = m
+            .layers
+            .iter()
+            .map(|l| l.channel.resolve(l.mode, textures[l.texture].has_alpha()))
+            .collect();
+        let straight = m
+            .layers
+            .iter()
+            .map(|l| !l.mode.is_scalar() && textures[l.texture].has_alpha())
+            .collect();
+        let debug_layer = sampled
+            .iter()
+            .chain(perturb.iter())
+            .copied()
+            .find(|&i| matches!(textures[m.layers[i].texture], Texture::Image { .. }));
         MaterialPlan {
             m: m.clone(),
             shininess: Exponent::new(m.m_shi),
             sampled,
             replace,
-            diffuse,
             modulate,
+            diffuse,
+            specular,
+            shininess_maps,
+            alpha,
+            emission,
+            occlusion,
+            perturb,
+            has_bump,
+            has_normal_map,
+            displace: m.has_layer(TextureMode::Displacement),
+            channels,
+            straight,
             needs_context,
+            transparent,
+            cutoff,
+            debug_layer,
         }
     }
+
+    /// Whether samples need (u, v) and its derivatives.
+    fn needs_uv(&self, debug: DebugView) -> bool {
+        !self.sampled.is_empty() || !self.perturb.is_empty() || debug != DebugView::Off
+    }
+}
+
+/// The texture modes a shading mode can honour (the lecture: with Gouraud
+/// shading only the a-posteriori modulation works, unless the lighting terms
+/// are interpolated separately; normal perturbation needs per-pixel lighting).
+pub fn allowed_modes(shading: ShadingMode) -> &'static [TextureMode] {
+    use TextureMode::*;
+    match shading {
+        ShadingMode::Gouraud => &[Replace, Modulate, Alpha, Displacement],
+        ShadingMode::Flat | ShadingMode::GouraudSeparate => &[
+            Replace,
+            Modulate,
+            Diffuse,
+            Specular,
+            Alpha,
+            Emission,
+            Occlusion,
+            Displacement,
+        ],
+        ShadingMode::Phong => &TextureMode::ALL,
+    }
+}
+
+/// Refuses materials that ask for more than the shading mode can do,
+/// naming the material, the layer and the mode.
+fn check_shading_rules(scene: &Scene) -> Result<()> {
+    let allowed = allowed_modes(scene.shading);
+    for (mi, m) in scene.materials.iter().enumerate() {
+        if m.unlit {
+            continue;
+        }
+        for (li, l) in m.layers.iter().enumerate() {
+            if allowed.contains(&l.mode) {
+                continue;
+            }
+            let name = scene
+                .material_names
+                .get(mi)
+                .cloned()
+                .unwrap_or_else(|| format!("#{mi}"));
+            let names: Vec<&str> = allowed.iter().map(|m| m.name()).collect();
+            let why = match l.mode {
+                TextureMode::Bump | TextureMode::Normal | TextureMode::Shininess => {
+                    "needs per-pixel lighting"
+                }
+                _ => "needs the lighting terms interpolated separately",
+            };
+            let message = format!(
+                "material `{name}`, layer {li} (mode `{}`) {why}; shading = \"{}\" allows only {} \
+                 (use shading = \"{}\")",
+                l.mode.name(),
+                scene.shading.name(),
+                names.join(", "),
+                if matches!(
+                    l.mode,
+                    TextureMode::Bump | TextureMode::Normal | TextureMode::Shininess
+                ) {
+                    "phong"
+                } else {
+                    "gouraud-separate\" or \"phong"
+                },
+            );
+            return Err(if scene.path.as_os_str().is_empty() {
+                Error::Parameter(message)
+            } else {
+                Error::scene(&scene.path, Some("shading".into()), message)
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Everything the tiles share.
@@ -353,12 +538,18 @@ struct Frame<'a> {
     lights: Vec<PreparedLight>,
     eye: Vec3,
     a_glob: Vec3,
+    debug: DebugView,
     setups: Vec<TriSetup>,
+    frames: Vec<[Plane; N_FRAME]>,
     /// Material of each set-up triangle (compact, for finding runs).
     materials: Vec<u32>,
     depth_planes: Vec<Plane>,
+    /// Opaque triangles, rasterized into the depth buffer.
     raster: Vec<RasterTri>,
     bins: Bins,
+    /// Transparent and cut-out triangles, rasterized into fragment lists.
+    raster_t: Vec<RasterTri>,
+    bins_t: Bins,
 }
 
 /// Sample positions inside a pixel in fixed point (0..256 per axis):
@@ -407,6 +598,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let img = scene.image;
     options.limits.check(&img)?;
     check_references(scene)?;
+    check_shading_rules(scene)?;
     let (width, height) = (img.width, img.height);
 
     // Camera and lights
@@ -415,52 +607,112 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let clip_from_world = proj * view;
     let eye = scene.camera.eye.as_vec3();
     let lights: Vec<PreparedLight> = scene.lights.iter().map(|l| l.prepare()).collect();
+    let projectors = lights.iter().any(|l| l.projector.is_some());
     let plans: Vec<MaterialPlan> = scene
         .materials
         .iter()
-        .map(|m| MaterialPlan::new(m, &scene.textures))
+        .map(|m| MaterialPlan::new(m, &scene.textures, projectors))
+        .collect();
+
+    // Displacement: tessellate and move the geometry first
+    let dview = View {
+        clip_from_world,
+        width,
+        height,
+    };
+    let displaced: Vec<Option<Mesh>> = scene
+        .objects
+        .par_iter()
+        .map(|o| {
+            let plan = &plans[o.material];
+            if !plan.displace {
+                return Ok(None);
+            }
+            displace(&o.mesh, &plan.m, &scene.textures, &dview)
+                .map(Some)
+                .map_err(|e| match e {
+                    Error::Limits(m) => Error::Limits(format!("object `{}`: {m}", o.name)),
+                    e => e,
+                })
+        })
+        .collect::<Result<_>>()?;
+    let meshes: Vec<&Mesh> = scene
+        .objects
+        .iter()
+        .zip(&displaced)
+        .map(|(o, d)| d.as_ref().unwrap_or(&o.mesh))
+        .collect();
+
+    // Tangent frames for the objects whose material perturbs normals
+    let shading = scene.shading;
+    let obj_frames: Vec<ObjectFrames> = scene
+        .objects
+        .par_iter()
+        .zip(meshes.par_iter())
+        .map(|(o, mesh)| {
+            let plan = &plans[o.material];
+            let phong = shading == ShadingMode::Phong;
+            ObjectFrames {
+                bump: (phong && plan.has_bump).then(|| uv_derivatives(mesh)),
+                mikk: (phong && plan.has_normal_map).then(|| mikktspace(mesh)),
+            }
+        })
         .collect();
 
     // Triangle setup, in parallel chunks, concatenated in order
-    let mode = scene.shading;
     let ctx = SetupCtx {
         clip_from_world,
         width,
         height,
         cull: scene.cull_backfaces,
-        mode,
+        mode: shading,
         lights: &lights,
+        textures: &scene.textures,
         plans: &plans,
         eye,
         a_glob: scene.a_glob,
     };
-    let work: Vec<(usize, usize, usize)> = scene
-        .objects
+    let work: Vec<(usize, usize, usize)> = meshes
         .iter()
         .enumerate()
-        .flat_map(|(o, obj)| {
-            let n = obj.mesh.indices.len();
+        .flat_map(|(o, mesh)| {
+            let n = mesh.indices.len();
             (0..n.div_ceil(SETUP_CHUNK))
                 .map(move |c| (o, c * SETUP_CHUNK, ((c + 1) * SETUP_CHUNK).min(n)))
         })
         .collect();
-    let chunks: Vec<(Vec<TriSetup>, Vec<Plane>, Vec<RasterTri>)> = work
+    let chunks: Vec<SetupChunk> = work
         .par_iter()
-        .map(|&(o, a, b)| setup_chunk(&ctx, scene, o, a, b))
+        .map(|&(o, a, b)| {
+            let obj = &scene.objects[o];
+            setup_chunk(&ctx, meshes[o], obj.material, &obj_frames[o], a, b)
+        })
         .collect();
     let mut setups = Vec::new();
+    let mut frames = Vec::new();
     let mut depth_planes = Vec::new();
     let mut rasters = Vec::new();
-    for (s, d, r) in chunks {
+    for c in chunks {
         let base = setups.len() as u32;
-        setups.extend(s);
-        depth_planes.extend(d);
-        rasters.extend(r.into_iter().map(|mut t| {
+        let fbase = frames.len() as u32;
+        setups.extend(c.setups.into_iter().map(|mut s| {
+            if s.frame != NO_FRAME {
+                s.frame += fbase;
+            }
+            s
+        }));
+        frames.extend(c.frames);
+        depth_planes.extend(c.depth);
+        rasters.extend(c.rasters.into_iter().map(|mut t| {
             t.tri += base;
             t
         }));
     }
-    let bins = Bins::new(&rasters, width, height);
+    let (raster_t, raster): (Vec<RasterTri>, Vec<RasterTri>) = rasters
+        .into_iter()
+        .partition(|t| plans[setups[t.tri as usize].material as usize].transparent);
+    let bins = Bins::new(&raster, width, height);
+    let bins_t = Bins::new(&raster_t, width, height);
     let setup_ms = ms(t0);
 
     let materials = setups.iter().map(|t| t.material).collect();
@@ -476,10 +728,14 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         lights,
         eye,
         a_glob: scene.a_glob,
+        debug: options.debug,
         setups,
+        frames,
         depth_planes,
-        raster: rasters,
+        raster,
         bins,
+        raster_t,
+        bins_t,
     };
 
     // Tiles in parallel
@@ -538,13 +794,28 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
 /// Refuses scenes built in code whose indices point nowhere (files are
 /// checked when loaded), so that rendering never panics.
 fn check_references(scene: &Scene) -> Result<()> {
+    let nt = scene.textures.len();
     for (i, m) in scene.materials.iter().enumerate() {
         for l in &m.layers {
-            if l.texture >= scene.textures.len() {
+            if l.texture >= nt {
                 return Err(Error::Parameter(format!(
-                    "material {i}: layer texture {} of {}",
-                    l.texture,
-                    scene.textures.len()
+                    "material {i}: layer texture {} of {nt}",
+                    l.texture
+                )));
+            }
+        }
+    }
+    for (i, l) in scene.lights.iter().enumerate() {
+        if let Some(p) = &l.projector {
+            if p.texture >= nt {
+                return Err(Error::Parameter(format!(
+                    "light {i}: projector texture {} of {nt}",
+                    p.texture
+                )));
+            }
+            if !matches!(l.kind, LightKind::Spot { .. }) {
+                return Err(Error::Parameter(format!(
+                    "light {i}: only spot lights can project a texture"
                 )));
             }
         }
@@ -568,6 +839,13 @@ fn check_references(scene: &Scene) -> Result<()> {
                 mesh.uvs.len()
             )));
         }
+        if !mesh.tangents.is_empty() && mesh.tangents.len() != n {
+            return Err(Error::Parameter(format!(
+                "object `{}`: {n} positions but {} tangents",
+                o.name,
+                mesh.tangents.len()
+            )));
+        }
         if mesh.indices.iter().flatten().any(|&i| i as usize >= n) {
             return Err(Error::Parameter(format!(
                 "object `{}`: a triangle index is out of range ({n} vertices)",
@@ -584,6 +862,12 @@ fn ms(t: Instant) -> f64 {
 
 const SETUP_CHUNK: usize = 1024;
 
+/// Per-corner tangent frames of one object (only what its material needs).
+struct ObjectFrames {
+    bump: Option<Vec<[[Vec3; 2]; 3]>>,
+    mikk: Option<Vec<[Vec4; 3]>>,
+}
+
 struct SetupCtx<'a> {
     clip_from_world: DMat4,
     width: u32,
@@ -591,48 +875,93 @@ struct SetupCtx<'a> {
     cull: bool,
     mode: ShadingMode,
     lights: &'a [PreparedLight],
+    textures: &'a [Texture],
     plans: &'a [MaterialPlan],
     eye: Vec3,
     a_glob: Vec3,
 }
 
 impl SetupCtx<'_> {
-    /// Per-vertex (or per-face) lighting without textures: (ambient +
-    /// diffuse, specular), each with the material colours applied.
-    fn lit(&self, plan: &MaterialPlan, p: Vec3, n: Vec3) -> (Vec3, Vec3) {
-        let m = &plan.m;
-        if m.unlit {
-            return (m.m_diff, Vec3::ZERO);
-        }
-        let s = light_sums(self.lights, self.a_glob, p, n, self.eye, plan.shininess);
-        (m.m_amb * s.amb + m.m_diff * s.diff, m.m_spec * s.spec)
+    /// Per-vertex (or per-face) light sums, projector lights looked up at
+    /// the finest level (no footprint is known per vertex).
+    fn lit(&self, plan: &MaterialPlan, p: Vec3, n: Vec3) -> LightSums {
+        light_sums_tinted(
+            self.lights,
+            self.a_glob,
+            p,
+            n,
+            self.eye,
+            plan.shininess,
+            |li| match &self.lights[li].projector {
+                Some(pr) => projector_tint(self.textures, pr, p, Vec3::ZERO, Vec3::ZERO),
+                None => Vec3::ONE,
+            },
+        )
     }
+}
+
+/// The colour a projector casts on world point `p` (black behind it and
+/// outside its slide, with the default border wrap).
+fn projector_tint(
+    textures: &[Texture],
+    pr: &PreparedProjector,
+    p: Vec3,
+    dpdx: Vec3,
+    dpdy: Vec3,
+) -> Vec3 {
+    match pr.coords(p, dpdx, dpdy) {
+        None => Vec3::ZERO,
+        Some(uv) => {
+            let ctx = TextureEvalContext {
+                p,
+                dpdx,
+                dpdy,
+                n: Vec3::ZERO,
+                uv,
+            };
+            textures[pr.texture]
+                .eval(pr.sampler.as_ref(), &ctx)
+                .truncate()
+        }
+    }
+}
+
+struct SetupChunk {
+    setups: Vec<TriSetup>,
+    frames: Vec<[Plane; N_FRAME]>,
+    depth: Vec<Plane>,
+    rasters: Vec<RasterTri>,
 }
 
 fn setup_chunk(
     ctx: &SetupCtx,
-    scene: &Scene,
-    object: usize,
+    mesh: &Mesh,
+    material: usize,
+    obj_frames: &ObjectFrames,
     a: usize,
     b: usize,
-) -> (Vec<TriSetup>, Vec<Plane>, Vec<RasterTri>) {
-    let obj = &scene.objects[object];
-    let mesh = &obj.mesh;
-    let plan = &ctx.plans[obj.material];
-    let mut setups = Vec::with_capacity(b - a);
-    let mut depth = Vec::with_capacity(b - a);
-    let mut rasters = Vec::with_capacity(b - a);
+) -> SetupChunk {
+    let plan = &ctx.plans[material];
+    let mut out = SetupChunk {
+        setups: Vec::with_capacity(b - a),
+        frames: Vec::new(),
+        depth: Vec::with_capacity(b - a),
+        rasters: Vec::with_capacity(b - a),
+    };
     let per_vertex_light = matches!(
         ctx.mode,
         ShadingMode::Gouraud | ShadingMode::GouraudSeparate
     );
-    for idx in &mesh.indices[a..b] {
+    let double_sided = plan.m.double_sided;
+    for (t, idx) in mesh.indices[a..b].iter().enumerate() {
+        let t = a + t;
         let vi = idx.map(|i| i as usize);
         let p = vi.map(|i| mesh.positions[i]);
         let clip =
             p.map(|p| ctx.clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0));
         // Degenerate in world space: skip.
-        if (p[1] - p[0]).cross(p[2] - p[0]).length_squared() == 0.0 {
+        let face = (p[1] - p[0]).cross(p[2] - p[0]);
+        if face.length_squared() == 0.0 {
             continue;
         }
         let Some(hom) = Homogeneous::new(&clip, ctx.width, ctx.height) else {
@@ -641,13 +970,15 @@ fn setup_chunk(
         let Some(poly) = raster::clip::clip_triangle(&clip) else {
             continue;
         };
-        let id = setups.len() as u32;
-        let before = rasters.len();
-        raster::snap_polygon(&poly, ctx.width, ctx.height, ctx.cull, id, &mut rasters);
-        if rasters.len() == before {
+        let id = out.setups.len() as u32;
+        let before = out.rasters.len();
+        raster::snap_polygon(&poly, ctx.width, ctx.height, ctx.cull, id, &mut out.rasters);
+        if out.rasters.len() == before {
             continue;
         }
-        let n = vi.map(|i| mesh.normals[i]);
+        let back = face.dot(ctx.eye - p[0]) < 0.0;
+        let flip = if back && double_sided { -1.0 } else { 1.0 };
+        let n = vi.map(|i| mesh.normals[i] * flip);
         let uv = vi.map(|i| mesh.uvs[i]);
         let f = |g: &dyn Fn(usize) -> f32| hom.plane([g(0) as f64, g(1) as f64, g(2) as f64]);
         let mut attr = [Plane::default(); N_ATTR];
@@ -663,36 +994,86 @@ fn setup_chunk(
             _ if per_vertex_light => {
                 let lit = [0, 1, 2].map(|k| ctx.lit(plan, p[k], n[k].normalize_or_zero()));
                 for c in 0..3 {
-                    attr[A_AD + c] = f(&|k| lit[k].0[c]);
-                    attr[A_SP + c] = f(&|k| lit[k].1[c]);
+                    attr[A_LA + c] = f(&|k| lit[k].amb[c]);
+                    attr[A_LD + c] = f(&|k| lit[k].diff[c]);
+                    attr[A_LS + c] = f(&|k| lit[k].spec[c]);
                 }
             }
             _ => {
                 // Flat: the face normal, lit at the centroid.
-                let face_n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or_zero();
+                let face_n = face.normalize_or_zero() * flip;
                 let centroid = (p[0] + p[1] + p[2]) / 3.0;
-                let (ad, sp) = ctx.lit(plan, centroid, face_n);
+                let lit = ctx.lit(plan, centroid, face_n);
                 for c in 0..3 {
-                    attr[A_AD + c] = q.scaled(ad[c] as f64);
-                    attr[A_SP + c] = q.scaled(sp[c] as f64);
+                    attr[A_LA + c] = q.scaled(lit.amb[c] as f64);
+                    attr[A_LD + c] = q.scaled(lit.diff[c] as f64);
+                    attr[A_LS + c] = q.scaled(lit.spec[c] as f64);
                     attr[A_N + c] = q.scaled(face_n[c] as f64);
                 }
             }
         }
+        // Tangent frames
+        let mut frame = NO_FRAME;
+        if obj_frames.bump.is_some() || obj_frames.mikk.is_some() {
+            let mut fr = [Plane::default(); N_FRAME];
+            if let Some(d) = &obj_frames.bump {
+                let d = &d[t];
+                for c in 0..3 {
+                    fr[F_PU + c] = f(&|k| d[k][0][c]);
+                    fr[F_PV + c] = f(&|k| d[k][1][c]);
+                }
+            }
+            if let Some(m) = &obj_frames.mikk {
+                let m = &m[t];
+                let tb = [0, 1, 2].map(|k| {
+                    let tv = m[k].truncate();
+                    (tv, m[k].w * n[k].cross(tv))
+                });
+                for c in 0..3 {
+                    fr[F_T + c] = f(&|k| tb[k].0[c]);
+                    fr[F_B + c] = f(&|k| tb[k].1[c]);
+                }
+            }
+            frame = out.frames.len() as u32;
+            out.frames.push(fr);
+        }
         // Window depth z_ndc/2 + 1/2 is linear in screen space.
         let zn = hom.plane([clip[0].z, clip[1].z, clip[2].z]);
-        depth.push(Plane {
+        out.depth.push(Plane {
             a: 0.5 * zn.a,
             b: 0.5 * zn.b,
             c: 0.5 * zn.c + 0.5,
         });
-        setups.push(TriSetup {
-            material: obj.material as u32,
+        out.setups.push(TriSetup {
+            material: material as u32,
+            frame,
             q,
             attr,
         });
     }
-    (setups, depth, rasters)
+    out
+}
+
+/// One batch of up to [`SPAN`] samples of one material, anywhere in the tile.
+struct Batch {
+    len: usize,
+    ids: [u32; SPAN],
+    x: [f64; SPAN],
+    y: [f64; SPAN],
+    /// Linear colour and coverage (alpha) per sample.
+    out: [Vec4; SPAN],
+}
+
+impl Default for Batch {
+    fn default() -> Self {
+        Batch {
+            len: 0,
+            ids: [0; SPAN],
+            x: [0.0; SPAN],
+            y: [0.0; SPAN],
+            out: [Vec4::ZERO; SPAN],
+        }
+    }
 }
 
 /// Per-thread buffers, reused across tiles.
@@ -701,6 +1082,12 @@ struct Scratch {
     depth: Vec<f32>,
     ids: Vec<u32>,
     accum: Vec<Vec3>,
+    /// This sample position's colour per pixel of the tile.
+    color: Vec<Vec3>,
+    frags: Vec<Fragment>,
+    frag_rgba: Vec<Vec4>,
+    order: Vec<u32>,
+    batch: Box<Batch>,
     coords: Vec<TexCoord2D>,
     ctxs: Vec<TextureEvalContext>,
     tex: Vec<Vec<Vec4>>,
@@ -754,6 +1141,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     s.ids.resize(n, NO_TRIANGLE);
     s.accum.clear();
     s.accum.resize(n, Vec3::ZERO);
+    s.color.resize(n, Vec3::ZERO);
     let max_layers = frame
         .plans
         .iter()
@@ -764,13 +1152,16 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
         s.tex.resize(max_layers, Vec::new());
     }
     for layer in &mut s.tex {
-        layer.resize(TILE_SIZE as usize, Vec4::ZERO);
+        layer.resize(SPAN, Vec4::ZERO);
     }
-    s.coords.resize(TILE_SIZE as usize, TexCoord2D::default());
-    s.ctxs
-        .resize(TILE_SIZE as usize, TextureEvalContext::default());
-    s.w.resize(TILE_SIZE as usize, 0.0);
+    s.coords.resize(SPAN, TexCoord2D::default());
+    s.ctxs.resize(SPAN, TextureEvalContext::default());
+    s.w.resize(SPAN, 0.0);
+    if s.light.tint.len() < frame.lights.len() {
+        s.light.tint.resize(frame.lights.len(), [[1.0; SPAN]; 3]);
+    }
     let bin = &frame.bins.bins[t];
+    let bin_t = &frame.bins_t.bins[t];
     let background = frame.scene.image.background;
     let (mut raster_ns, mut shade_ns) = (0u128, 0u128);
 
@@ -789,6 +1180,18 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                 &mut s.ids[..n],
             );
         }
+        s.frags.clear();
+        if !bin_t.is_empty() {
+            raster::rasterize_fragments(
+                rect,
+                &frame.raster_t,
+                bin_t,
+                &frame.depth_planes,
+                *off,
+                &s.depth[..n],
+                &mut s.frags,
+            );
+        }
         let tb = Instant::now();
         let (sx, sy) = (
             off[0] as f64 / SUBPIXEL as f64,
@@ -804,9 +1207,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                     while end < tw && s.ids[row * tw + end] == NO_TRIANGLE {
                         end += 1;
                     }
-                    for a in &mut s.accum[row * tw + x..row * tw + end] {
-                        *a += background;
-                    }
+                    s.color[row * tw + x..row * tw + end].fill(background);
                 } else {
                     // A run of samples with one material (any triangles).
                     let mat = frame.materials[id as usize];
@@ -822,6 +1223,12 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                 }
                 x = end;
             }
+        }
+        if !s.frags.is_empty() {
+            shade_fragments(frame, rect, sx, sy, s);
+        }
+        for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
+            *a += *c;
         }
         raster_ns += (tb - ta).as_nanos();
         shade_ns += tb.elapsed().as_nanos();
@@ -872,10 +1279,9 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     )
 }
 
-/// Shades a run of `len` consecutive samples on one row that share a
+/// Shades a run of `len` consecutive opaque samples on one row that share a
 /// material (their triangles are `s.ids[at..at + len]`), starting at film
-/// position (`x0`, `y`), adding the colours to `s.accum[at..]`.
-#[inline(never)]
+/// position (`x0`, `y`), writing the colours to `s.color[at..]`.
 fn shade_run(
     frame: &Frame,
     material: u32,
@@ -885,24 +1291,180 @@ fn shade_run(
     len: usize,
     s: &mut Scratch,
 ) {
+    let len = len.min(SPAN);
+    let b = &mut *s.batch;
+    b.len = len;
+    b.ids[..len].copy_from_slice(&s.ids[at..at + len]);
+    for k in 0..len {
+        b.x[k] = x0 + k as f64;
+    }
+    b.y[..len].fill(y);
+    shade_batch(frame, material, s);
+    for (c, o) in s.color[at..at + len].iter_mut().zip(&s.batch.out[..len]) {
+        *c = o.truncate();
+    }
+}
+
+/// Shades the fragments of transparent and cut-out triangles, then
+/// composites them over the opaque colour, front to back per sample:
+/// `c = Σ_i T_i α_i c_i + T_n c_opaque`, `T_i = Π_{j<i} (1 − α_j)`.
+/// Fragments are ordered by depth (then triangle), so the result does not
+/// depend on the order the triangles come in.
+fn shade_fragments(frame: &Frame, rect: Rect, sx: f64, sy: f64, s: &mut Scratch) {
+    let tw = rect.width();
+    // Shade in (material, triangle, sample) order, a batch at a time.
+    s.frags
+        .sort_unstable_by_key(|f| (frame.materials[f.tri as usize], f.tri, f.at));
+    let nf = s.frags.len();
+    s.frag_rgba.resize(nf, Vec4::ZERO);
+    let mut i = 0;
+    while i < nf {
+        let mat = frame.materials[s.frags[i].tri as usize];
+        let mut j = i;
+        {
+            let b = &mut *s.batch;
+            while j < nf && j - i < SPAN && frame.materials[s.frags[j].tri as usize] == mat {
+                let f = s.frags[j];
+                let k = j - i;
+                b.ids[k] = f.tri;
+                b.x[k] = (rect.x0 + f.at % tw) as f64 + sx;
+                b.y[k] = (rect.y0 + f.at / tw) as f64 + sy;
+                j += 1;
+            }
+            b.len = j - i;
+        }
+        shade_batch(frame, mat, s);
+        s.frag_rgba[i..j].copy_from_slice(&s.batch.out[..j - i]);
+        i = j;
+    }
+    // Composite each sample's fragments front to back.
+    s.order.clear();
+    s.order.extend(0..nf as u32);
+    let frags = &s.frags;
+    s.order.sort_unstable_by_key(|&k| {
+        let f = &frags[k as usize];
+        (f.at, f.z.to_bits(), f.tri)
+    });
+    let mut g = 0;
+    while g < nf {
+        let at = frags[s.order[g] as usize].at;
+        let mut c = Vec3::ZERO;
+        let mut transmit = 1.0f32;
+        while g < nf && frags[s.order[g] as usize].at == at {
+            let rgba = s.frag_rgba[s.order[g] as usize];
+            let a = rgba.w.clamp(0.0, 1.0);
+            c += (transmit * a) * rgba.truncate();
+            transmit *= 1.0 - a;
+            g += 1;
+        }
+        let o = &mut s.color[at as usize];
+        *o = c + transmit * *o;
+    }
+}
+
+/// `mix(1, t, f) = 1 + f (t − 1)`: a layer's value blended by its factor.
+#[inline(always)]
+fn blend1(t: f32, f: f32) -> f32 {
+    1.0 + f * (t - 1.0)
+}
+
+/// A colour layer's value at lane `k`, straight (not premultiplied) and
+/// blended by the layer's factor.
+#[inline(always)]
+fn layer_color(plan: &MaterialPlan, tex: &[Vec<Vec4>], li: usize, k: usize) -> Vec3 {
+    let t = tex[li][k];
+    let mut rgb = t.truncate();
+    if plan.straight[li] && t.w > 0.0 {
+        rgb /= t.w;
+    }
+    let f = plan.m.layers[li].factor;
+    Vec3::ONE + f * (rgb - Vec3::ONE)
+}
+
+/// A scalar layer's value at lane `k`, blended by the layer's factor.
+#[inline(always)]
+fn layer_scalar(plan: &MaterialPlan, tex: &[Vec<Vec4>], li: usize, k: usize) -> f32 {
+    blend1(plan.channels[li].pick(tex[li][k]), plan.m.layers[li].factor)
+}
+
+/// Looks up `layer` at `coords` (the mesh's uvs; the layer's transform is
+/// applied here), with `ctxs` for procedural textures.
+fn lookup_layer(
+    texture: &Texture,
+    layer: &crate::material::TextureLayer,
+    coords: &[TexCoord2D],
+    ctxs: &[TextureEvalContext],
+    out: &mut [Vec4],
+) {
+    let len = coords.len().min(out.len());
+    let identity = layer.uv.is_identity();
+    match texture {
+        Texture::Image { pyramid, sampler } => {
+            let sampler = layer.sampler.as_ref().unwrap_or(sampler);
+            if identity {
+                sampler.sample_batch(pyramid, &coords[..len], &mut out[..len]);
+            } else {
+                let mut tmp = [TexCoord2D::default(); SPAN];
+                for k in 0..len.min(SPAN) {
+                    tmp[k] = layer.uv.apply(coords[k]);
+                }
+                sampler.sample_batch(pyramid, &tmp[..len], &mut out[..len]);
+            }
+        }
+        Texture::Procedural(p) => {
+            for k in 0..len.min(ctxs.len()) {
+                let mut c = ctxs[k];
+                c.uv = layer.uv.apply(coords[k]);
+                out[k] = p.eval(&c);
+            }
+        }
+    }
+}
+
+/// A 3-vector attribute of planes `planes[i..i + 3]` at (x, y), times `w`.
+#[inline(always)]
+fn plane_vec(planes: &[Plane], i: usize, x: f64, y: f64, w: f32) -> Vec3 {
+    Vec3::new(
+        planes[i].at(x, y) as f32,
+        planes[i + 1].at(x, y) as f32,
+        planes[i + 2].at(x, y) as f32,
+    ) * w
+}
+
+/// Shades the samples of `s.batch` (one material), writing `s.batch.out`.
+#[inline(never)]
+fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
     let plan = &frame.plans[material as usize];
     let m = &plan.m;
     let fp = frame.footprint;
-    let len = len.min(SPAN);
+    let debug = frame.debug;
+    let textures = &frame.scene.textures;
+    let Scratch {
+        batch,
+        coords,
+        ctxs,
+        tex,
+        w: ws,
+        light: sl,
+        ..
+    } = s;
+    let b = &mut **batch;
+    let len = b.len.min(SPAN);
 
     // Interpolation: 1/w, uv and its derivatives, per sample from its own triangle
+    let needs_uv = plan.needs_uv(debug);
     for k in 0..len {
-        let tri = &frame.setups[s.ids[at + k] as usize];
-        let xk = x0 + k as f64;
-        let q = tri.q.at(xk, y);
+        let tri = &frame.setups[b.ids[k] as usize];
+        let (x, y) = (b.x[k], b.y[k]);
+        let q = tri.q.at(x, y);
         let w = (1.0 / q) as f32;
-        s.w[k] = w;
-        if !plan.sampled.is_empty() {
+        ws[k] = w;
+        if needs_uv {
             let (qa, qb) = (tri.q.a as f32, tri.q.b as f32);
             let (pu, pv) = (&tri.attr[A_U], &tri.attr[A_V]);
-            let u = (pu.at(xk, y) as f32) * w;
-            let v = (pv.at(xk, y) as f32) * w;
-            s.coords[k] = TexCoord2D {
+            let u = (pu.at(x, y) as f32) * w;
+            let v = (pv.at(x, y) as f32) * w;
+            coords[k] = TexCoord2D {
                 u,
                 v,
                 dudx: (pu.a as f32 - u * qa) * w * fp,
@@ -912,175 +1474,450 @@ fn shade_run(
             };
         }
     }
+    if plan.needs_context {
+        fill_contexts(frame, b, len, fp, ws, coords, ctxs);
+    }
 
     // Texture lookups, one batch per layer
-    if !plan.sampled.is_empty() {
-        if plan.needs_context {
-            fill_contexts(frame, at, x0, y, len, fp, s);
-        }
-        for &li in &plan.sampled {
-            let layer = &m.layers[li];
-            let tex = &frame.scene.textures[layer.texture];
-            let out = &mut s.tex[li][..len];
-            let identity = layer.uv.is_identity();
-            match tex {
-                Texture::Image { pyramid, sampler } => {
-                    let sampler = layer.sampler.as_ref().unwrap_or(sampler);
-                    if identity {
-                        sampler.sample_batch(pyramid, &s.coords[..len], out);
-                    } else {
-                        let mut tmp = [TexCoord2D::default(); SPAN];
-                        for k in 0..len {
-                            tmp[k] = layer.uv.apply(s.coords[k]);
-                        }
-                        sampler.sample_batch(pyramid, &tmp[..len], out);
-                    }
-                }
-                Texture::Procedural(p) => {
-                    for k in 0..len {
-                        let mut c = s.ctxs[k];
-                        if !identity {
-                            c.uv = layer.uv.apply(c.uv);
-                        }
-                        out[k] = p.eval(&c);
-                    }
+    for &li in &plan.sampled {
+        let layer = &m.layers[li];
+        lookup_layer(
+            &textures[layer.texture],
+            layer,
+            &coords[..len],
+            &ctxs[..len],
+            &mut tex[li][..len],
+        );
+    }
+
+    let phong = frame.scene.shading == ShadingMode::Phong;
+    let lit = !m.unlit && plan.replace.is_none();
+
+    // Position and normal for per-pixel lighting: per triangle sub-run, a
+    // value at its first sample (f64) and an f32 step.
+    if phong && (lit || debug == DebugView::Normals) {
+        let mut k0 = 0;
+        while k0 < len {
+            let id = b.ids[k0];
+            let mut k1 = k0 + 1;
+            while k1 < len && b.ids[k1] == id && b.y[k1] == b.y[k0] && b.x[k1] == b.x[k1 - 1] + 1.0
+            {
+                k1 += 1;
+            }
+            let tri = &frame.setups[id as usize];
+            let (xk, y) = (b.x[k0], b.y[k0]);
+            for c in 0..3 {
+                let (pp, pn) = (&tri.attr[A_P + c], &tri.attr[A_N + c]);
+                let (p0, pa) = (pp.at(xk, y) as f32, pp.a as f32);
+                let (n0, na) = (pn.at(xk, y) as f32, pn.a as f32);
+                let (lp, ln) = (&mut sl.p[c], &mut sl.n[c]);
+                for k in k0..k1 {
+                    let j = (k - k0) as f32;
+                    lp[k] = (p0 + pa * j) * ws[k];
+                    ln[k] = n0 + na * j;
                 }
             }
+            k0 = k1;
+        }
+        if !plan.perturb.is_empty() {
+            perturb_normals(frame, plan, b, len, ws, coords, ctxs, tex, sl);
         }
     }
 
-    let acc = &mut s.accum[at..at + len];
-    // Replace: lighting is not evaluated at all.
-    if let Some(r) = plan.replace {
-        let tex = &s.tex[r];
-        if plan.modulate.is_empty() {
-            for k in 0..len {
-                acc[k] += tex[k].truncate();
+    // Coverage
+    let mut alpha = [1.0f32; SPAN];
+    if plan.transparent {
+        for k in 0..len {
+            let mut a = m.opacity;
+            for &li in &plan.alpha {
+                a *= layer_scalar(plan, tex, li, k);
             }
-        } else {
-            for k in 0..len {
-                let mut c = tex[k].truncate();
-                for &mi in &plan.modulate {
-                    c *= s.tex[mi][k].truncate();
-                }
-                acc[k] += c;
-            }
+            alpha[k] = match plan.cutoff {
+                Some(c) => (a >= c) as u32 as f32,
+                None => a,
+            };
         }
-        return;
     }
 
-    let diffuse_tex = |k: usize| {
-        let mut t = Vec3::ONE;
-        for &di in &plan.diffuse {
-            t *= s.tex[di][k].truncate();
-        }
-        t
-    };
     let modulate = |k: usize, mut c: Vec3| {
         for &mi in &plan.modulate {
-            c *= s.tex[mi][k].truncate();
+            c *= layer_color(plan, tex, mi, k);
         }
         c
     };
-
-    if m.unlit {
-        for k in 0..len {
-            acc[k] += modulate(k, m.m_diff * diffuse_tex(k));
+    let diffuse_t = |k: usize| {
+        let mut t = Vec3::ONE;
+        for &li in &plan.diffuse {
+            t *= layer_color(plan, tex, li, k);
         }
-        return;
-    }
+        t
+    };
+    let specular_t = |k: usize| {
+        let mut t = Vec3::ONE;
+        for &li in &plan.specular {
+            t *= layer_color(plan, tex, li, k);
+        }
+        t
+    };
+    let emission_t = |k: usize| {
+        let mut t = Vec3::ONE;
+        for &li in &plan.emission {
+            t *= layer_color(plan, tex, li, k);
+        }
+        t
+    };
+    let occlusion_t = |k: usize| {
+        let mut t = 1.0;
+        for &li in &plan.occlusion {
+            t *= layer_scalar(plan, tex, li, k);
+        }
+        t
+    };
+    // i_tot with every material colour modulated by its maps.
+    let total = |k: usize, amb: Vec3, diff: Vec3, spec: Vec3| {
+        let td = diffuse_t(k);
+        m.m_emi * emission_t(k)
+            + (m.m_amb * td * occlusion_t(k)) * amb
+            + (m.m_diff * td) * diff
+            + (m.m_spec * specular_t(k)) * spec
+    };
 
-    let sl = &mut s.light;
-    match frame.scene.shading {
-        ShadingMode::Phong => {
-            // Position and normal: per triangle sub-run, a value at its first
-            // sample (f64) and an f32 step (these need no more precision).
-            let mut k0 = 0;
-            while k0 < len {
-                let id = s.ids[at + k0];
-                let mut k1 = k0 + 1;
-                while k1 < len && s.ids[at + k1] == id {
-                    k1 += 1;
+    let out = &mut b.out;
+    if let Some(r) = plan.replace {
+        // Replace: lighting is not evaluated at all.
+        for k in 0..len {
+            out[k] = modulate(k, layer_color(plan, tex, r, k)).extend(alpha[k]);
+        }
+    } else if m.unlit {
+        for k in 0..len {
+            out[k] = modulate(k, m.m_diff * diffuse_t(k)).extend(alpha[k]);
+        }
+    } else if phong {
+        // Shininess maps and projector lights, then the lights.
+        let per_lane_shi = !plan.shininess_maps.is_empty();
+        if per_lane_shi {
+            for k in 0..len {
+                let mut e = m.m_shi;
+                for &li in &plan.shininess_maps {
+                    e *= layer_scalar(plan, tex, li, k);
                 }
-                let tri = &frame.setups[id as usize];
-                let xk = x0 + k0 as f64;
-                for c in 0..3 {
-                    let (pp, pn) = (&tri.attr[A_P + c], &tri.attr[A_N + c]);
-                    let (p0, pa) = (pp.at(xk, y) as f32, pp.a as f32);
-                    let (n0, na) = (pn.at(xk, y) as f32, pn.a as f32);
-                    let (lp, ln) = (&mut sl.p[c], &mut sl.n[c]);
-                    for k in k0..k1 {
-                        let j = (k - k0) as f32;
-                        lp[k] = (p0 + pa * j) * s.w[k];
-                        ln[k] = n0 + na * j;
+                sl.shi[k] = e.max(0.0);
+            }
+        }
+        for (li, l) in frame.lights.iter().enumerate() {
+            if let Some(pr) = &l.projector {
+                for k in 0..len {
+                    let c = &ctxs[k];
+                    let t = projector_tint(textures, pr, c.p, c.dpdx, c.dpdy);
+                    for ch in 0..3 {
+                        sl.tint[li][ch][k] = t[ch];
                     }
                 }
-                k0 = k1;
-            }
-            light_sums_span(
-                &frame.lights,
-                frame.a_glob,
-                frame.eye,
-                plan.shininess,
-                sl,
-                len,
-            );
-            for k in 0..len {
-                let t = diffuse_tex(k);
-                let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
-                let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
-                let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
-                let c = m.m_emi + (m.m_amb * t) * amb + (m.m_diff * t) * diff + m.m_spec * spec;
-                acc[k] += modulate(k, c);
             }
         }
-        mode => {
-            let separate = mode != ShadingMode::Gouraud;
-            for k in 0..len {
-                let tri = &frame.setups[s.ids[at + k] as usize];
-                let xk = x0 + k as f64;
-                let w = s.w[k];
-                let g = |i: usize| tri.attr[i].at(xk, y) as f32 * w;
-                let a = Vec3::new(g(A_AD), g(A_AD + 1), g(A_AD + 2));
-                let sc = Vec3::new(g(A_SP), g(A_SP + 1), g(A_SP + 2));
-                let t = diffuse_tex(k);
-                let c = if separate {
-                    m.m_emi + a * t + sc
+        light_sums_span(
+            &frame.lights,
+            frame.a_glob,
+            frame.eye,
+            (!per_lane_shi).then_some(plan.shininess),
+            sl,
+            len,
+        );
+        for k in 0..len {
+            let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
+            let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
+            let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
+            out[k] = modulate(k, total(k, amb, diff, spec)).extend(alpha[k]);
+        }
+    } else {
+        // Flat and Gouraud: the light sums interpolated from the vertices.
+        let separate = frame.scene.shading != ShadingMode::Gouraud;
+        for k in 0..len {
+            let tri = &frame.setups[b.ids[k] as usize];
+            let (x, y, w) = (b.x[k], b.y[k], ws[k]);
+            let amb = plane_vec(&tri.attr, A_LA, x, y, w);
+            let diff = plane_vec(&tri.attr, A_LD, x, y, w);
+            let spec = plane_vec(&tri.attr, A_LS, x, y, w);
+            let c = if separate {
+                total(k, amb, diff, spec)
+            } else {
+                m.m_emi + m.m_amb * amb + m.m_diff * diff + m.m_spec * spec
+            };
+            out[k] = modulate(k, c).extend(alpha[k]);
+        }
+    }
+
+    if debug != DebugView::Off {
+        for k in 0..len {
+            let c = match debug {
+                DebugView::Off => unreachable!("handled above"),
+                DebugView::Uv => {
+                    let c = coords[k];
+                    Vec3::new(c.u.rem_euclid(1.0), c.v.rem_euclid(1.0), 0.0)
+                }
+                DebugView::Normals => {
+                    let n = if phong {
+                        Vec3::new(sl.n[0][k], sl.n[1][k], sl.n[2][k])
+                    } else {
+                        let tri = &frame.setups[b.ids[k] as usize];
+                        plane_vec(&tri.attr, A_N, b.x[k], b.y[k], ws[k])
+                    };
+                    let n = n.normalize_or_zero();
+                    srgb_color(n * 0.5 + Vec3::splat(0.5))
+                }
+                DebugView::MipLevel | DebugView::Anisotropy => {
+                    debug_footprint(frame, plan, debug, coords[k])
+                }
+            };
+            out[k] = c.extend(out[k].w);
+        }
+    }
+}
+
+/// Linear colour that displays as sRGB colour `c`.
+fn srgb_color(c: Vec3) -> Vec3 {
+    Vec3::new(
+        srgb_to_linear(c.x.clamp(0.0, 1.0)),
+        srgb_to_linear(c.y.clamp(0.0, 1.0)),
+        srgb_to_linear(c.z.clamp(0.0, 1.0)),
+    )
+}
+
+/// Colours of mip levels 0, 1, 2, ... in the mip-level view (sRGB).
+const LEVEL_COLORS: [[f32; 3]; 8] = [
+    [0.85, 0.85, 0.85],
+    [0.20, 0.40, 0.95],
+    [0.10, 0.75, 0.85],
+    [0.20, 0.80, 0.25],
+    [0.95, 0.85, 0.15],
+    [0.95, 0.50, 0.10],
+    [0.90, 0.15, 0.15],
+    [0.70, 0.20, 0.80],
+];
+
+/// The mip-level or anisotropy view of the first image layer at `tc`.
+fn debug_footprint(frame: &Frame, plan: &MaterialPlan, view: DebugView, tc: TexCoord2D) -> Vec3 {
+    let Some(li) = plan.debug_layer else {
+        return srgb_color(Vec3::splat(0.35));
+    };
+    let layer = &plan.m.layers[li];
+    let Texture::Image { pyramid, sampler } = &frame.scene.textures[layer.texture] else {
+        return srgb_color(Vec3::splat(0.35));
+    };
+    let sampler = layer.sampler.as_ref().unwrap_or(sampler);
+    let tc = layer.uv.apply(tc);
+    if view == DebugView::MipLevel {
+        let (_, info) = sampler.sample_with_info(pyramid, tc);
+        let lod = info.lod.clamp(0.0, (LEVEL_COLORS.len() - 1) as f32);
+        let i = (lod as usize).min(LEVEL_COLORS.len() - 2);
+        let f = lod - i as f32;
+        let (a, c) = (Vec3::from(LEVEL_COLORS[i]), Vec3::from(LEVEL_COLORS[i + 1]));
+        srgb_color(a + f * (c - a))
+    } else {
+        // The footprint's axis ratio in texels: singular values of the
+        // Jacobian [[du/dx, du/dy], [dv/dx, dv/dy]] scaled to texels.
+        let base = pyramid.base();
+        let (wd, ht) = (base.width() as f32, base.height() as f32);
+        let (a, bb, c, d) = (tc.dudx * wd, tc.dudy * wd, tc.dvdx * ht, tc.dvdy * ht);
+        let (p, q) = (a * a + bb * bb, c * c + d * d);
+        let r = a * c + bb * d;
+        let mean = 0.5 * (p + q);
+        let disc = (0.25 * (p - q) * (p - q) + r * r).sqrt();
+        let (l1, l2) = (mean + disc, (mean - disc).max(0.0));
+        let ratio = if l2 > 0.0 { (l1 / l2).sqrt() } else { 64.0 };
+        let t = (ratio.max(1.0).log2() / 4.0).clamp(0.0, 1.0);
+        let [r8, g8, b8] = crate::compare::heat_ramp(t);
+        Vec3::new(
+            srgb8_to_linear(r8),
+            srgb8_to_linear(g8),
+            srgb8_to_linear(b8),
+        )
+    }
+}
+
+/// Blinn's bump mapping and tangent-space normal maps, layer by layer, on
+/// the lanes' normals `sl.n` (see docs/bump.md).
+///
+/// Bump: with `n̂` the unit normal and the offset surface `P' = P + h n̂`,
+/// `P'_u ≈ P_u + h_u n̂`, `P'_v ≈ P_v + h_v n̂` (the `h n̂_u` terms are
+/// dropped, as Blinn does), so
+/// `N' = P'_u × P'_v = P_u × P_v + h_u (n̂ × P_v) + h_v (P_u × n̂)`.
+/// `P_u × P_v` is replaced by `|P_u × P_v| n̂` so that smooth normals stay
+/// smooth, and the perturbation's sign follows the uv orientation (mirrored
+/// uvs). `h_u`, `h_v` are central differences over half the footprint
+/// (at least half a texel), so bumps fade with the filtered texture.
+///
+/// Normal maps: `n' = normalize(m_x t + m_y b + m_z n̂)` with
+/// `m = 2 c − 1` (green negated for DirectX maps, x and y scaled by the
+/// layer factor as glTF's `normalTexture.scale`) and the interpolated
+/// MikkTSpace `t`, `b = w n × t`.
+#[allow(clippy::too_many_arguments)]
+fn perturb_normals(
+    frame: &Frame,
+    plan: &MaterialPlan,
+    b: &Batch,
+    len: usize,
+    ws: &[f32],
+    coords: &[TexCoord2D],
+    ctxs: &[TextureEvalContext],
+    tex: &mut [Vec<Vec4>],
+    sl: &mut SpanLighting,
+) {
+    let textures = &frame.scene.textures;
+    let mut n = [Vec3::ZERO; SPAN];
+    for k in 0..len {
+        n[k] = Vec3::new(sl.n[0][k], sl.n[1][k], sl.n[2][k]).normalize_or_zero();
+    }
+    let frame_of = |k: usize| {
+        let tri = &frame.setups[b.ids[k] as usize];
+        (tri.frame != NO_FRAME).then(|| &frame.frames[tri.frame as usize])
+    };
+    for &li in &plan.perturb {
+        let layer = &plan.m.layers[li];
+        let texture = &textures[layer.texture];
+        match layer.mode {
+            TextureMode::Normal => {
+                let green = if layer.green == GreenAxis::Dx {
+                    -1.0
                 } else {
-                    (m.m_emi + a + sc) * t
+                    1.0
                 };
-                acc[k] += modulate(k, c);
+                for k in 0..len {
+                    let Some(fr) = frame_of(k) else { continue };
+                    let (x, y, w) = (b.x[k], b.y[k], ws[k]);
+                    let t = plane_vec(fr, F_T, x, y, w);
+                    let bt = plane_vec(fr, F_B, x, y, w);
+                    let c = tex[li][k];
+                    let mx = (2.0 * c.x - 1.0) * layer.factor;
+                    let my = (2.0 * c.y - 1.0) * layer.factor * green;
+                    let mz = 2.0 * c.z - 1.0;
+                    let np = (mx * t + my * bt + mz * n[k]).normalize_or_zero();
+                    if np != Vec3::ZERO {
+                        n[k] = np;
+                    }
+                }
             }
+            TextureMode::Bump => {
+                // Finite-difference steps: half the footprint's extent, at
+                // least half a texel of the finest level.
+                let (tw, th) = match texture {
+                    Texture::Image { pyramid, .. } => {
+                        let base = pyramid.base();
+                        (base.width() as f32, base.height() as f32)
+                    }
+                    Texture::Procedural(_) => (4096.0, 4096.0),
+                };
+                let [a, _, c, _] = layer.uv.m;
+                let [_, bb, _, d] = layer.uv.m;
+                let su = (a * a + c * c).sqrt().max(1e-12);
+                let sv = (bb * bb + d * d).sqrt().max(1e-12);
+                let mut du = [0.0f32; SPAN];
+                let mut dv = [0.0f32; SPAN];
+                let mut pu = [Vec3::ZERO; SPAN];
+                let mut pv = [Vec3::ZERO; SPAN];
+                let mut shifted = [[TexCoord2D::default(); SPAN]; 4];
+                let mut sctx = [[TextureEvalContext::default(); SPAN]; 4];
+                let solid = texture.needs_context();
+                for k in 0..len {
+                    let tc = coords[k];
+                    du[k] = (0.5 * (tc.dudx.abs() + tc.dudy.abs())).max(0.5 / (tw * su));
+                    dv[k] = (0.5 * (tc.dvdx.abs() + tc.dvdy.abs())).max(0.5 / (th * sv));
+                    if let Some(fr) = frame_of(k) {
+                        let (x, y, w) = (b.x[k], b.y[k], ws[k]);
+                        pu[k] = plane_vec(fr, F_PU, x, y, w);
+                        pv[k] = plane_vec(fr, F_PV, x, y, w);
+                    }
+                    let steps = [
+                        (du[k], 0.0, pu[k] * du[k]),
+                        (-du[k], 0.0, -pu[k] * du[k]),
+                        (0.0, dv[k], pv[k] * dv[k]),
+                        (0.0, -dv[k], -pv[k] * dv[k]),
+                    ];
+                    for (j, (eu, ev, ep)) in steps.into_iter().enumerate() {
+                        shifted[j][k] = TexCoord2D {
+                            u: tc.u + eu,
+                            v: tc.v + ev,
+                            ..tc
+                        };
+                        if solid {
+                            let mut cx = ctxs[k];
+                            cx.p += ep;
+                            sctx[j][k] = cx;
+                        }
+                    }
+                }
+                let mut h = [[Vec4::ZERO; SPAN]; 4];
+                for j in 0..4 {
+                    lookup_layer(
+                        texture,
+                        layer,
+                        &shifted[j][..len],
+                        if solid { &sctx[j][..len] } else { &ctxs[..len] },
+                        &mut h[j][..len],
+                    );
+                }
+                let ch = plan.channels[li];
+                for k in 0..len {
+                    if frame_of(k).is_none() {
+                        continue;
+                    }
+                    let hu = layer.factor * (ch.pick(h[0][k]) - ch.pick(h[1][k])) / (2.0 * du[k]);
+                    let hv = layer.factor * (ch.pick(h[2][k]) - ch.pick(h[3][k])) / (2.0 * dv[k]);
+                    let nk = n[k];
+                    let cross = pu[k].cross(pv[k]);
+                    let sign = if cross.dot(nk) < 0.0 { -1.0 } else { 1.0 };
+                    let np =
+                        cross.length() * nk + sign * (hu * nk.cross(pv[k]) + hv * pu[k].cross(nk));
+                    let np = np.normalize_or_zero();
+                    if np != Vec3::ZERO {
+                        n[k] = np;
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    for k in 0..len {
+        for c in 0..3 {
+            sl.n[c][k] = n[k][c];
         }
     }
 }
 
 /// Full evaluation contexts (world position, its derivatives, normal) for
-/// procedural textures, from the same plane equations.
-fn fill_contexts(frame: &Frame, at: usize, x0: f64, y: f64, len: usize, fp: f32, s: &mut Scratch) {
+/// procedural textures and projectors, from the same plane equations.
+fn fill_contexts(
+    frame: &Frame,
+    b: &Batch,
+    len: usize,
+    fp: f32,
+    ws: &[f32],
+    coords: &[TexCoord2D],
+    ctxs: &mut [TextureEvalContext],
+) {
     for k in 0..len {
-        let tri = &frame.setups[s.ids[at + k] as usize];
-        let xk = x0 + k as f64;
+        let tri = &frame.setups[b.ids[k] as usize];
+        let (x, y) = (b.x[k], b.y[k]);
         let (qa, qb) = (tri.q.a as f32, tri.q.b as f32);
-        let w = s.w[k];
+        let w = ws[k];
         let mut p = Vec3::ZERO;
         let mut dpdx = Vec3::ZERO;
         let mut dpdy = Vec3::ZERO;
         let mut n = Vec3::ZERO;
         for c in 0..3 {
             let pl = &tri.attr[A_P + c];
-            let v = pl.at(xk, y) as f32 * w;
+            let v = pl.at(x, y) as f32 * w;
             p[c] = v;
             dpdx[c] = (pl.a as f32 - v * qa) * w * fp;
             dpdy[c] = (pl.b as f32 - v * qb) * w * fp;
-            n[c] = tri.attr[A_N + c].at(xk, y) as f32;
+            n[c] = tri.attr[A_N + c].at(x, y) as f32;
         }
-        s.ctxs[k] = TextureEvalContext {
+        ctxs[k] = TextureEvalContext {
             p,
             dpdx,
             dpdy,
             n: n.normalize_or_zero(),
-            uv: s.coords[k],
+            uv: coords[k],
         };
     }
 }

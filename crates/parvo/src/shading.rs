@@ -95,13 +95,28 @@ pub fn light_sums(
     eye: Vec3,
     shininess: Exponent,
 ) -> LightSums {
+    light_sums_tinted(lights, a_glob, p, n, eye, shininess, |_| Vec3::ONE)
+}
+
+/// [`light_sums`] with the colours of light `k` multiplied by `tint(k)`
+/// (projector lights; called only for lights with a projector).
+#[inline(always)]
+pub fn light_sums_tinted(
+    lights: &[PreparedLight],
+    a_glob: Vec3,
+    p: Vec3,
+    n: Vec3,
+    eye: Vec3,
+    shininess: Exponent,
+    tint: impl Fn(usize) -> Vec3,
+) -> LightSums {
     let v = (eye - p).normalize_or_zero();
     let mut s = LightSums {
         amb: a_glob,
         diff: Vec3::ZERO,
         spec: Vec3::ZERO,
     };
-    for l in lights {
+    for (li, l) in lights.iter().enumerate() {
         let (dir, att, spot) = if l.positional {
             let vp = l.position - p;
             let dist = vp.length();
@@ -124,14 +139,19 @@ pub fn light_sums(
         if spot == 0.0 {
             continue;
         }
-        s.amb += spot * l.s_amb;
+        let t = if l.projector.is_some() {
+            tint(li)
+        } else {
+            Vec3::ONE
+        };
+        s.amb += spot * l.s_amb * t;
         let ndl = n.dot(dir);
         if ndl > 0.0 {
             let h = (dir + v).normalize_or_zero();
             let nh = n.dot(h).max(0.0);
             let sd = spot * att;
-            s.diff += (sd * ndl) * l.s_diff;
-            s.spec += (sd * shininess.pow(nh)) * l.s_spec;
+            s.diff += (sd * ndl) * l.s_diff * t;
+            s.spec += (sd * shininess.pow(nh)) * l.s_spec * t;
         }
     }
     s
@@ -154,6 +174,10 @@ pub(crate) struct SpanLighting {
     pub diff: [[f32; SPAN]; 3],
     /// Output [`LightSums::spec`].
     pub spec: [[f32; SPAN]; 3],
+    /// Per-lane shininess, used when `per_lane_shininess` is passed.
+    pub shi: [f32; SPAN],
+    /// Per light (by index), the RGB tint of projector lights.
+    pub tint: Vec<[[f32; SPAN]; 3]>,
     v: [[f32; SPAN]; 3],
     l: [[f32; SPAN]; 3],
     att: [f32; SPAN],
@@ -171,6 +195,8 @@ impl Default for SpanLighting {
             amb: z,
             diff: z,
             spec: z,
+            shi: [0.0; SPAN],
+            tint: Vec::new(),
             v: z,
             l: z,
             att: [0.0; SPAN],
@@ -229,6 +255,9 @@ fn normalize_lanes(v: &mut [[f32; SPAN]; 3], len: usize) {
 /// normals `s.n`), writing `s.amb`, `s.diff`, `s.spec`. The same formula,
 /// evaluated light by light over all lanes.
 ///
+/// `shininess = None` takes each lane's exponent from `s.shi` (shininess
+/// maps); lights with a projector are tinted by `s.tint[light]`.
+///
 /// On x86-64 CPUs with AVX2 the same code is compiled a second time for
 /// 8-wide vectors and chosen at run time. No fused multiply-adds are formed
 /// (Rust never contracts `a * b + c`), so both versions give identical results.
@@ -236,7 +265,7 @@ pub(crate) fn light_sums_span(
     lights: &[PreparedLight],
     a_glob: Vec3,
     eye: Vec3,
-    shininess: Exponent,
+    shininess: Option<Exponent>,
     s: &mut SpanLighting,
     len: usize,
 ) {
@@ -257,7 +286,7 @@ unsafe fn light_sums_span_avx2(
     lights: &[PreparedLight],
     a_glob: Vec3,
     eye: Vec3,
-    shininess: Exponent,
+    shininess: Option<Exponent>,
     s: &mut SpanLighting,
     len: usize,
 ) {
@@ -269,7 +298,7 @@ fn light_sums_span_impl(
     lights: &[PreparedLight],
     a_glob: Vec3,
     eye: Vec3,
-    shininess: Exponent,
+    shininess: Option<Exponent>,
     s: &mut SpanLighting,
     len: usize,
 ) {
@@ -286,7 +315,7 @@ fn light_sums_span_impl(
         s.diff[c][..len].fill(0.0);
         s.spec[c][..len].fill(0.0);
     }
-    for l in lights {
+    for (li, l) in lights.iter().enumerate() {
         // Direction, attenuation and spot factor
         if l.positional {
             let [lx, ly, lz] = &mut s.l;
@@ -347,8 +376,16 @@ fn light_sums_span_impl(
                 s.nh[k] = (nx[k] * hx * r + ny[k] * hy * r + nz[k] * hz * r).max(0.0);
             }
         }
-        pow_lanes(shininess, &mut s.nh, len);
+        match shininess {
+            Some(e) => pow_lanes(e, &mut s.nh, len),
+            None => {
+                for k in 0..len {
+                    s.nh[k] = s.nh[k].powf(s.shi[k]);
+                }
+            }
+        }
         // Accumulate c_spot (i_amb + d (i_diff + i_spec))
+        let tinted = l.projector.is_some() && li < s.tint.len();
         for k in 0..len {
             let spot = s.spot[k];
             let lit = s.ndl[k] > 0.0;
@@ -356,9 +393,10 @@ fn light_sums_span_impl(
             let fd = if lit { sd * s.ndl[k] } else { 0.0 };
             let fs = if lit { sd * s.nh[k] } else { 0.0 };
             for c in 0..3 {
-                s.amb[c][k] += spot * l.s_amb[c];
-                s.diff[c][k] += fd * l.s_diff[c];
-                s.spec[c][k] += fs * l.s_spec[c];
+                let t = if tinted { s.tint[li][c][k] } else { 1.0 };
+                s.amb[c][k] += spot * l.s_amb[c] * t;
+                s.diff[c][k] += fd * l.s_diff[c] * t;
+                s.spec[c][k] += fs * l.s_spec[c] * t;
             }
         }
     }
@@ -484,7 +522,7 @@ mod tests {
                 )
             })
             .collect();
-        light_sums_span(&lights, a_glob, eye, shi, &mut s, len);
+        light_sums_span(&lights, a_glob, eye, Some(shi), &mut s, len);
         for (k, (p, n)) in inputs.into_iter().enumerate() {
             let want = light_sums(&lights, a_glob, p, n, eye, shi);
             for c in 0..3 {

@@ -261,8 +261,61 @@ pub fn rasterize_tile(
     depth: &mut [f32],
     ids: &mut [u32],
 ) {
+    debug_assert_eq!(depth.len(), rect.width() as usize * rect.height() as usize);
+    walk_tile(rect, tris, bin, depth_planes, offset, |i, z, tri| {
+        if z < depth[i] {
+            depth[i] = z;
+            ids[i] = tri;
+        }
+    });
+}
+
+/// One covered sample of a triangle that is not opaque.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fragment {
+    /// Sample index in the tile (row-major).
+    pub at: u32,
+    /// Window depth.
+    pub z: f32,
+    /// Scene triangle.
+    pub tri: u32,
+}
+
+/// The fragment pass of one tile (an A-buffer): every sample of the
+/// triangles of `bin` in front of `depth` (which is not changed) is
+/// appended to `out`, in no particular order.
+pub fn rasterize_fragments(
+    rect: Rect,
+    tris: &[RasterTri],
+    bin: &[u32],
+    depth_planes: &[Plane],
+    offset: [i64; 2],
+    depth: &[f32],
+    out: &mut Vec<Fragment>,
+) {
+    walk_tile(rect, tris, bin, depth_planes, offset, |i, z, tri| {
+        if z < depth[i] {
+            out.push(Fragment {
+                at: i as u32,
+                z,
+                tri,
+            });
+        }
+    });
+}
+
+/// Calls `visit(sample index, window depth, triangle)` for every sample of
+/// `rect` covered by a triangle of `bin` (top-left rule).
+#[inline(always)]
+fn walk_tile(
+    rect: Rect,
+    tris: &[RasterTri],
+    bin: &[u32],
+    depth_planes: &[Plane],
+    offset: [i64; 2],
+    mut visit: impl FnMut(usize, f32, u32),
+) {
     let stride = rect.width() as usize;
-    debug_assert_eq!(depth.len(), stride * rect.height() as usize);
     let (sx, sy) = (
         offset[0] as f64 / SUBPIXEL as f64,
         offset[1] as f64 / SUBPIXEL as f64,
@@ -308,11 +361,7 @@ pub fn rasterize_tile(
             }
             while x <= px1 && (e[0] | e[1] | e[2]) >= 0 {
                 let z = z_row + za * (x - px0) as f32;
-                let i = row + (x as u32 - rect.x0) as usize;
-                if z < depth[i] {
-                    depth[i] = z;
-                    ids[i] = t.tri;
-                }
+                visit(row + (x as u32 - rect.x0) as usize, z, t.tri);
                 e[0] += step_x[0];
                 e[1] += step_x[1];
                 e[2] += step_x[2];
