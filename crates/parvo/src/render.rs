@@ -164,20 +164,21 @@ impl RenderLimits {
         }
         if w > self.max_side || h > self.max_side {
             return Err(Error::Limits(format!(
-                "image {w}x{h}: sides are limited to {} pixels",
+                "image {w}x{h}: sides are limited to {} pixels (raise RenderLimits::max_side)",
                 self.max_side
             )));
         }
         if spp > self.max_spp {
             return Err(Error::Limits(format!(
-                "{spp} samples per pixel: limited to {}",
+                "{spp} samples per pixel: limited to {} (raise RenderLimits::max_spp)",
                 self.max_spp
             )));
         }
         let bytes = frame_bytes(w, h);
         if bytes > self.max_bytes {
             return Err(Error::Limits(format!(
-                "image {w}x{h} needs about {} MiB of frame memory, more than the limit of {} MiB",
+                "image {w}x{h} needs about {} MiB of frame memory, more than the limit of {} MiB \
+                 (raise RenderLimits::max_bytes)",
                 bytes >> 20,
                 self.max_bytes >> 20
             )));
@@ -334,6 +335,9 @@ struct MaterialPlan {
     channels: Vec<Channel>,
     /// Per layer: colour from premultiplied texels (divide by alpha).
     straight: Vec<bool>,
+    /// Per layer: the texel's colour is used as it is (not straightened,
+    /// factor 1).
+    plain: Vec<bool>,
     /// Whether lookups need world positions (procedural textures, bump on
     /// solid textures, projector lights).
     needs_context: bool,
@@ -415,10 +419,16 @@ impl MaterialPlan {
             .iter()
             .map(|l| l.channel.resolve(l.mode, textures[l.texture].has_alpha()))
             .collect();
-        let straight = m
+        let straight: Vec<bool> = m
             .layers
             .iter()
             .map(|l| !l.mode.is_scalar() && textures[l.texture].has_alpha())
+            .collect();
+        let plain = m
+            .layers
+            .iter()
+            .zip(&straight)
+            .map(|(l, &st)| !st && l.factor == 1.0)
             .collect();
         let debug_layer = sampled
             .iter()
@@ -443,6 +453,7 @@ impl MaterialPlan {
             displace: m.has_layer(TextureMode::Displacement),
             channels,
             straight,
+            plain,
             needs_context,
             transparent,
             cutoff,
@@ -1193,6 +1204,8 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             );
         }
         let tb = Instant::now();
+        // Without fragments, colours go straight into the accumulator.
+        let direct = s.frags.is_empty();
         let (sx, sy) = (
             off[0] as f64 / SUBPIXEL as f64,
             off[1] as f64 / SUBPIXEL as f64,
@@ -1207,7 +1220,13 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                     while end < tw && s.ids[row * tw + end] == NO_TRIANGLE {
                         end += 1;
                     }
-                    s.color[row * tw + x..row * tw + end].fill(background);
+                    if direct {
+                        for a in &mut s.accum[row * tw + x..row * tw + end] {
+                            *a += background;
+                        }
+                    } else {
+                        s.color[row * tw + x..row * tw + end].fill(background);
+                    }
                 } else {
                     // A run of samples with one material (any triangles).
                     let mat = frame.materials[id as usize];
@@ -1219,16 +1238,18 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                         end += 1;
                     }
                     let x0 = (rect.x0 as usize + x) as f64 + sx;
-                    shade_run(frame, mat, row * tw + x, x0, y, end - x, s);
+                    shade_run(frame, mat, row * tw + x, x0, y, end - x, direct, s);
                 }
                 x = end;
             }
         }
-        if !s.frags.is_empty() {
-            shade_fragments(frame, rect, sx, sy, s);
-        }
-        for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
-            *a += *c;
+        if !direct {
+            if !s.frags.is_empty() {
+                shade_fragments(frame, rect, sx, sy, s);
+            }
+            for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
+                *a += *c;
+            }
         }
         raster_ns += (tb - ta).as_nanos();
         shade_ns += tb.elapsed().as_nanos();
@@ -1281,7 +1302,9 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
 
 /// Shades a run of `len` consecutive opaque samples on one row that share a
 /// material (their triangles are `s.ids[at..at + len]`), starting at film
-/// position (`x0`, `y`), writing the colours to `s.color[at..]`.
+/// position (`x0`, `y`), adding the colours to `s.accum[at..]` (`direct`)
+/// or writing them to `s.color[at..]`.
+#[allow(clippy::too_many_arguments)]
 fn shade_run(
     frame: &Frame,
     material: u32,
@@ -1289,6 +1312,7 @@ fn shade_run(
     x0: f64,
     y: f64,
     len: usize,
+    direct: bool,
     s: &mut Scratch,
 ) {
     let len = len.min(SPAN);
@@ -1300,8 +1324,15 @@ fn shade_run(
     }
     b.y[..len].fill(y);
     shade_batch(frame, material, s);
-    for (c, o) in s.color[at..at + len].iter_mut().zip(&s.batch.out[..len]) {
-        *c = o.truncate();
+    let out = &s.batch.out[..len];
+    if direct {
+        for (a, o) in s.accum[at..at + len].iter_mut().zip(out) {
+            *a += o.truncate();
+        }
+    } else {
+        for (c, o) in s.color[at..at + len].iter_mut().zip(out) {
+            *c = o.truncate();
+        }
     }
 }
 
@@ -1362,10 +1393,11 @@ fn shade_fragments(frame: &Frame, rect: Rect, sx: f64, sy: f64, s: &mut Scratch)
     }
 }
 
-/// `mix(1, t, f) = 1 + f (t − 1)`: a layer's value blended by its factor.
+/// `mix(1, t, f) = f t + (1 − f)`: a layer's value blended by its factor
+/// (exactly `t` for `f = 1`).
 #[inline(always)]
 fn blend1(t: f32, f: f32) -> f32 {
-    1.0 + f * (t - 1.0)
+    f * t + (1.0 - f)
 }
 
 /// A colour layer's value at lane `k`, straight (not premultiplied) and
@@ -1373,12 +1405,15 @@ fn blend1(t: f32, f: f32) -> f32 {
 #[inline(always)]
 fn layer_color(plan: &MaterialPlan, tex: &[Vec<Vec4>], li: usize, k: usize) -> Vec3 {
     let t = tex[li][k];
+    if plan.plain[li] {
+        return t.truncate();
+    }
     let mut rgb = t.truncate();
     if plan.straight[li] && t.w > 0.0 {
         rgb /= t.w;
     }
     let f = plan.m.layers[li].factor;
-    Vec3::ONE + f * (rgb - Vec3::ONE)
+    f * rgb + Vec3::splat(1.0 - f)
 }
 
 /// A scalar layer's value at lane `k`, blended by the layer's factor.
@@ -1573,13 +1608,20 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         }
         t
     };
-    // i_tot with every material colour modulated by its maps.
+    // i_tot with every material colour modulated by its maps (the common
+    // case, diffuse maps only, without the other products).
+    let only_diffuse =
+        plan.specular.is_empty() && plan.emission.is_empty() && plan.occlusion.is_empty();
     let total = |k: usize, amb: Vec3, diff: Vec3, spec: Vec3| {
         let td = diffuse_t(k);
-        m.m_emi * emission_t(k)
-            + (m.m_amb * td * occlusion_t(k)) * amb
-            + (m.m_diff * td) * diff
-            + (m.m_spec * specular_t(k)) * spec
+        if only_diffuse {
+            m.m_emi + (m.m_amb * td) * amb + (m.m_diff * td) * diff + m.m_spec * spec
+        } else {
+            m.m_emi * emission_t(k)
+                + (m.m_amb * td * occlusion_t(k)) * amb
+                + (m.m_diff * td) * diff
+                + (m.m_spec * specular_t(k)) * spec
+        }
     };
 
     let out = &mut b.out;

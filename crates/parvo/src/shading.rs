@@ -385,18 +385,33 @@ fn light_sums_span_impl(
             }
         }
         // Accumulate c_spot (i_amb + d (i_diff + i_spec))
-        let tinted = l.projector.is_some() && li < s.tint.len();
-        for k in 0..len {
-            let spot = s.spot[k];
-            let lit = s.ndl[k] > 0.0;
-            let sd = spot * s.att[k];
-            let fd = if lit { sd * s.ndl[k] } else { 0.0 };
-            let fs = if lit { sd * s.nh[k] } else { 0.0 };
-            for c in 0..3 {
-                let t = if tinted { s.tint[li][c][k] } else { 1.0 };
-                s.amb[c][k] += spot * l.s_amb[c] * t;
-                s.diff[c][k] += fd * l.s_diff[c] * t;
-                s.spec[c][k] += fs * l.s_spec[c] * t;
+        if l.projector.is_some() && li < s.tint.len() {
+            let tint = &s.tint[li];
+            for k in 0..len {
+                let spot = s.spot[k];
+                let lit = s.ndl[k] > 0.0;
+                let sd = spot * s.att[k];
+                let fd = if lit { sd * s.ndl[k] } else { 0.0 };
+                let fs = if lit { sd * s.nh[k] } else { 0.0 };
+                for c in 0..3 {
+                    let t = tint[c][k];
+                    s.amb[c][k] += spot * l.s_amb[c] * t;
+                    s.diff[c][k] += fd * l.s_diff[c] * t;
+                    s.spec[c][k] += fs * l.s_spec[c] * t;
+                }
+            }
+        } else {
+            for k in 0..len {
+                let spot = s.spot[k];
+                let lit = s.ndl[k] > 0.0;
+                let sd = spot * s.att[k];
+                let fd = if lit { sd * s.ndl[k] } else { 0.0 };
+                let fs = if lit { sd * s.nh[k] } else { 0.0 };
+                for c in 0..3 {
+                    s.amb[c][k] += spot * l.s_amb[c];
+                    s.diff[c][k] += fd * l.s_diff[c];
+                    s.spec[c][k] += fs * l.s_spec[c];
+                }
             }
         }
     }

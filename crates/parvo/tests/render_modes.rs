@@ -99,7 +99,11 @@ fn floats(s: &Scene) -> Vec<Vec3> {
 }
 
 fn bytes(s: &Scene) -> Vec<u8> {
-    match render(s, &RenderOptions::default()).unwrap().image.into_data() {
+    match render(s, &RenderOptions::default())
+        .unwrap()
+        .image
+        .into_data()
+    {
         TexelData::U8(d) => d,
         _ => panic!("expected 8-bit output"),
     }
@@ -255,7 +259,10 @@ fn interpenetrating_transparent_quads_composite_in_depth_order() {
     let left = img[5 * 10 + 2];
     assert!((left - (0.5 * blue + 0.25 * red)).length() < 1e-6, "{left}");
     let right = img[5 * 10 + 7];
-    assert!((right - (0.5 * red + 0.25 * blue)).length() < 1e-6, "{right}");
+    assert!(
+        (right - (0.5 * red + 0.25 * blue)).length() < 1e-6,
+        "{right}"
+    );
     // Whatever order the triangles come in.
     assert_eq!(bytes(&s1), bytes(&s2));
 }
@@ -282,11 +289,17 @@ fn transparent_surface_over_an_opaque_one() {
     );
     let img = floats(&s);
     let over_wall = img[5 * 10 + 5];
-    assert!((over_wall - Vec3::new(0.75 * 0.8, 0.25, 0.0)).length() < 1e-6, "{over_wall}");
+    assert!(
+        (over_wall - Vec3::new(0.75 * 0.8, 0.25, 0.0)).length() < 1e-6,
+        "{over_wall}"
+    );
     // Pixel (2, 5): its ray meets the glass (z = 1) at x = −2, inside, and
     // the wall's plane (z = 0) at x = −2.5, outside: the glass over black.
     let over_black = img[5 * 10 + 2];
-    assert!((over_black - Vec3::new(0.0, 0.25, 0.0)).length() < 1e-6, "{over_black}");
+    assert!(
+        (over_black - Vec3::new(0.0, 0.25, 0.0)).length() < 1e-6,
+        "{over_black}"
+    );
 }
 
 #[test]
@@ -388,9 +401,7 @@ fn projector_maps_a_known_texel_to_a_known_pixel() {
 /// n'·z: the z component of the perturbed normal.
 fn normal_z(m: Material, textures: Vec<Texture>) -> Vec<f32> {
     let light = Light {
-        kind: LightKind::Directional {
-            direction: Vec3::Z,
-        },
+        kind: LightKind::Directional { direction: Vec3::Z },
         s_amb: Vec3::ZERO,
         s_spec: Vec3::ZERO,
         ..Default::default()
@@ -464,7 +475,10 @@ fn zero_bump_and_a_flat_normal_map_leave_normals_unchanged() {
     for j in 2..8 {
         for i in 2..8 {
             assert!(close(flat[j * 10 + i], 1.0, 1e-6), "bump ({i}, {j})");
-            assert!(close(flat_map[j * 10 + i], 1.0, 1e-6), "normal map ({i}, {j})");
+            assert!(
+                close(flat_map[j * 10 + i], 1.0, 1e-6),
+                "normal map ({i}, {j})"
+            );
         }
     }
 }
@@ -490,7 +504,11 @@ fn tilted_normal_map_texel_gives_its_normal() {
     );
     for j in 3..7 {
         for i in 3..7 {
-            assert!(close(got[j * 10 + i], 0.8, 1e-4), "({i}, {j}): {}", got[j * 10 + i]);
+            assert!(
+                close(got[j * 10 + i], 0.8, 1e-4),
+                "({i}, {j}): {}",
+                got[j * 10 + i]
+            );
         }
     }
 }
@@ -512,7 +530,11 @@ fn gouraud_refuses_what_it_cannot_do() {
     };
     // Gouraud: only a-posteriori modulation (and replace, alpha, displacement).
     assert!(with(ShadingMode::Gouraud, TextureMode::Modulate).is_ok());
-    for mode in [TextureMode::Diffuse, TextureMode::Specular, TextureMode::Bump] {
+    for mode in [
+        TextureMode::Diffuse,
+        TextureMode::Specular,
+        TextureMode::Bump,
+    ] {
         let e = with(ShadingMode::Gouraud, mode).unwrap_err().to_string();
         assert!(
             e.contains("material `m0`")
@@ -554,8 +576,60 @@ fn gouraud_separate_diffuse_keeps_the_highlight() {
     let mut some_highlight = false;
     for k in 0..a.len() {
         let want = 0.5 * c[k] + (b[k] - c[k]);
-        assert!((a[k] - want).length() < 1e-6, "pixel {k}: {} vs {want}", a[k]);
+        assert!(
+            (a[k] - want).length() < 1e-6,
+            "pixel {k}: {} vs {want}",
+            a[k]
+        );
         some_highlight |= (b[k] - c[k]).x > 1e-3;
     }
     assert!(some_highlight);
+}
+
+#[test]
+fn cutout_textures_get_coverage_preserving_mips() {
+    // A 64x64 RGBA texture, 30 % of its texels opaque at random (an LCG),
+    // the rest empty: box mips average towards alpha 0.3, which fails a 0.5
+    // cutoff almost everywhere; the coverage-preserving rebuild keeps about
+    // 30 % of texels passing.
+    let mut data = Vec::new();
+    let mut state = 12345u32;
+    for _ in 0..64 * 64 {
+        state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        let a = if (state >> 8) % 100 < 30 { 1.0 } else { 0.0 };
+        data.extend_from_slice(&[a, a, a, a]);
+    }
+    let tex = texture(64, 64, 4, data, Filter::Trilinear, Wrap::Repeat);
+    let passing = |t: &Texture, level: usize| {
+        let Texture::Image { pyramid, .. } = t else {
+            unreachable!()
+        };
+        let l = &pyramid.levels()[level];
+        let n = (l.width() * l.height()) as usize;
+        let pass = (0..n)
+            .filter(|&i| l.texel(i as u32 % l.width(), i as u32 / l.width()).w >= 0.5)
+            .count();
+        pass as f64 / n as f64
+    };
+    let before = passing(&tex, 3);
+    let mut s = scene(
+        4,
+        vec![(
+            square(0.0, 1.0),
+            Material {
+                alpha_mode: AlphaMode::Mask { cutoff: 0.5 },
+                layers: vec![TextureLayer::new(0, TextureMode::Alpha)],
+                ..Default::default()
+            },
+        )],
+        vec![],
+    );
+    s.textures = vec![tex];
+    s.preserve_alpha_coverage().unwrap();
+    let after = passing(&s.textures[0], 3);
+    assert!(before < 0.05, "box mips: {before}");
+    assert!(
+        (after - 0.3).abs() < 0.1,
+        "coverage-preserving mips: {after}"
+    );
 }
