@@ -48,7 +48,11 @@ def main() -> None:
             im = Image.open(png).convert("RGB")
             im.save(out_dir / f"modes_{name}.png", optimize=True)
             w = args.tile_width
-            tile = im.resize((w, round(im.height * w / im.width)), Image.LANCZOS)
+            # Centre-crop to the common 16:10 aspect, then scale.
+            cw = min(im.width, round(im.height * 1.6))
+            ch = min(im.height, round(cw / 1.6))
+            x0, y0 = (im.width - cw) // 2, (im.height - ch) // 2
+            tile = im.crop((x0, y0, x0 + cw, y0 + ch)).resize((w, round(w / 1.6)), Image.LANCZOS)
             draw = ImageDraw.Draw(tile)
             draw.rectangle([0, 0, w, 16], fill=(0, 0, 0))
             draw.text((4, 2), caption, fill=(255, 255, 255))
