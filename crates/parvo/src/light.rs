@@ -183,7 +183,8 @@ impl PreparedProjector {
         let [rx, ry, rw] = self.rows;
         let h = p.extend(1.0);
         let (x, y, w) = (rx.dot(h), ry.dot(h), rw.dot(h));
-        if !(w > 0.0) {
+        // Behind the projector (or NaN).
+        if w.is_nan() || w <= 0.0 {
             return None;
         }
         let inv = 1.0 / w;
