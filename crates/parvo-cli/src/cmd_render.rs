@@ -1,8 +1,15 @@
-//! `parvo render SCENE -o OUT.png|OUT.exr [...]`, and the default scene.
+//! `parvo render SCENE|MODEL -o OUT.png|OUT.exr [...]`, and the default scene.
+//!
+//! A model (`.obj`, `.gltf`, `.glb`) is rendered without a scene file: the
+//! camera is framed on its bounding box from `--view`, a three-light rig
+//! follows the camera, and `--turntable N` writes N frames around it.
 
 use crate::{CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
-use parvo::{Filter, PixelFormat, RenderOptions, Scene, SceneLimits};
+use parvo::{
+    orbit_cameras, Asset, AssetFormat, AssetOptions, Camera, DebugView, Filter, Orbit, PixelFormat,
+    RenderOptions, Scene, SceneLimits, StageOptions,
+};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -10,7 +17,9 @@ use std::time::{Duration, Instant};
 /// Arguments of `parvo render`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The scene file (TOML, see docs/scene-format.md).
+    /// The scene file (TOML, see docs/scene-format.md), or a model
+    /// (.obj, .gltf, .glb; see docs/assets.md).
+    #[arg(value_name = "SCENE|MODEL")]
     pub scene: PathBuf,
     /// Output image (.png or .exr).
     #[arg(short, long)]
@@ -39,6 +48,19 @@ pub struct Args {
     /// Render N times and report the median render time.
     #[arg(long, default_value_t = 1)]
     pub repeat: u32,
+    /// Models only: where the camera looks from: front|side|top|iso,
+    /// AZIMUTH,ELEVATION in degrees (e.g. 30,20), or `camera` (the file's
+    /// first camera). Default: iso.
+    #[arg(long, value_name = "VIEW", allow_hyphen_values = true)]
+    pub view: Option<String>,
+    /// Models only: write N frames around the model (OUT_000.png, ...),
+    /// starting from --view.
+    #[arg(long, value_name = "N")]
+    pub turntable: Option<u32>,
+    /// A false-colour view instead of the shaded image:
+    /// off|mip-level|anisotropy|uv|normals.
+    #[arg(long, value_name = "VIEW")]
+    pub debug: Option<String>,
 }
 
 /// The default scene, embedded in the binary.
@@ -64,10 +86,30 @@ pub fn run(args: Args) -> CliResult {
     if args.repeat == 0 {
         return Err(CliError::Msg("--repeat must be at least 1".into()));
     }
+    let debug = match &args.debug {
+        None => DebugView::Off,
+        Some(name) => DebugView::from_name(name).ok_or_else(|| {
+            let names: Vec<&str> = DebugView::ALL.iter().map(|d| d.name()).collect();
+            CliError::Msg(format!(
+                "--debug {name}: expected one of {}",
+                names.join(", ")
+            ))
+        })?,
+    };
     let format = output_format(&args.output)?;
     let pool = thread_pool(args.threads)?;
+    if AssetFormat::of(&args.scene).is_some() {
+        return pool.install(|| run_model(&args, filter, debug, format, t0));
+    }
+    if args.view.is_some() || args.turntable.is_some() {
+        return Err(CliError::Msg(format!(
+            "{}: --view and --turntable need a model file (.obj, .gltf, .glb); a scene file has its own camera",
+            args.scene.display()
+        )));
+    }
     pool.install(|| {
         let mut scene = Scene::load(&args.scene)?;
+        print_warnings(&scene.warnings);
         refuse_overwriting_inputs(&args.output, &scene)?;
         if let Some(w) = args.width {
             scene.image.width = w;
@@ -89,6 +131,7 @@ pub fn run(args: Args) -> CliResult {
         render_and_save(
             &scene,
             format,
+            debug,
             &args.output,
             args.repeat,
             args.stats,
@@ -96,6 +139,114 @@ pub fn run(args: Args) -> CliResult {
             t0,
         )
     })
+}
+
+fn print_warnings(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("parvo: warning: {w}");
+    }
+}
+
+/// `parvo render MODEL`: the model on stage, one frame or a turntable.
+fn run_model(
+    args: &Args,
+    filter: Option<Filter>,
+    debug: DebugView,
+    format: PixelFormat,
+    t0: Instant,
+) -> CliResult {
+    let view = args.view.as_deref().unwrap_or("iso");
+    let use_camera = view.trim() == "camera";
+    let orbit = if use_camera {
+        Orbit::ISO
+    } else {
+        Orbit::parse(view).ok_or_else(|| {
+            CliError::Msg(format!(
+                "--view {view}: expected front, side, top, iso, camera or AZIMUTH,ELEVATION in degrees (elevation within ±90)"
+            ))
+        })?
+    };
+    let frames = args.turntable.unwrap_or(1);
+    if frames == 0 {
+        return Err(CliError::Msg("--turntable must be at least 1".into()));
+    }
+    if use_camera && args.turntable.is_some() {
+        return Err(CliError::Msg(
+            "--turntable orbits the model: it cannot use --view camera".into(),
+        ));
+    }
+    let asset = Asset::load(&args.scene, &AssetOptions::default())?;
+    print_warnings(&asset.warnings);
+    let stage = StageOptions {
+        orbit,
+        width: args.width.unwrap_or(640),
+        height: args.height.unwrap_or(480),
+        spp: args.spp.unwrap_or(1),
+        ..StageOptions::default()
+    };
+    // Checked before the framing divides by the height.
+    let probe = asset.scene_with_camera(Camera::default(), &stage);
+    SceneLimits::default().render.check(&probe.image)?;
+    let cameras: Vec<Camera> = if use_camera {
+        let c = asset.cameras.first().copied().ok_or_else(|| {
+            CliError::Msg(format!(
+                "{}: --view camera: the model defines no perspective camera",
+                args.scene.display()
+            ))
+        })?;
+        vec![c]
+    } else {
+        let orbits: Vec<Orbit> = (0..frames)
+            .map(|i| Orbit {
+                azimuth_deg: orbit.azimuth_deg + 360.0 * i as f64 / frames as f64,
+                ..orbit
+            })
+            .collect();
+        let bounds = asset.bounds().expect("a loaded asset has triangles");
+        let aspect = stage.width as f64 / stage.height as f64;
+        orbit_cameras(bounds, &orbits, stage.fov_y_deg, aspect, stage.margin)
+    };
+    let load_ms = ms(t0);
+    for (i, camera) in cameras.into_iter().enumerate() {
+        let mut scene = asset.scene_with_camera(camera, &stage);
+        if let Some(f) = filter {
+            scene.set_filter(f);
+        }
+        if let Some(a) = args.max_aniso {
+            scene.set_max_aniso(a);
+        }
+        let out = if args.turntable.is_some() {
+            frame_path(&args.output, i, frames)
+        } else {
+            args.output.clone()
+        };
+        refuse_overwriting_inputs(&out, &scene)?;
+        render_and_save(
+            &scene,
+            format,
+            debug,
+            &out,
+            args.repeat,
+            args.stats,
+            load_ms,
+            t0,
+        )?;
+    }
+    Ok(())
+}
+
+/// `out.png` → `out_007.png` for frame 7 (at least three digits).
+fn frame_path(out: &Path, i: usize, frames: u32) -> PathBuf {
+    let digits = (frames.saturating_sub(1)).to_string().len().max(3);
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = out
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    out.with_file_name(format!("{stem}_{i:0digits$}{ext}"))
 }
 
 /// `parvo` without arguments: renders the embedded showcase scene to
@@ -109,7 +260,16 @@ pub fn run_default() -> CliResult {
         &SceneLimits::default(),
     )?;
     let out = PathBuf::from("showcase.png");
-    render_and_save(&scene, PixelFormat::U8, &out, 1, false, ms(t0), t0)?;
+    render_and_save(
+        &scene,
+        PixelFormat::U8,
+        DebugView::Off,
+        &out,
+        1,
+        false,
+        ms(t0),
+        t0,
+    )?;
     if std::io::stderr().is_terminal() {
         eprintln!(
             "parvo: rendered the showcase scene to {} ({}x{}); try `parvo render --help`",
@@ -176,6 +336,7 @@ fn ms(t: Instant) -> f64 {
 fn render_and_save(
     scene: &Scene,
     format: PixelFormat,
+    debug: DebugView,
     out: &Path,
     repeat: u32,
     stats: bool,
@@ -204,6 +365,7 @@ fn render_and_save(
     };
     let options = RenderOptions {
         format,
+        debug,
         progress: Some(&progress),
         ..Default::default()
     };

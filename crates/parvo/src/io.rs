@@ -66,8 +66,8 @@ impl ImageInfo {
 }
 
 /// An open decoder with the facts read from its header.
-struct Header {
-    decoder: Box<dyn ImageDecoder>,
+struct Header<'a> {
+    decoder: Box<dyn ImageDecoder + 'a>,
     info: ImageInfo,
 }
 
@@ -86,16 +86,24 @@ fn read_error(path: &Path, e: ImageError) -> Error {
     }
 }
 
-fn open_header(path: &Path, options: &LoadOptions) -> Result<Header> {
+fn open_header(path: &Path, options: &LoadOptions) -> Result<Header<'static>> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let mut reader = image::ImageReader::new(BufReader::new(file));
     if let Ok(format) = image::ImageFormat::from_path(path) {
         reader.set_format(format);
     }
     // Content wins over the extension.
-    let mut reader = reader
+    let reader = reader
         .with_guessed_format()
         .map_err(|e| Error::io(path, e))?;
+    reader_header(reader, path, options)
+}
+
+fn reader_header<'a, R: std::io::BufRead + std::io::Seek + 'a>(
+    mut reader: image::ImageReader<R>,
+    path: &Path,
+    options: &LoadOptions,
+) -> Result<Header<'a>> {
     if reader.format().is_none() {
         return Err(decoding(
             path,
@@ -142,7 +150,8 @@ fn check_limit(path: &Path, info: &ImageInfo, max_bytes: u64) -> Result<()> {
     if bytes > max_bytes {
         return Err(Error::Limits(format!(
             "{}: a {}x{} image with {} channels of {} bytes needs {bytes} bytes, more than the \
-             limit of {max_bytes} bytes (raise LoadOptions::max_bytes, or pass --max-bytes to parvo)",
+             limit of {max_bytes} bytes (raise LoadOptions::max_bytes; `parvo mipmap` and \
+             `parvo normalmap` take --max-bytes)",
             path.display(),
             info.width,
             info.height,
@@ -169,38 +178,55 @@ impl Image {
     /// [`Error::Decoding`] for unknown formats, empty, truncated or corrupt
     /// files. Every error names the file.
     pub fn open(path: &Path, options: &LoadOptions) -> Result<Image> {
-        let Header { mut decoder, info } = open_header(path, options)?;
-        check_limit(path, &info, options.max_bytes)?;
-        // Decoders may need working memory beside the output (EXR, JPEG).
-        let mut limits = image::Limits::no_limits();
-        limits.max_alloc = Some(options.max_bytes.saturating_mul(2).saturating_add(64 << 20));
-        decoder
-            .set_limits(limits)
-            .map_err(|e| read_error(path, e))?;
-        let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| read_error(path, e))?;
-        let (width, height) = (dynamic.width(), dynamic.height());
-        if (width, height) != (info.width, info.height) {
-            return Err(decoding(path, "decoded size differs from the header"));
-        }
-        let (channels, data) = match dynamic {
-            DynamicImage::ImageLuma8(b) => (1, TexelData::U8(b.into_raw())),
-            DynamicImage::ImageLumaA8(b) => (2, TexelData::U8(b.into_raw())),
-            DynamicImage::ImageRgb8(b) => (3, TexelData::U8(b.into_raw())),
-            DynamicImage::ImageRgba8(b) => (4, TexelData::U8(b.into_raw())),
-            DynamicImage::ImageLuma16(b) => (1, TexelData::U16(b.into_raw())),
-            DynamicImage::ImageLumaA16(b) => (2, TexelData::U16(b.into_raw())),
-            DynamicImage::ImageRgb16(b) => (3, TexelData::U16(b.into_raw())),
-            DynamicImage::ImageRgba16(b) => (4, TexelData::U16(b.into_raw())),
-            DynamicImage::ImageRgb32F(b) => (3, TexelData::F32(b.into_raw())),
-            other => (4, TexelData::F32(other.into_rgba32f().into_raw())),
-        };
-        let space = options.color_space.unwrap_or(match data.format() {
-            SampleFormat::F32 => ColorSpace::Linear,
-            _ => ColorSpace::Srgb,
-        });
-        Image::new(width, height, channels, space, data).map_err(|e| decoding(path, e))
+        decode_header(open_header(path, options)?, path, options)
     }
 
+    /// Decodes an image held in memory (a glTF buffer view or data URI),
+    /// with the same rules and errors as [`Image::open`]; `name` stands for
+    /// the file in errors (e.g. `model.glb: images[2]`). The format is
+    /// recognised from the content.
+    pub fn decode(bytes: &[u8], name: &Path, options: &LoadOptions) -> Result<Image> {
+        let reader = image::ImageReader::new(Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| Error::io(name, e))?;
+        decode_header(reader_header(reader, name, options)?, name, options)
+    }
+}
+
+fn decode_header(header: Header<'_>, path: &Path, options: &LoadOptions) -> Result<Image> {
+    let Header { mut decoder, info } = header;
+    check_limit(path, &info, options.max_bytes)?;
+    // Decoders may need working memory beside the output (EXR, JPEG).
+    let mut limits = image::Limits::no_limits();
+    limits.max_alloc = Some(options.max_bytes.saturating_mul(2).saturating_add(64 << 20));
+    decoder
+        .set_limits(limits)
+        .map_err(|e| read_error(path, e))?;
+    let dynamic = DynamicImage::from_decoder(decoder).map_err(|e| read_error(path, e))?;
+    let (width, height) = (dynamic.width(), dynamic.height());
+    if (width, height) != (info.width, info.height) {
+        return Err(decoding(path, "decoded size differs from the header"));
+    }
+    let (channels, data) = match dynamic {
+        DynamicImage::ImageLuma8(b) => (1, TexelData::U8(b.into_raw())),
+        DynamicImage::ImageLumaA8(b) => (2, TexelData::U8(b.into_raw())),
+        DynamicImage::ImageRgb8(b) => (3, TexelData::U8(b.into_raw())),
+        DynamicImage::ImageRgba8(b) => (4, TexelData::U8(b.into_raw())),
+        DynamicImage::ImageLuma16(b) => (1, TexelData::U16(b.into_raw())),
+        DynamicImage::ImageLumaA16(b) => (2, TexelData::U16(b.into_raw())),
+        DynamicImage::ImageRgb16(b) => (3, TexelData::U16(b.into_raw())),
+        DynamicImage::ImageRgba16(b) => (4, TexelData::U16(b.into_raw())),
+        DynamicImage::ImageRgb32F(b) => (3, TexelData::F32(b.into_raw())),
+        other => (4, TexelData::F32(other.into_rgba32f().into_raw())),
+    };
+    let space = options.color_space.unwrap_or(match data.format() {
+        SampleFormat::F32 => ColorSpace::Linear,
+        _ => ColorSpace::Srgb,
+    });
+    Image::new(width, height, channels, space, data).map_err(|e| decoding(path, e))
+}
+
+impl Image {
     /// Writes the image; the format follows the extension: `.png` or `.exr`.
     ///
     /// - PNG: 8-bit and 16-bit images are written as they are (same channels,

@@ -365,7 +365,8 @@ pub enum ScaleDesc {
 #[serde(deny_unknown_fields)]
 pub struct ObjectDesc {
     pub name: Option<String>,
-    pub material: String,
+    /// Required for every shape but `file` (whose model brings its own).
+    pub material: Option<String>,
     pub translate: Option<V3>,
     pub rotate: Option<V3>,
     pub scale: Option<ScaleDesc>,

@@ -7,6 +7,7 @@
 
 mod desc;
 
+use crate::assets::{Asset, AssetOptions};
 use crate::color::{linear_to_srgb8, ColorSpace};
 use crate::error::{Error, Result};
 use crate::geometry::{self, Mesh, MeshData};
@@ -69,6 +70,9 @@ pub struct Scene {
     pub lights: Vec<Light>,
     /// Files read while loading (the scene, textures, meshes).
     pub input_files: Vec<PathBuf>,
+    /// Problems that did not stop loading (a missing texture of an asset),
+    /// each naming the file and the place.
+    pub warnings: Vec<String>,
 }
 
 /// Limits on what a scene file may ask for, checked before allocating.
@@ -84,6 +88,8 @@ pub struct SceneLimits {
     pub max_pattern_size: u32,
     /// Largest `tessellation.max_triangles` a material may ask for.
     pub max_displaced_triangles: usize,
+    /// Largest scene file read, bytes (checked before reading).
+    pub max_scene_bytes: u64,
 }
 
 impl Default for SceneLimits {
@@ -94,6 +100,7 @@ impl Default for SceneLimits {
             max_tessellation: 4096,
             max_pattern_size: 8192,
             max_displaced_triangles: 64_000_000,
+            max_scene_bytes: 64 << 20,
         }
     }
 }
@@ -101,9 +108,14 @@ impl Default for SceneLimits {
 impl Scene {
     /// Loads a scene file; relative texture and mesh paths are relative to its folder.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Scene::load_with_limits(path, &SceneLimits::default())
+    }
+
+    /// [`Scene::load`] with other limits than [`SceneLimits::default`].
+    pub fn load_with_limits(path: &Path, limits: &SceneLimits) -> Result<Scene> {
+        let text = read_scene_file(path, limits.max_scene_bytes)?;
         let base = path.parent().unwrap_or(Path::new("")).to_path_buf();
-        let mut s = Scene::from_toml(&text, path, &base, &SceneLimits::default())?;
+        let mut s = Scene::from_toml(&text, path, &base, limits)?;
         s.input_files.insert(0, path.to_path_buf());
         Ok(s)
     }
@@ -161,10 +173,76 @@ impl Scene {
         }
     }
 
+    /// Rebuilds the pyramids of textures that cut out surfaces (`alpha`
+    /// layers of [`AlphaMode::Mask`] materials) so that each level keeps the
+    /// fraction of texels passing the cutoff: cut-outs stay solid in the
+    /// distance instead of fading away. Loaders call it once materials are set.
+    pub fn preserve_alpha_coverage(&mut self) -> Result<()> {
+        let mut want: BTreeMap<usize, f32> = BTreeMap::new();
+        for m in &self.materials {
+            if let AlphaMode::Mask { cutoff } = m.alpha_mode {
+                for l in m.layers.iter().filter(|l| l.mode == TextureMode::Alpha) {
+                    want.entry(l.texture).or_insert(cutoff);
+                }
+            }
+        }
+        for (ti, cutoff) in want {
+            if let Some(Texture::Image { pyramid, sampler }) = self.textures.get_mut(ti) {
+                if pyramid.base().channels() % 2 != 0 {
+                    continue;
+                }
+                let rebuilt = MipPyramid::build(
+                    pyramid.base().clone(),
+                    &MipOptions {
+                        wrap: [sampler.wrap_u, sampler.wrap_v],
+                        alpha_coverage: Some(cutoff),
+                        ..MipOptions::default()
+                    },
+                )?;
+                *pyramid = Arc::new(rebuilt);
+            }
+        }
+        Ok(())
+    }
+
     /// Number of triangles over all objects.
     pub fn triangle_count(&self) -> usize {
         self.objects.iter().map(|o| o.mesh.triangle_count()).sum()
     }
+}
+
+/// Reads a scene file as UTF-8 text: a regular file of at most `max_bytes`
+/// (so a device or a FIFO named as a scene cannot make the read endless).
+fn read_scene_file(path: &Path, max_bytes: u64) -> Result<String> {
+    use std::io::Read;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    if !meta.is_file() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"),
+        ));
+    }
+    let mut bytes = Vec::new();
+    file.take(max_bytes.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > max_bytes {
+        return Err(Error::Limits(format!(
+            "{}: a scene file over {max_bytes} bytes (raise SceneLimits::max_scene_bytes)",
+            path.display()
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        Error::scene(
+            path,
+            None,
+            format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
 }
 
 /// "line L, column C" of byte offset `at`, with the line's text.
@@ -276,6 +354,7 @@ impl Resolver<'_> {
             .check(&scene.image)
             .map_err(|e| match e {
                 Error::Parameter(m) => self.err(None, "image", m),
+                Error::Limits(m) => Error::Limits(format!("{}: image: {m}", self.path.display())),
                 other => other,
             })?;
         scene.a_glob = fv3(&file.ambient.a_glob);
@@ -312,8 +391,14 @@ impl Resolver<'_> {
             scene.material_names.push(name.clone());
         }
 
+        scene.preserve_alpha_coverage()?;
+
         // Objects
         for (k, o) in file.objects.iter().enumerate() {
+            if o.get_ref().file.is_some() {
+                self.asset_object(k, o.get_ref(), o.span().start, &mat_index, &mut scene)?;
+                continue;
+            }
             let obj = self.object(
                 k,
                 o.get_ref(),
@@ -326,9 +411,13 @@ impl Resolver<'_> {
 
         // Lights
         for (k, l) in file.lights.iter().enumerate() {
-            scene
-                .lights
-                .push(self.light(k, l.get_ref(), l.span().start, &tex_index, &scene.textures)?);
+            scene.lights.push(self.light(
+                k,
+                l.get_ref(),
+                l.span().start,
+                &tex_index,
+                &scene.textures,
+            )?);
         }
         Ok(scene)
     }
@@ -385,7 +474,10 @@ impl Resolver<'_> {
             };
             files.push(path.clone());
             Image::open(&path, &opts).map_err(|e| match e {
-                Error::Limits(m) => Error::Limits(format!("{field}: {m}")),
+                Error::Limits(m) => Error::Limits(format!(
+                    "{}: {field}: {m}; in a scene the limit is SceneLimits::max_texture_bytes",
+                    self.path.display()
+                )),
                 e => self.err(
                     Some(at),
                     &format!("{field}.file"),
@@ -414,7 +506,8 @@ impl Resolver<'_> {
         let n = p.size;
         if n == 0 || n > self.limits.max_pattern_size {
             return Err(Error::Limits(format!(
-                "{field}.pattern.size = {n}: expected 1 to {}",
+                "{}: {field}.pattern.size = {n}: expected 1 to {} (SceneLimits::max_pattern_size)",
+                self.path.display(),
                 self.limits.max_pattern_size
             )));
         }
@@ -493,11 +586,9 @@ impl Resolver<'_> {
                 Some(AlphaModeName::Mask) => AlphaMode::Mask {
                     cutoff: m.alpha_cutoff.map_or(0.5, |v| v.0 as f32),
                 },
-                Some(AlphaModeName::Blend) | None if m.alpha_cutoff.is_some() => {
-                    AlphaMode::Mask {
-                        cutoff: m.alpha_cutoff.map_or(0.5, |v| v.0 as f32),
-                    }
-                }
+                Some(AlphaModeName::Blend) | None if m.alpha_cutoff.is_some() => AlphaMode::Mask {
+                    cutoff: m.alpha_cutoff.map_or(0.5, |v| v.0 as f32),
+                },
                 Some(AlphaModeName::Blend) | None => AlphaMode::Blend,
             },
             double_sided: m.double_sided,
@@ -523,7 +614,7 @@ impl Resolver<'_> {
         }
         if let Some(t) = &m.tessellation {
             let max = self.limits.max_displaced_triangles;
-            if !(t.edge_length.0 > 0.0) {
+            if t.edge_length.0 <= 0.0 {
                 return Err(self.err(
                     Some(at),
                     &format!("{field}.tessellation.edge_length"),
@@ -532,7 +623,8 @@ impl Resolver<'_> {
             }
             if t.max_triangles == 0 || t.max_triangles > max as u64 {
                 return Err(Error::Limits(format!(
-                    "{field}.tessellation.max_triangles = {}: expected 1 to {max} (SceneLimits::max_displaced_triangles)",
+                    "{}: {field}.tessellation.max_triangles = {}: expected 1 to {max} (SceneLimits::max_displaced_triangles)",
+                    self.path.display(),
                     t.max_triangles
                 )));
             }
@@ -631,36 +723,15 @@ impl Resolver<'_> {
     ) -> Result<Object> {
         let field = format!("objects[{k}]");
         let name = o.name.clone().unwrap_or_else(|| field.clone());
-        let Some(&material) = mat_index.get(&o.material) else {
-            let known: Vec<&str> = mat_index.keys().map(String::as_str).collect();
+        self.check_one_shape(&field, at, o)?;
+        let Some(material) = &o.material else {
             return Err(self.err(
                 Some(at),
                 &format!("{field}.material"),
-                format!(
-                    "no material named `{}` (materials: {})",
-                    o.material,
-                    known.join(", ")
-                ),
+                "missing: every shape but `file` needs a material",
             ));
         };
-        let shapes = o.plane.is_some() as u32
-            + o.cuboid.is_some() as u32
-            + o.sphere.is_some() as u32
-            + o.cylinder.is_some() as u32
-            + o.torus.is_some() as u32
-            + o.mesh.is_some() as u32
-            + o.file.is_some() as u32;
-        if shapes != 1 {
-            return Err(self.err(
-                Some(at),
-                &field,
-                "an object needs exactly one shape: plane, box, sphere, cylinder, torus, mesh or file",
-            ));
-        }
-        if o.file.is_some() {
-            // PLACEHOLDER: assets (helper A)
-            return Err(self.err(Some(at), &format!("{field}.file"), "assets are not supported yet"));
-        }
+        let material = self.material_index(&field, at, material, mat_index)?;
         let max_t = self.limits.max_tessellation;
         let tess = |what: &str, v: u32, min: u32| -> Result<u32> {
             if v < min || v > max_t {
@@ -710,21 +781,143 @@ impl Resolver<'_> {
             self.mesh(&field, at, m, files)?
         };
         data.validate().map_err(|e| self.err(Some(at), &field, e))?;
-        let scale = match o.scale {
-            None => DVec3::ONE,
-            Some(ScaleDesc::Uniform(s)) => DVec3::splat(s.0),
-            Some(ScaleDesc::PerAxis(v)) => dv3(&v),
-        };
-        let transform = Transform {
-            translate: o.translate.as_ref().map_or(DVec3::ZERO, dv3),
-            rotate_deg: o.rotate.as_ref().map_or(DVec3::ZERO, dv3),
-            scale,
-        };
+        let transform = object_transform(o);
         Ok(Object {
             name,
             mesh: data.place(&transform),
             material,
         })
+    }
+
+    fn check_one_shape(&self, field: &str, at: usize, o: &ObjectDesc) -> Result<()> {
+        let shapes = o.plane.is_some() as u32
+            + o.cuboid.is_some() as u32
+            + o.sphere.is_some() as u32
+            + o.cylinder.is_some() as u32
+            + o.torus.is_some() as u32
+            + o.mesh.is_some() as u32
+            + o.file.is_some() as u32;
+        if shapes != 1 {
+            return Err(self.err(
+                Some(at),
+                field,
+                "an object needs exactly one shape: plane, box, sphere, cylinder, torus, mesh or file",
+            ));
+        }
+        Ok(())
+    }
+
+    fn material_index(
+        &self,
+        field: &str,
+        at: usize,
+        name: &str,
+        mat_index: &BTreeMap<String, usize>,
+    ) -> Result<usize> {
+        mat_index.get(name).copied().ok_or_else(|| {
+            let known: Vec<&str> = mat_index.keys().map(String::as_str).collect();
+            self.err(
+                Some(at),
+                &format!("{field}.material"),
+                format!(
+                    "no material named `{name}` (materials: {})",
+                    known.join(", ")
+                ),
+            )
+        })
+    }
+
+    /// An object with `file`: the asset's parts become objects placed by
+    /// the object's transform, its materials and textures are appended to
+    /// the scene's (unless `material` replaces them all), its lights too.
+    fn asset_object(
+        &self,
+        k: usize,
+        o: &ObjectDesc,
+        at: usize,
+        mat_index: &BTreeMap<String, usize>,
+        scene: &mut Scene,
+    ) -> Result<()> {
+        let field = format!("objects[{k}]");
+        self.check_one_shape(&field, at, o)?;
+        let file = o.file.as_deref().expect("called for file objects");
+        let override_material = match &o.material {
+            Some(m) => Some(self.material_index(&field, at, m, mat_index)?),
+            None => None,
+        };
+        let path = self.base.join(file);
+        let options = AssetOptions {
+            max_texture_bytes: self.limits.max_texture_bytes,
+            ..AssetOptions::default()
+        };
+        let asset = Asset::load(&path, &options).map_err(|e| match e {
+            Error::Limits(m) => Error::Limits(format!("{field}.file: {m}")),
+            e => self.err(
+                Some(at),
+                &format!("{field}.file"),
+                format!("cannot load model `{}`: {e}", path.display()),
+            ),
+        })?;
+        scene.input_files.extend(asset.input_files.iter().cloned());
+        scene.warnings.extend(asset.warnings.iter().cloned());
+        let name = o.name.clone().unwrap_or_else(|| field.clone());
+        let tex_base = scene.textures.len();
+        let mat_base = scene.materials.len();
+        if override_material.is_none() {
+            let stem = crate::assets::file_name(&path);
+            for (t, n) in asset.textures.iter().zip(&asset.texture_names) {
+                scene.textures.push(t.clone());
+                scene.texture_names.push(format!("{name}/{stem}/{n}"));
+            }
+            for (m, n) in asset.materials.iter().zip(&asset.material_names) {
+                let mut m = m.clone();
+                for l in &mut m.layers {
+                    l.texture += tex_base;
+                }
+                scene.materials.push(m);
+                scene.material_names.push(format!("{name}/{stem}/{n}"));
+            }
+        }
+        let transform = object_transform(o);
+        let m = transform.world_from_object();
+        for (part, mesh, material) in asset.place(&m) {
+            scene.objects.push(Object {
+                name: format!("{name}/{part}"),
+                mesh,
+                material: override_material.unwrap_or(mat_base + material),
+            });
+        }
+        let normal_m = m.inverse().transpose();
+        for l in &asset.lights {
+            let mut l = *l;
+            l.kind = match l.kind {
+                LightKind::Point { position } => LightKind::Point {
+                    position: m.transform_point3(position.as_dvec3()).as_vec3(),
+                },
+                LightKind::Directional { direction } => LightKind::Directional {
+                    direction: normal_m
+                        .transform_vector3(direction.as_dvec3())
+                        .normalize_or_zero()
+                        .as_vec3(),
+                },
+                LightKind::Spot {
+                    position,
+                    direction,
+                    cutoff_deg,
+                    exponent,
+                } => LightKind::Spot {
+                    position: m.transform_point3(position.as_dvec3()).as_vec3(),
+                    direction: m
+                        .transform_vector3(direction.as_dvec3())
+                        .normalize_or_zero()
+                        .as_vec3(),
+                    cutoff_deg,
+                    exponent,
+                },
+            };
+            scene.lights.push(l);
+        }
+        Ok(())
     }
 
     fn mesh(
@@ -816,11 +1009,7 @@ impl Resolver<'_> {
             Some(p) => {
                 let pf = format!("{field}.projector");
                 if l.kind != LightType::Spot {
-                    return Err(self.err(
-                        Some(at),
-                        &pf,
-                        "only spot lights can project a texture",
-                    ));
+                    return Err(self.err(Some(at), &pf, "only spot lights can project a texture"));
                 }
                 let Some(&texture) = tex_index.get(&p.texture) else {
                     let known: Vec<&str> = tex_index.keys().map(String::as_str).collect();
@@ -835,14 +1024,20 @@ impl Resolver<'_> {
                     ));
                 };
                 if !(p.fov_y.0 > 0.0 && p.fov_y.0 < 180.0) {
-                    return Err(self.err(Some(at), &format!("{pf}.fov_y"), "expected degrees in (0, 180)"));
+                    return Err(self.err(
+                        Some(at),
+                        &format!("{pf}.fov_y"),
+                        "expected degrees in (0, 180)",
+                    ));
                 }
-                if !(p.aspect.0 > 0.0) {
+                if p.aspect.0 <= 0.0 {
                     return Err(self.err(Some(at), &format!("{pf}.aspect"), "expected > 0"));
                 }
                 let up = fv3(&p.up);
                 let dir = need(&l.spot_direction, "spot_direction")?;
-                if up.cross(dir).length_squared() <= 1e-12 * up.length_squared() * dir.length_squared() {
+                if up.cross(dir).length_squared()
+                    <= 1e-12 * up.length_squared() * dir.length_squared()
+                {
                     return Err(self.err(
                         Some(at),
                         &format!("{pf}.up"),
@@ -882,54 +1077,25 @@ impl Resolver<'_> {
     }
 }
 
-/// Loads an OBJ file (all its models merged, triangulated, one index per vertex).
+/// An object's `translate`, `rotate` and `scale`.
+fn object_transform(o: &ObjectDesc) -> Transform {
+    let scale = match o.scale {
+        None => DVec3::ONE,
+        Some(ScaleDesc::Uniform(s)) => DVec3::splat(s.0),
+        Some(ScaleDesc::PerAxis(v)) => dv3(&v),
+    };
+    Transform {
+        translate: o.translate.as_ref().map_or(DVec3::ZERO, dv3),
+        rotate_deg: o.rotate.as_ref().map_or(DVec3::ZERO, dv3),
+        scale,
+    }
+}
+
+/// Loads an OBJ file's geometry (all its parts merged, triangulated, welded;
+/// parsed as docs/assets.md says, its MTL libraries not read).
 fn load_obj(path: &Path) -> std::result::Result<MeshData, String> {
     if !path.is_file() {
         return Err("no such file".into());
     }
-    let opts = tobj::LoadOptions {
-        triangulate: true,
-        single_index: true,
-        ..Default::default()
-    };
-    let (models, _materials) = tobj::load_obj(path, &opts).map_err(|e| e.to_string())?;
-    let mut out = MeshData::default();
-    let mut all_normals = true;
-    let mut all_uvs = true;
-    for m in &models {
-        all_normals &= m.mesh.normals.len() == m.mesh.positions.len();
-        all_uvs &= m.mesh.texcoords.len() / 2 == m.mesh.positions.len() / 3;
-    }
-    for m in models {
-        let base = out.positions.len() as u32;
-        let mesh = m.mesh;
-        out.positions.extend(
-            mesh.positions
-                .chunks_exact(3)
-                .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)),
-        );
-        if all_normals {
-            out.normals.extend(
-                mesh.normals
-                    .chunks_exact(3)
-                    .map(|p| DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64)),
-            );
-        }
-        if all_uvs {
-            out.uvs.extend(
-                mesh.texcoords
-                    .chunks_exact(2)
-                    .map(|p| DVec2::new(p[0] as f64, p[1] as f64)),
-            );
-        }
-        out.indices.extend(
-            mesh.indices
-                .chunks_exact(3)
-                .map(|t| [base + t[0], base + t[1], base + t[2]]),
-        );
-    }
-    if out.indices.is_empty() {
-        return Err("no triangles".into());
-    }
-    Ok(out)
+    crate::assets::load_obj_geometry(path, &AssetOptions::default()).map_err(|e| e.to_string())
 }

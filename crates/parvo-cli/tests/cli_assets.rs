@@ -1,0 +1,188 @@
+//! `parvo render MODEL` without a scene: framing, views, turntables, debug
+//! views, warnings and errors, run as a process.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn parvo() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_parvo"))
+}
+
+fn assets() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets")
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("parvo-cli-assets-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn run(model: &Path, out: &Path, extra: &[&str]) -> Output {
+    parvo()
+        .arg("render")
+        .arg(model)
+        .arg("-o")
+        .arg(out)
+        .args(["--width", "96", "--height", "72", "--threads", "2"])
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn pixels(p: &Path) -> Vec<u8> {
+    let img = image::open(p).unwrap().into_rgb8();
+    assert_eq!(img.dimensions(), (96, 72));
+    img.into_raw()
+}
+
+/// Pixels that are not the stage's background (linear 0.05 → sRGB code 63).
+fn covered(px: &[u8]) -> usize {
+    px.chunks_exact(3).filter(|p| *p != [63, 63, 63]).count()
+}
+
+#[test]
+fn renders_a_model_without_a_scene() {
+    let dir = temp_dir("plain");
+    for (model, name) in [("gltf/Duck.glb", "duck.png"), ("obj/fuze.obj", "fuze.png")] {
+        let out = dir.join(name);
+        let o = run(&assets().join(model), &out, &[]);
+        ok(&o);
+        let px = pixels(&out);
+        let c = covered(&px);
+        assert!(
+            c > 96 * 72 / 20 && c < 96 * 72 * 9 / 10,
+            "{model}: {c} covered"
+        );
+        // The default view frames the whole model: the border rows and
+        // columns are background.
+        for x in 0..96 {
+            assert_eq!(&px[x * 3..x * 3 + 3], [63, 63, 63], "{model}: top row");
+        }
+    }
+}
+
+#[test]
+fn views_look_from_different_sides() {
+    let dir = temp_dir("views");
+    let duck = assets().join("gltf/Duck.glb");
+    let mut images = Vec::new();
+    for v in ["front", "side", "top", "iso", "30,20", "-30,-10"] {
+        let out = dir.join(format!("v{}.png", images.len()));
+        let o = run(&duck, &out, &["--view", v]);
+        ok(&o);
+        let px = pixels(&out);
+        assert!(covered(&px) > 100, "--view {v}");
+        images.push(px);
+    }
+    for i in 0..images.len() {
+        for j in i + 1..images.len() {
+            assert_ne!(images[i], images[j], "views {i} and {j} render the same");
+        }
+    }
+    // The file's own camera.
+    ok(&run(&duck, &dir.join("cam.png"), &["--view", "camera"]));
+    let o = run(
+        &assets().join("obj/box.obj"),
+        &dir.join("nocam.png"),
+        &["--view", "camera"],
+    );
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no perspective camera"));
+    for bad in ["diagonal", "10,100", "nan,0"] {
+        let o = run(&duck, &dir.join("bad.png"), &["--view", bad]);
+        assert!(!o.status.success(), "--view {bad}");
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains("--view") && e.contains("front"), "{e}");
+    }
+}
+
+#[test]
+fn a_turntable_writes_numbered_frames() {
+    let dir = temp_dir("turntable");
+    let out = dir.join("spin.png");
+    let o = run(
+        &assets().join("gltf/BoxTextured.glb"),
+        &out,
+        &["--turntable", "3", "--view", "0,20"],
+    );
+    ok(&o);
+    assert!(!out.exists(), "frames are numbered, no spin.png");
+    let frames: Vec<Vec<u8>> = (0..3)
+        .map(|i| pixels(&dir.join(format!("spin_{i:03}.png"))))
+        .collect();
+    assert!(!dir.join("spin_003.png").exists());
+    assert_ne!(frames[0], frames[1]);
+    assert_ne!(frames[1], frames[2]);
+    // A cube turned by 120° about its vertical axis, seen from the same
+    // elevation at one distance, covers about the same area.
+    let c: Vec<usize> = frames.iter().map(|f| covered(f)).collect();
+    let (lo, hi) = (c.iter().min().unwrap(), c.iter().max().unwrap());
+    assert!(*hi as f64 / *lo as f64 <= 1.3, "coverage {c:?}");
+    let o = run(&assets().join("gltf/Duck.glb"), &out, &["--turntable", "0"]);
+    assert!(!o.status.success());
+}
+
+#[test]
+fn debug_views_are_selected_by_name() {
+    let dir = temp_dir("debug");
+    let duck = assets().join("gltf/Duck.glb");
+    ok(&run(&duck, &dir.join("shaded.png"), &[]));
+    ok(&run(&duck, &dir.join("n.png"), &["--debug", "normals"]));
+    ok(&run(&duck, &dir.join("off.png"), &["--debug", "off"]));
+    assert_eq!(
+        pixels(&dir.join("shaded.png")),
+        pixels(&dir.join("off.png"))
+    );
+    let o = run(&duck, &dir.join("x.png"), &["--debug", "sparkles"]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("mip-level") && e.contains("normals"), "{e}");
+}
+
+#[test]
+fn warnings_and_errors_name_the_file() {
+    let dir = temp_dir("warnings");
+    std::fs::write(
+        dir.join("m.mtl"),
+        "newmtl m\nKd 1 0 0\nmap_Kd no such.png\n",
+    )
+    .unwrap();
+    let obj = dir.join("m.obj");
+    std::fs::write(
+        &obj,
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    let out = dir.join("m.png");
+    let o = run(&obj, &out, &["--view", "front"]);
+    ok(&o);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("warning") && e.contains("no such.png"), "{e}");
+    assert!(covered(&pixels(&out)) > 100);
+    // A broken model: exit 1, the file named.
+    let o = run(&assets().join("bad/empty.obj"), &dir.join("e.png"), &[]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("empty.obj") && e.contains("no faces"), "{e}");
+    // --view belongs to models.
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench/phong_spheres.toml");
+    let o = run(&scene, &dir.join("s.png"), &["--view", "top"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("model file"));
+    // The output may not overwrite an input of the model (its texture).
+    std::fs::copy(&out, dir.join("t.png")).unwrap();
+    std::fs::write(dir.join("m.mtl"), "newmtl m\nmap_Kd t.png\n").unwrap();
+    let o = run(&obj, &dir.join("t.png"), &[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("overwrite an input"));
+}
