@@ -1,8 +1,10 @@
-//! `parvo mipmap INPUT -o DIR [--kernel box|kaiser|lanczos] [--linear]
-//! [--wrap repeat|mirror|clamp] [--alpha-coverage T]`
+//! `parvo mipmap INPUT [-o DIR] [--sheet OUT.png] [--kernel box|kaiser|lanczos]
+//! [--linear] [--wrap repeat|mirror|clamp] [--alpha-coverage T]`
 //!
 //! Builds the pyramid with the library and writes DIR/level-00.png,
-//! level-01.png, ... (`.exr` for float input), one line per level.
+//! level-01.png, ... (`.exr` for float input), one line per level, and/or
+//! the whole pyramid on one image ([`MipPyramid::contact_sheet`]: level 0 on
+//! the left, the smaller levels stacked to its right).
 
 use crate::{CliError, CliResult};
 use parvo::{
@@ -41,8 +43,13 @@ pub struct Args {
     /// The input image (PNG, JPEG, EXR, HDR).
     pub input: PathBuf,
     /// Output folder for level-00.png, level-01.png, ... (created if missing).
-    #[arg(short, long)]
-    pub output: PathBuf,
+    #[arg(short, long, required_unless_present = "sheet")]
+    pub output: Option<PathBuf>,
+    /// Also (or only) write the whole pyramid on one image (.png or .exr):
+    /// level 0 on the left, levels 1, 2, ... stacked top to bottom to its
+    /// right, uncovered texels black (transparent with alpha).
+    #[arg(long, value_name = "OUT")]
+    pub sheet: Option<PathBuf>,
     /// Reduction kernel.
     #[arg(long, value_enum, default_value_t = KernelArg::Box)]
     pub kernel: KernelArg,
@@ -80,9 +87,15 @@ pub fn run(args: Args) -> CliResult {
         _ => "png",
     };
     let sizes = MipPyramid::level_sizes(base.width(), base.height());
-    let paths: Vec<PathBuf> = (0..sizes.len())
-        .map(|d| args.output.join(format!("level-{d:02}.{ext}")))
-        .collect();
+    let mut paths: Vec<PathBuf> = match &args.output {
+        Some(dir) => (0..sizes.len())
+            .map(|d| dir.join(format!("level-{d:02}.{ext}")))
+            .collect(),
+        None => Vec::new(),
+    };
+    if let Some(sheet) = &args.sheet {
+        paths.push(sheet.clone());
+    }
     refuse_to_overwrite(&args.input, &paths)?;
 
     let wrap = match args.wrap {
@@ -99,18 +112,34 @@ pub fn run(args: Args) -> CliResult {
         wrap: [wrap; 2],
         alpha_coverage: args.alpha_coverage,
     };
-    std::fs::create_dir_all(&args.output).map_err(|e| parvo::Error::io(&args.output, e))?;
+    if let Some(dir) = &args.output {
+        std::fs::create_dir_all(dir).map_err(|e| parvo::Error::io(dir, e))?;
+    }
     let pyramid = MipPyramid::build(base, &options)?;
     // A closed stdout (`parvo mipmap ... | head -1`) must not stop the writing.
     let mut stdout = std::io::stdout().lock();
-    for (d, (level, path)) in pyramid.levels().iter().zip(&paths).enumerate() {
-        level.save(path)?;
+    if args.output.is_some() {
+        for (d, (level, path)) in pyramid.levels().iter().zip(&paths).enumerate() {
+            level.save(path)?;
+            let _ = writeln!(
+                stdout,
+                "level {d:2}: {:>5} x {:<5} {}",
+                level.width(),
+                level.height(),
+                path.display()
+            );
+        }
+    }
+    if let Some(path) = &args.sheet {
+        let sheet = pyramid.contact_sheet()?;
+        sheet.save(path)?;
         let _ = writeln!(
             stdout,
-            "level {d:2}: {:>5} x {:<5} {}",
-            level.width(),
-            level.height(),
-            path.display()
+            "sheet   : {:>5} x {:<5} {} ({} levels)",
+            sheet.width(),
+            sheet.height(),
+            path.display(),
+            pyramid.level_count()
         );
     }
     Ok(())
