@@ -1,0 +1,150 @@
+"""Type stubs of the native module `parvo._parvo` (crates/parvo-py/src/lib.rs).
+
+Use the `parvo` package's API; these functions take already normalised
+arguments (dtypes, contiguous 1-D coordinate arrays, explicit wrap modes).
+"""
+
+from os import PathLike
+from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+_Path = Union[str, PathLike[str]]
+_Texels = Union[
+    npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32], npt.NDArray[np.float64]
+]
+
+__version__: str
+TEXTURE_MODES: List[str]
+FILTERS: List[str]
+WRAPS: List[str]
+PROCEDURAL_KINDS: List[str]
+DEBUG_VIEWS: List[str]
+
+class Texture:
+    @staticmethod
+    def from_array(
+        array: _Texels,
+        color_space: Optional[str] = None,
+        kernel: str = "box",
+        wrap_u: str = "repeat",
+        wrap_v: str = "repeat",
+        alpha_coverage: Optional[float] = None,
+    ) -> Texture: ...
+    @staticmethod
+    def open(
+        path: _Path,
+        color_space: Optional[str] = None,
+        kernel: str = "box",
+        wrap_u: str = "repeat",
+        wrap_v: str = "repeat",
+        alpha_coverage: Optional[float] = None,
+    ) -> Texture: ...
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def channels(self) -> int: ...
+    @property
+    def dtype(self) -> str: ...
+    @property
+    def color_space(self) -> str: ...
+    @property
+    def level_count(self) -> int: ...
+    @property
+    def nbytes(self) -> int: ...
+    def to_array(self, level: int = 0) -> npt.NDArray[Any]: ...
+    def mipmap(
+        self,
+        kernel: str = "box",
+        wrap_u: str = "repeat",
+        wrap_v: str = "repeat",
+        alpha_coverage: Optional[float] = None,
+    ) -> List[npt.NDArray[Any]]: ...
+    def sample(
+        self,
+        u: npt.NDArray[np.float32],
+        v: npt.NDArray[np.float32],
+        dudx: npt.NDArray[np.float32],
+        dvdx: npt.NDArray[np.float32],
+        dudy: npt.NDArray[np.float32],
+        dvdy: npt.NDArray[np.float32],
+        filter: str = "trilinear",
+        wrap_u: str = "repeat",
+        wrap_v: str = "repeat",
+        max_aniso: float = 16.0,
+        lod_bias: float = 0.0,
+        min_lod: float = 0.0,
+        max_lod: float = 1000.0,
+        border: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    ) -> npt.NDArray[np.float32]: ...
+
+class Mesh:
+    def __init__(
+        self,
+        positions: npt.NDArray[np.float64],
+        indices: npt.NDArray[np.uint32],
+        normals: Optional[npt.NDArray[np.float64]] = None,
+        uvs: Optional[npt.NDArray[np.float64]] = None,
+    ) -> None: ...
+    @property
+    def vertex_count(self) -> int: ...
+    @property
+    def triangle_count(self) -> int: ...
+
+class ResolvedScene:
+    @property
+    def width(self) -> int: ...
+    @property
+    def height(self) -> int: ...
+    @property
+    def spp(self) -> int: ...
+    @property
+    def triangle_count(self) -> int: ...
+    @property
+    def texture_names(self) -> List[str]: ...
+    @property
+    def material_names(self) -> List[str]: ...
+    @property
+    def object_names(self) -> List[str]: ...
+    @property
+    def light_count(self) -> int: ...
+    @property
+    def input_files(self) -> List[str]: ...
+    @property
+    def warnings(self) -> List[str]: ...
+
+def load_scene(path: _Path) -> ResolvedScene: ...
+def scene_from_toml(text: str, path: _Path, base_dir: _Path) -> ResolvedScene: ...
+def scene_from_doc(
+    doc: Dict[str, Any],
+    path: _Path,
+    base_dir: _Path,
+    textures: Sequence[Tuple[str, Texture]],
+    meshes: Sequence[Tuple[int, str, str, Mesh]],
+) -> ResolvedScene: ...
+def stage_model(
+    path: _Path, view: str = "iso", width: int = 640, height: int = 480, spp: int = 1
+) -> Tuple[Dict[str, Any], List[str]]: ...
+def to_toml_text(doc: Dict[str, Any]) -> str: ...
+def parse_toml(text: str, path: _Path) -> Dict[str, Any]: ...
+def render(
+    scene: ResolvedScene,
+    width: Optional[int] = None,
+    height: Optional[int] = None,
+    spp: Optional[int] = None,
+    threads: Optional[int] = None,
+    srgb8: bool = False,
+    filter: Optional[str] = None,
+    max_aniso: Optional[float] = None,
+    debug: Optional[str] = None,
+) -> npt.NDArray[Any]: ...
+def render_stats(scene: ResolvedScene) -> Dict[str, float]: ...
+def procedural(
+    kind: str, size: int, params: Dict[str, Any], srgb8: bool = False
+) -> Tuple[npt.NDArray[Any], bool]: ...
+def png_bytes(array: _Texels) -> bytes: ...
+def save_image(array: _Texels, path: _Path, color_space: Optional[str] = None) -> None: ...
+def read_image(path: _Path, color_space: Optional[str] = None) -> Tuple[npt.NDArray[Any], str]: ...
