@@ -82,6 +82,9 @@ fn db_json(v: f64) -> serde_json::Value {
 }
 
 pub fn run(args: Args) -> CliResult {
+    if let Some(out) = &args.heatmap {
+        refuse_to_overwrite(&[&args.a, &args.b], out)?;
+    }
     let (wa, ha, da) = load_rgb8(&args.a)?;
     let (wb, hb, db_) = load_rgb8(&args.b)?;
     if (wa, ha) != (wb, hb) {
@@ -162,6 +165,29 @@ pub fn run(args: Args) -> CliResult {
         println!("max_error:   {} (8-bit codes)", cmp.stats.max_error);
         if let (Some(out), Some(scale)) = (&args.heatmap, heat_scale) {
             println!("heatmap:     {} (full scale {scale} codes)", out.display());
+        }
+    }
+    Ok(())
+}
+
+/// Fails if `output` is one of the inputs, compared by canonical path (the
+/// output's folder canonicalised when the file does not exist yet), so
+/// `./x/../a.png` and symbolic links are caught.
+fn refuse_to_overwrite(inputs: &[&Path], output: &Path) -> CliResult {
+    let out = output.canonicalize().ok().or_else(|| {
+        let parent = match output.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        Some(parent.canonicalize().ok()?.join(output.file_name()?))
+    });
+    for input in inputs {
+        if out.is_some() && input.canonicalize().ok() == out {
+            return Err(CliError::Msg(format!(
+                "{}: refusing to overwrite the input {}; choose another --heatmap file",
+                output.display(),
+                input.display()
+            )));
         }
     }
     Ok(())

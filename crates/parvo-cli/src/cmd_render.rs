@@ -61,6 +61,30 @@ pub struct Args {
     /// off|mip-level|anisotropy|uv|normals.
     #[arg(long, value_name = "VIEW")]
     pub debug: Option<String>,
+    /// Largest decoded texture, in MiB (default 4096): raises or lowers the
+    /// texture memory limit.
+    #[arg(long, value_name = "MIB")]
+    pub max_texture_mib: Option<u64>,
+}
+
+impl Args {
+    /// The scene limits, with the texture limit from --max-texture-mib.
+    fn scene_limits(&self) -> SceneLimits {
+        let mut l = SceneLimits::default();
+        if let Some(m) = self.max_texture_mib {
+            l.max_texture_bytes = m.saturating_mul(1 << 20);
+        }
+        l
+    }
+
+    /// The asset options, with the texture limit from --max-texture-mib.
+    fn asset_options(&self) -> AssetOptions {
+        let mut o = AssetOptions::default();
+        if let Some(m) = self.max_texture_mib {
+            o.max_texture_bytes = m.saturating_mul(1 << 20);
+        }
+        o
+    }
 }
 
 /// The default scene, embedded in the binary.
@@ -108,7 +132,7 @@ pub fn run(args: Args) -> CliResult {
         )));
     }
     pool.install(|| {
-        let mut scene = Scene::load(&args.scene)?;
+        let mut scene = Scene::load_with_limits(&args.scene, &args.scene_limits())?;
         print_warnings(&scene.warnings);
         refuse_overwriting_inputs(&args.output, &scene)?;
         if let Some(w) = args.width {
@@ -175,7 +199,7 @@ fn run_model(
             "--turntable orbits the model: it cannot use --view camera".into(),
         ));
     }
-    let asset = Asset::load(&args.scene, &AssetOptions::default())?;
+    let asset = Asset::load(&args.scene, &args.asset_options())?;
     print_warnings(&asset.warnings);
     let stage = StageOptions {
         orbit,

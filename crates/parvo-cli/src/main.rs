@@ -6,6 +6,7 @@ use std::process::ExitCode;
 mod cmd_compare;
 mod cmd_info;
 mod cmd_mipmap;
+mod cmd_normalmap;
 mod cmd_render;
 mod cmd_texture;
 
@@ -31,6 +32,8 @@ enum Command {
     Texture(cmd_texture::Args),
     /// Compare two images: PSNR (sRGB and linear), SSIM, max error, heat map.
     Compare(cmd_compare::Args),
+    /// Bake a height map into a tangent-space normal map.
+    Normalmap(cmd_normalmap::Args),
 }
 
 fn main() -> ExitCode {
@@ -41,6 +44,7 @@ fn main() -> ExitCode {
         Some(Command::Render(a)) => cmd_render::run(a),
         Some(Command::Texture(a)) => cmd_texture::run(a),
         Some(Command::Compare(a)) => cmd_compare::run(a),
+        Some(Command::Normalmap(a)) => cmd_normalmap::run(a),
         None => cmd_render::run_default(),
     };
     match result {

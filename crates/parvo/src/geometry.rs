@@ -297,6 +297,88 @@ pub fn torus(major: f64, minor: f64, slices: u32, sides: u32) -> MeshData {
     m
 }
 
+/// An icosphere: the icosahedron with each face split into 4^`subdivisions`
+/// triangles, projected on the sphere. Every vertex is shared by all its
+/// triangles (a closed, watertight mesh: each edge belongs to exactly two
+/// triangles), normal = the unit direction from the centre, uv = the
+/// spherical mapping of [`uv_sphere`] (`u = φ/2π`, `v = θ/π`). Because the
+/// vertices are shared, the uvs wrap across the seam at φ = 0: use it with
+/// solid textures, or for closed-surface tests such as displacement
+/// watertightness.
+// Used by the displacement tests; a primitive for scenes to come.
+#[cfg_attr(not(test), allow(dead_code))]
+pub fn icosphere(centre: DVec3, radius: f64, subdivisions: u32) -> MeshData {
+    let g = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut dirs: Vec<DVec3> = [
+        (-1.0, g, 0.0),
+        (1.0, g, 0.0),
+        (-1.0, -g, 0.0),
+        (1.0, -g, 0.0),
+        (0.0, -1.0, g),
+        (0.0, 1.0, g),
+        (0.0, -1.0, -g),
+        (0.0, 1.0, -g),
+        (g, 0.0, -1.0),
+        (g, 0.0, 1.0),
+        (-g, 0.0, -1.0),
+        (-g, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| DVec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..subdivisions {
+        let mut mid = std::collections::HashMap::new();
+        let mut split = |a: u32, b: u32, dirs: &mut Vec<DVec3>| -> u32 {
+            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                dirs.push((dirs[a as usize] + dirs[b as usize]).normalize());
+                (dirs.len() - 1) as u32
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let ab = split(a, b, &mut dirs);
+            let bc = split(b, c, &mut dirs);
+            let ca = split(c, a, &mut dirs);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    MeshData {
+        positions: dirs.iter().map(|&n| centre + radius * n).collect(),
+        normals: dirs.clone(),
+        uvs: dirs
+            .iter()
+            .map(|n| {
+                let phi = n.z.atan2(n.x).rem_euclid(2.0 * PI);
+                DVec2::new(phi / (2.0 * PI), n.y.clamp(-1.0, 1.0).acos() / PI)
+            })
+            .collect(),
+        indices: faces,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

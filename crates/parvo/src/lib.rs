@@ -6,6 +6,7 @@
 //! The library never prints and never exits; every failure is an [`Error`].
 #![warn(missing_docs)]
 
+mod assets;
 mod color;
 mod compare;
 mod error;
@@ -22,12 +23,16 @@ mod geometry;
 mod light;
 mod material;
 mod math;
+mod normalmap;
 pub mod raster;
 mod render;
 mod scene;
 mod shading;
 mod tangent;
 
+pub use assets::{
+    light_rig, orbit_cameras, Asset, AssetFormat, AssetOptions, AssetPart, Orbit, StageOptions,
+};
 pub use color::{
     linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,
 };
@@ -49,18 +54,19 @@ pub use texture::{Texture, TextureEvalContext};
 // The renderer.
 pub use displace::{displace, View};
 pub use geometry::{Mesh, MeshData};
-pub use tangent::{mikktspace, uv_derivatives};
 pub use light::{Exponent, Light, LightKind, PreparedLight, Projector};
 pub use material::{
     AlphaMode, Channel, GreenAxis, LengthSpace, Material, Tessellation, TextureLayer, TextureMode,
     UvTransform,
 };
 pub use math::{look_at, perspective, Transform};
+pub use normalmap::bake_normal_map;
 pub use render::{
-    render, sample_offsets, Camera, DebugView, Encoding, ImageSettings, PixelFormat, RenderLimits,
-    RenderOptions, RenderStats, Rendered,
+    allowed_modes, render, sample_offsets, Camera, DebugView, Encoding, ImageSettings, PixelFormat,
+    RenderLimits, RenderOptions, RenderStats, Rendered,
 };
 pub use scene::{Object, Scene, SceneLimits};
 pub use shading::{light_sums, LightSums, ShadingMode};
+pub use tangent::{mikktspace, uv_derivatives};
 
 pub use glam;

@@ -36,6 +36,8 @@ const SUPPORTED: [&str; 5] = [
 
 /// Largest number of components read from one accessor.
 const MAX_COMPONENTS: usize = 1 << 28;
+/// Largest element count of an accessor with no bufferView (zeros + sparse).
+const MAX_UNBACKED_ELEMENTS: usize = 1 << 22;
 
 /// Largest side of the textures baked from a metallic-roughness map.
 const MAX_BAKE_SIDE: u32 = 1024;
@@ -197,7 +199,28 @@ pub(super) fn load(path: &Path, options: &AssetOptions) -> Result<Asset> {
             )));
         }
     }
-    let document = gl::Document::from_json(unchecked.document.into_json()).map_err(invalid)?;
+    // gltf-json's own validation indexes accessors without checking them:
+    // refuse dangling accessor references first.
+    let root = unchecked.document.into_json();
+    let n_acc = root.accessors.len();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, prim) in mesh.primitives.iter().enumerate() {
+            let dangling = prim
+                .attributes
+                .values()
+                .map(|a| a.value())
+                .chain(prim.indices.map(|i| i.value()))
+                .find(|&i| i >= n_acc);
+            if let Some(i) = dangling {
+                return Err(Error::scene(
+                    path,
+                    Some(format!("meshes[{m}].primitives[{p}]")),
+                    format!("accessor {i} does not exist ({n_acc} accessors)"),
+                ));
+            }
+        }
+    }
+    let document = gl::Document::from_json(root).map_err(invalid)?;
     let doc = &document;
     let mut loader = Loader {
         path,
@@ -472,7 +495,19 @@ impl Loader<'_> {
         let loc = format!("{loc} (accessors[{}])", acc.index());
         let ty = acc.data_type();
         let norm = acc.normalized();
-        let mut out = vec![0.0f64; n];
+        let mut out = Vec::new();
+        if acc.view().is_none() {
+            // All zeros (plus sparse values): nothing backs the claimed
+            // count, so it is capped before anything is allocated.
+            if count > MAX_UNBACKED_ELEMENTS {
+                return Err(Error::Limits(format!(
+                    "{}: {loc}: {count} elements without a bufferView (sparse or zero): \
+                     more than the {MAX_UNBACKED_ELEMENTS} parvo accepts for such accessors",
+                    self.path.display()
+                )));
+            }
+            out = vec![0.0f64; n];
+        }
         if let Some(view) = acc.view() {
             let elem = ty.size() * dims;
             let stride = view.stride().unwrap_or(elem);
@@ -500,6 +535,8 @@ impl Loader<'_> {
                     ));
                 }
             }
+            // The view holds every element (checked above): allocate now.
+            out = vec![0.0f64; n];
             for i in 0..count {
                 let at = acc.offset() + i * stride;
                 for c in 0..dims {

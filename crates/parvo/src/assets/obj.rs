@@ -411,10 +411,11 @@ fn load_with(path: &Path, options: &AssetOptions, with_materials: bool) -> Resul
         .iter()
         .map(|f| newell(&corners[f.start..f.start + f.len], &positions))
         .collect();
+    // Missing normals, and zero ones (`vn 0 0 0`), are computed.
     let needs_normals = faces.iter().any(|f| {
         corners[f.start..f.start + f.len]
             .iter()
-            .any(|c| c.vn == NONE)
+            .any(|c| c.vn == NONE || normals[c.vn as usize].normalize_or_zero() == DVec3::ZERO)
     });
     let mut faces_at: Vec<Vec<u32>> = Vec::new();
     if needs_normals {

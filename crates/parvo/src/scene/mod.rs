@@ -736,7 +736,10 @@ impl Resolver<'_> {
         let tess = |what: &str, v: u32, min: u32| -> Result<u32> {
             if v < min || v > max_t {
                 Err(if v > max_t {
-                    Error::Limits(format!("{field}.{what} = {v}: limited to {max_t}"))
+                    Error::Limits(format!(
+                        "{}: {field}.{what} = {v}: limited to {max_t} (raise SceneLimits::max_tessellation)",
+                        self.path.display()
+                    ))
                 } else {
                     self.err(
                         Some(at),
