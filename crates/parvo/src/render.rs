@@ -280,12 +280,15 @@ const A_U: usize = 0;
 const A_V: usize = 1;
 const A_P: usize = 2;
 const A_N: usize = 5;
+const N_ATTR: usize = 8;
+
 /// The light sums ([`crate::LightSums`]: ambient, diffuse and specular
-/// coefficients) per vertex (Gouraud) or per face (flat).
-const A_LA: usize = 8;
-const A_LD: usize = 11;
-const A_LS: usize = 14;
-const N_ATTR: usize = 17;
+/// coefficients) per vertex (Gouraud) or per face (flat), in
+/// [`Frame::lit`] (not kept for Phong shading).
+const L_AMB: usize = 0;
+const L_DIFF: usize = 3;
+const L_SPEC: usize = 6;
+const N_LIT: usize = 9;
 
 /// Tangent-frame slots, for triangles whose material perturbs normals:
 /// Blinn's `dP/du`, `dP/dv` (bump) and the MikkTSpace `t`, `b` (normal maps).
@@ -551,6 +554,8 @@ struct Frame<'a> {
     a_glob: Vec3,
     debug: DebugView,
     setups: Vec<TriSetup>,
+    /// Per set-up triangle, its light-sum planes (flat and Gouraud only).
+    lit: Vec<[Plane; N_LIT]>,
     frames: Vec<[Plane; N_FRAME]>,
     /// Material of each set-up triangle (compact, for finding runs).
     materials: Vec<u32>,
@@ -700,6 +705,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         })
         .collect();
     let mut setups = Vec::new();
+    let mut lit = Vec::new();
     let mut frames = Vec::new();
     let mut depth_planes = Vec::new();
     let mut rasters = Vec::new();
@@ -712,6 +718,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
             }
             s
         }));
+        lit.extend(c.lit);
         frames.extend(c.frames);
         depth_planes.extend(c.depth);
         rasters.extend(c.rasters.into_iter().map(|mut t| {
@@ -741,6 +748,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         a_glob: scene.a_glob,
         debug: options.debug,
         setups,
+        lit,
         frames,
         depth_planes,
         raster,
@@ -939,6 +947,7 @@ fn projector_tint(
 
 struct SetupChunk {
     setups: Vec<TriSetup>,
+    lit: Vec<[Plane; N_LIT]>,
     frames: Vec<[Plane; N_FRAME]>,
     depth: Vec<Plane>,
     rasters: Vec<RasterTri>,
@@ -955,6 +964,7 @@ fn setup_chunk(
     let plan = &ctx.plans[material];
     let mut out = SetupChunk {
         setups: Vec::with_capacity(b - a),
+        lit: Vec::new(),
         frames: Vec::new(),
         depth: Vec::with_capacity(b - a),
         rasters: Vec::with_capacity(b - a),
@@ -1000,14 +1010,15 @@ fn setup_chunk(
             attr[A_N + c] = f(&|k| n[k][c]);
         }
         let q = hom.q();
+        let mut lp = [Plane::default(); N_LIT];
         match ctx.mode {
             ShadingMode::Phong => {}
             _ if per_vertex_light => {
                 let lit = [0, 1, 2].map(|k| ctx.lit(plan, p[k], n[k].normalize_or_zero()));
                 for c in 0..3 {
-                    attr[A_LA + c] = f(&|k| lit[k].amb[c]);
-                    attr[A_LD + c] = f(&|k| lit[k].diff[c]);
-                    attr[A_LS + c] = f(&|k| lit[k].spec[c]);
+                    lp[L_AMB + c] = f(&|k| lit[k].amb[c]);
+                    lp[L_DIFF + c] = f(&|k| lit[k].diff[c]);
+                    lp[L_SPEC + c] = f(&|k| lit[k].spec[c]);
                 }
             }
             _ => {
@@ -1016,9 +1027,9 @@ fn setup_chunk(
                 let centroid = (p[0] + p[1] + p[2]) / 3.0;
                 let lit = ctx.lit(plan, centroid, face_n);
                 for c in 0..3 {
-                    attr[A_LA + c] = q.scaled(lit.amb[c] as f64);
-                    attr[A_LD + c] = q.scaled(lit.diff[c] as f64);
-                    attr[A_LS + c] = q.scaled(lit.spec[c] as f64);
+                    lp[L_AMB + c] = q.scaled(lit.amb[c] as f64);
+                    lp[L_DIFF + c] = q.scaled(lit.diff[c] as f64);
+                    lp[L_SPEC + c] = q.scaled(lit.spec[c] as f64);
                     attr[A_N + c] = q.scaled(face_n[c] as f64);
                 }
             }
@@ -1055,6 +1066,9 @@ fn setup_chunk(
             b: 0.5 * zn.b,
             c: 0.5 * zn.c + 0.5,
         });
+        if ctx.mode != ShadingMode::Phong {
+            out.lit.push(lp);
+        }
         out.setups.push(TriSetup {
             material: material as u32,
             frame,
@@ -1675,11 +1689,11 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         // Flat and Gouraud: the light sums interpolated from the vertices.
         let separate = frame.scene.shading != ShadingMode::Gouraud;
         for k in 0..len {
-            let tri = &frame.setups[b.ids[k] as usize];
+            let lp = &frame.lit[b.ids[k] as usize];
             let (x, y, w) = (b.x[k], b.y[k], ws[k]);
-            let amb = plane_vec(&tri.attr, A_LA, x, y, w);
-            let diff = plane_vec(&tri.attr, A_LD, x, y, w);
-            let spec = plane_vec(&tri.attr, A_LS, x, y, w);
+            let amb = plane_vec(lp, L_AMB, x, y, w);
+            let diff = plane_vec(lp, L_DIFF, x, y, w);
+            let spec = plane_vec(lp, L_SPEC, x, y, w);
             let c = if separate {
                 total(k, amb, diff, spec)
             } else {
