@@ -40,6 +40,9 @@ use crate::image::TexelData;
 use crate::mipmap::MipPyramid;
 use glam::Vec4;
 
+#[cfg(target_arch = "x86_64")]
+mod simd;
+
 /// What happens outside [0, 1] along one axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Wrap {
@@ -246,9 +249,24 @@ impl Sampler {
     /// Samples many coordinates in one call: `out[i] = sample(texture, coords[i])`
     /// for `i < min(coords.len(), out.len())`. The texel format is dispatched
     /// once per call, so batches are much faster than single samples.
+    ///
+    /// On x86-64 CPUs with AVX2, 8-bit RGB and RGBA textures are filtered
+    /// (trilinear, fpa) eight taps at a time; the results are
+    /// bit-identical to the portable path's.
     pub fn sample_batch(&self, texture: &MipPyramid, coords: &[TexCoord2D], out: &mut [Vec4]) {
+        self.sample_batch_with(texture, coords, out, true);
+    }
+
+    /// [`Sampler::sample_batch`], with the SIMD path allowed or not.
+    fn sample_batch_with(
+        &self,
+        texture: &MipPyramid,
+        coords: &[TexCoord2D],
+        out: &mut [Vec4],
+        simd: bool,
+    ) {
         let s = self.sanitized();
-        dispatch(texture, |pyr| pyr.sample_batch(&s, coords, out));
+        dispatch(texture, |pyr| pyr.sample_batch(&s, coords, out, simd));
     }
 
     /// Like [`Sampler::sample`], also telling which level and how many probes were used.
@@ -310,6 +328,12 @@ impl Sampler {
 /// A way of turning stored samples into premultiplied linear RGBA.
 trait Format: Copy {
     type S: Copy;
+    /// (channels, sRGB) of the 8-bit formats the SIMD path handles.
+    const SIMD_U8: Option<(usize, bool)> = None;
+    /// The samples as bytes, for the SIMD path's formats.
+    fn bytes(_data: &[Self::S]) -> Option<&[u8]> {
+        None
+    }
     fn slice(data: &TexelData) -> &[Self::S];
     fn fetch(self, data: &[Self::S], texel: usize) -> Vec4;
 }
@@ -351,6 +375,10 @@ impl<const C: usize, const SRGB: bool> U8<C, SRGB> {
 
 impl<const C: usize, const SRGB: bool> Format for U8<C, SRGB> {
     type S = u8;
+    const SIMD_U8: Option<(usize, bool)> = if C >= 3 { Some((C, SRGB)) } else { None };
+    fn bytes(data: &[u8]) -> Option<&[u8]> {
+        Some(data)
+    }
     fn slice(data: &TexelData) -> &[u8] {
         match data {
             TexelData::U8(d) => d,
@@ -482,7 +510,7 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
 /// Object-safe face of [`Pyramid`], so that `dispatch` can hand out any specialisation.
 trait SampleOne {
     fn sample(&self, sampler: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo);
-    fn sample_batch(&self, sampler: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]);
+    fn sample_batch(&self, sampler: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4], simd: bool);
 }
 
 // ---------------------------------------------------------------------------
@@ -1052,7 +1080,13 @@ fn gauss(q: f32) -> f32 {
 }
 
 impl<F: Format> SampleOne for Pyramid<'_, F> {
-    fn sample_batch(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
+    fn sample_batch(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4], simd: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if simd && self.sample_batch_simd(s, coords, out) {
+            return;
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = simd;
         if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
             self.batch::<true>(s, coords, out)
         } else {
@@ -1070,6 +1104,30 @@ impl<F: Format> SampleOne for Pyramid<'_, F> {
 }
 
 impl<F: Format> Pyramid<'_, F> {
+    /// The AVX2 path, if it handles this format and filter (see `simd`).
+    #[cfg(target_arch = "x86_64")]
+    fn sample_batch_simd(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) -> bool {
+        let Some((channels, srgb)) = F::SIMD_U8 else {
+            return false;
+        };
+        if !matches!(s.filter, Filter::Trilinear | Filter::Fpa) {
+            return false;
+        }
+        if self.n > MAX_LEVELS.min(16) {
+            return false;
+        }
+        let mut levels: [simd::LevelBytes; 16] = [(&[][..], 1, 1); 16];
+        for (slot, l) in levels.iter_mut().zip(&self.levels[..self.n]) {
+            let Some(data) = F::bytes(l.data) else {
+                return false;
+            };
+            *slot = (data, l.w, l.h);
+        }
+        let b = s.border;
+        let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
+        simd::sample_u8(channels, srgb, &levels[..self.n], s, border, coords, out)
+    }
+
     fn batch<const REP: bool>(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
         // One loop per filter, so that each inlines its own path.
         let b = s.border;
@@ -1257,6 +1315,157 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A pyramid of random 8-bit texels with GL's level sizes for `w x h`.
+    fn random_u8_pyramid(w: u32, h: u32, channels: u8, cs: ColorSpace, seed: u64) -> MipPyramid {
+        let mut x = seed;
+        let levels = MipPyramid::level_sizes(w, h)
+            .into_iter()
+            .map(|(lw, lh)| {
+                let d = (0..lw * lh * channels as u32)
+                    .map(|_| {
+                        x ^= x << 13;
+                        x ^= x >> 7;
+                        x ^= x << 17;
+                        (x >> 56) as u8
+                    })
+                    .collect();
+                Image::new(lw, lh, channels, cs, TexelData::U8(d)).unwrap()
+            })
+            .collect();
+        MipPyramid::from_levels(levels).unwrap()
+    }
+
+    #[test]
+    fn simd_and_scalar_paths_agree_bit_for_bit() {
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let specials = [
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            1e30,
+            -1e30,
+            0.0,
+            1e-40,
+        ];
+        let mut coords = Vec::new();
+        for k in 0..1500 {
+            let size = (rnd() * 16.0 - 12.0).exp2();
+            let aniso = 1.0 + 20.0 * rnd() * rnd();
+            let a = rnd() * std::f32::consts::TAU;
+            let (c, s) = (a.cos(), a.sin());
+            let mut tc = TexCoord2D {
+                u: rnd() * 8.0 - 4.0,
+                v: rnd() * 8.0 - 4.0,
+                dudx: size * aniso * c,
+                dvdx: size * aniso * s * (0.5 + rnd()),
+                dudy: -size * s,
+                dvdy: size * c,
+            };
+            match k % 10 {
+                // Texel centres, edges and exact powers of two.
+                0 => {
+                    tc.u = (rnd() * 64.0).floor() / 64.0;
+                    tc.dudx = 2f32.powi(-((k % 12) as i32));
+                    tc.dvdx = 0.0;
+                    tc.dudy = 0.0;
+                    tc.dvdy = 0.0;
+                }
+                1 => {
+                    tc.u = specials[k / 10 % specials.len()];
+                    tc.dvdy = specials[k / 70 % specials.len()];
+                }
+                2 => tc = TexCoord2D::point(tc.u * 1e6, tc.v * 1e-6),
+                _ => {}
+            }
+            coords.push(tc);
+        }
+        let textures = [
+            (64, 64, 3, ColorSpace::Srgb),
+            (64, 64, 4, ColorSpace::Srgb),
+            (37, 23, 3, ColorSpace::Srgb),
+            (23, 37, 4, ColorSpace::Linear),
+            (100, 3, 3, ColorSpace::Linear),
+            (1, 1, 3, ColorSpace::Srgb),
+            (3, 1, 4, ColorSpace::Srgb),
+        ];
+        let mut checked = 0;
+        for (i, &(w, h, ch, cs)) in textures.iter().enumerate() {
+            let tex = random_u8_pyramid(w, h, ch, cs, 11 + i as u64);
+            for f in [Filter::Bilinear, Filter::Trilinear, Filter::Fpa] {
+                for wu in Wrap::ALL {
+                    for (j, wv) in Wrap::ALL.into_iter().enumerate() {
+                        let mut s = Sampler::new(f);
+                        s.wrap_u = wu;
+                        s.wrap_v = wv;
+                        s.border = Vec4::new(0.25, 0.5, 1.0, 0.75);
+                        s.max_aniso = [16.0, 4.5, 64.0, 1.0][j];
+                        s.lod_bias = [0.0, 0.0, -0.7, 1.3][j];
+                        s.min_lod = [0.0, 0.5, -1.0, 0.0][j];
+                        s.max_lod = [1000.0, 3.25, 1000.0, 2.0][j];
+                        let mut fast = vec![Vec4::ZERO; coords.len()];
+                        let mut slow = vec![Vec4::ZERO; coords.len()];
+                        s.sample_batch(&tex, &coords, &mut fast);
+                        s.sample_batch_with(&tex, &coords, &mut slow, false);
+                        for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
+                            let (a, b) = (
+                                a.to_array().map(f32::to_bits),
+                                b.to_array().map(f32::to_bits),
+                            );
+                            assert_eq!(
+                                a, b,
+                                "{w}x{h}x{ch} {f:?} {wu:?}/{wv:?} #{k} {:?}",
+                                coords[k]
+                            );
+                        }
+                        // Batches of every length agree too (padding, flushes).
+                        for len in [1usize, 7, 9, 64] {
+                            let mut part = vec![Vec4::ZERO; len];
+                            s.sample_batch(&tex, &coords[100..100 + len], &mut part);
+                            let bits = |v: &[Vec4]| {
+                                v.iter()
+                                    .map(|c| c.to_array().map(f32::to_bits))
+                                    .collect::<Vec<_>>()
+                            };
+                            assert_eq!(bits(&part), bits(&slow[100..100 + len]));
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, textures.len() * 3 * 16);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_simd_path_runs_where_avx2_is_available() {
+        let tex = random_u8_pyramid(64, 32, 3, ColorSpace::Srgb, 5);
+        let s = Sampler::new(Filter::Trilinear).sanitized();
+        let mut out = [Vec4::ZERO; 4];
+        let coords = [TexCoord2D::point(0.3, 0.7); 4];
+        let mut ran = false;
+        let pyr = Pyramid::new(&tex, U8::<3, true>::new());
+        ran |= pyr.sample_batch_simd(&s, &coords, &mut out);
+        assert_eq!(ran, simd::enabled());
+        if std::env::var("PARVO_SIMD").map_or(true, |v| v != "0") {
+            assert_eq!(simd::enabled(), is_x86_feature_detected!("avx2"));
+        }
+        // Formats it does not handle fall back.
+        let grey = random_u8_pyramid(8, 8, 1, ColorSpace::Srgb, 5);
+        let pyr = Pyramid::new(&grey, U8::<1, true>::new());
+        assert!(!pyr.sample_batch_simd(&s, &coords, &mut out));
+        let mut ewa = s;
+        ewa.filter = Filter::Ewa;
+        let pyr = Pyramid::new(&tex, U8::<3, true>::new());
+        assert!(!pyr.sample_batch_simd(&ewa, &coords, &mut out));
     }
 
     #[test]
