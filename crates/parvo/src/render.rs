@@ -1588,65 +1588,27 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         }
     }
 
-    let modulate = |k: usize, mut c: Vec3| {
-        for &mi in &plan.modulate {
-            c *= layer_color(plan, tex, mi, k);
-        }
-        c
-    };
-    let diffuse_t = |k: usize| {
-        let mut t = Vec3::ONE;
-        for &li in &plan.diffuse {
-            t *= layer_color(plan, tex, li, k);
-        }
-        t
-    };
-    let specular_t = |k: usize| {
-        let mut t = Vec3::ONE;
-        for &li in &plan.specular {
-            t *= layer_color(plan, tex, li, k);
-        }
-        t
-    };
-    let emission_t = |k: usize| {
-        let mut t = Vec3::ONE;
-        for &li in &plan.emission {
-            t *= layer_color(plan, tex, li, k);
-        }
-        t
-    };
-    let occlusion_t = |k: usize| {
-        let mut t = 1.0;
-        for &li in &plan.occlusion {
-            t *= layer_scalar(plan, tex, li, k);
-        }
-        t
-    };
-    // i_tot with every material colour modulated by its maps (the common
-    // case, diffuse maps only, without the other products).
+    // The maps' products are plain functions, inlined: as closures they were
+    // called out of line per sample and returned through memory.
     let only_diffuse =
         plan.specular.is_empty() && plan.emission.is_empty() && plan.occlusion.is_empty();
-    let total = |k: usize, amb: Vec3, diff: Vec3, spec: Vec3| {
-        let td = diffuse_t(k);
-        if only_diffuse {
-            m.m_emi + (m.m_amb * td) * amb + (m.m_diff * td) * diff + m.m_spec * spec
-        } else {
-            m.m_emi * emission_t(k)
-                + (m.m_amb * td * occlusion_t(k)) * amb
-                + (m.m_diff * td) * diff
-                + (m.m_spec * specular_t(k)) * spec
-        }
-    };
 
     let out = &mut b.out;
     if let Some(r) = plan.replace {
         // Replace: lighting is not evaluated at all.
-        for k in 0..len {
-            out[k] = modulate(k, layer_color(plan, tex, r, k)).extend(alpha[k]);
+        if plan.modulate.is_empty() {
+            for k in 0..len {
+                out[k] = layer_color(plan, tex, r, k).extend(alpha[k]);
+            }
+        } else {
+            for k in 0..len {
+                out[k] = modulated(plan, tex, k, layer_color(plan, tex, r, k)).extend(alpha[k]);
+            }
         }
     } else if m.unlit {
         for k in 0..len {
-            out[k] = modulate(k, m.m_diff * diffuse_t(k)).extend(alpha[k]);
+            let td = color_product(plan, tex, &plan.diffuse, k);
+            out[k] = modulated(plan, tex, k, m.m_diff * td).extend(alpha[k]);
         }
     } else if phong {
         // Shininess maps and projector lights, then the lights.
@@ -1683,7 +1645,8 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
             let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
             let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
-            out[k] = modulate(k, total(k, amb, diff, spec)).extend(alpha[k]);
+            let c = total(plan, tex, k, only_diffuse, amb, diff, spec);
+            out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
         }
     } else {
         // Flat and Gouraud: the light sums interpolated from the vertices.
@@ -1695,11 +1658,11 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             let diff = plane_vec(lp, L_DIFF, x, y, w);
             let spec = plane_vec(lp, L_SPEC, x, y, w);
             let c = if separate {
-                total(k, amb, diff, spec)
+                total(plan, tex, k, only_diffuse, amb, diff, spec)
             } else {
                 m.m_emi + m.m_amb * amb + m.m_diff * diff + m.m_spec * spec
             };
-            out[k] = modulate(k, c).extend(alpha[k]);
+            out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
         }
     }
 
@@ -1727,6 +1690,55 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             };
             out[k] = c.extend(out[k].w);
         }
+    }
+}
+
+/// `c` times the `modulate` layers at lane `k`.
+#[inline(always)]
+fn modulated(plan: &MaterialPlan, tex: &[Vec<Vec4>], k: usize, c: Vec3) -> Vec3 {
+    if plan.modulate.is_empty() {
+        c
+    } else {
+        c * color_product(plan, tex, &plan.modulate, k)
+    }
+}
+
+/// The product of the colour layers `list` at lane `k` (1 without any).
+#[inline(always)]
+fn color_product(plan: &MaterialPlan, tex: &[Vec<Vec4>], list: &[usize], k: usize) -> Vec3 {
+    let mut t = Vec3::ONE;
+    for &li in list {
+        t *= layer_color(plan, tex, li, k);
+    }
+    t
+}
+
+/// `i_tot = m_emi ⊗ t_e + (m_amb ⊗ t_d t_o) ⊗ A + (m_diff ⊗ t_d) ⊗ D + (m_spec ⊗ t_s) ⊗ S`
+/// at lane `k`, with the maps' products `t_x` (only the diffuse one when
+/// `only_diffuse`).
+#[inline(always)]
+fn total(
+    plan: &MaterialPlan,
+    tex: &[Vec<Vec4>],
+    k: usize,
+    only_diffuse: bool,
+    amb: Vec3,
+    diff: Vec3,
+    spec: Vec3,
+) -> Vec3 {
+    let m = &plan.m;
+    let td = color_product(plan, tex, &plan.diffuse, k);
+    if only_diffuse {
+        m.m_emi + (m.m_amb * td) * amb + (m.m_diff * td) * diff + m.m_spec * spec
+    } else {
+        let mut to = 1.0;
+        for &li in &plan.occlusion {
+            to *= layer_scalar(plan, tex, li, k);
+        }
+        m.m_emi * color_product(plan, tex, &plan.emission, k)
+            + (m.m_amb * td * to) * amb
+            + (m.m_diff * td) * diff
+            + (m.m_spec * color_product(plan, tex, &plan.specular, k)) * spec
     }
 }
 
