@@ -1,89 +1,11 @@
 //! Analytic render tests: tiny scenes built in code whose pixels can be
 //! computed by hand.
 
-use parvo::glam::{DVec3, Vec2, Vec3};
-use parvo::{
-    render, Camera, Encoding, ImageSettings, Light, LightKind, Material, Mesh, Object, PixelFormat,
-    RenderOptions, Scene, ShadingMode, TexelData,
-};
+use parvo::glam::{Vec2, Vec3};
+use parvo::{render, Light, LightKind, Material, Mesh, RenderOptions, Scene, ShadingMode};
 
-/// A camera at (0, 0, 5) looking down −z, 90° vertical field of view.
-fn camera() -> Camera {
-    Camera {
-        eye: DVec3::new(0.0, 0.0, 5.0),
-        target: DVec3::ZERO,
-        up: DVec3::Y,
-        fov_y_deg: 90.0,
-        near: 0.1,
-        far: 100.0,
-    }
-}
-
-/// A square in the plane z = `z`, half-size `h`, facing +z, two triangles.
-fn square(z: f32, h: f32) -> Mesh {
-    Mesh {
-        positions: vec![
-            Vec3::new(-h, -h, z),
-            Vec3::new(h, -h, z),
-            Vec3::new(h, h, z),
-            Vec3::new(-h, h, z),
-        ],
-        normals: vec![Vec3::Z; 4],
-        uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
-        indices: vec![[0, 1, 2], [0, 2, 3]],
-        ..Default::default()
-    }
-}
-
-fn scene(w: u32, h: u32, objects: Vec<(Mesh, Material)>, lights: Vec<Light>) -> Scene {
-    let mut s = Scene {
-        camera: camera(),
-        image: ImageSettings {
-            width: w,
-            height: h,
-            background: Vec3::ZERO,
-            encoding: Encoding::Linear,
-            spp: 1,
-        },
-        a_glob: Vec3::splat(0.2),
-        shading: ShadingMode::Phong,
-        lights,
-        ..Default::default()
-    };
-    for (k, (mesh, m)) in objects.into_iter().enumerate() {
-        s.materials.push(m);
-        s.material_names.push(format!("m{k}"));
-        s.objects.push(Object {
-            name: format!("o{k}"),
-            mesh,
-            material: k,
-        });
-    }
-    s
-}
-
-fn floats(s: &Scene) -> Vec<f32> {
-    let r = render(
-        s,
-        &RenderOptions {
-            format: PixelFormat::F32,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    match r.image.into_data() {
-        TexelData::F32(d) => d,
-        _ => panic!("expected float output"),
-    }
-}
-
-fn bytes(s: &Scene) -> Vec<u8> {
-    let r = render(s, &RenderOptions::default()).unwrap();
-    match r.image.into_data() {
-        TexelData::U8(d) => d,
-        _ => panic!("expected 8-bit output"),
-    }
-}
+mod common;
+use common::{bytes, floats, scene, square};
 
 fn unlit(c: Vec3) -> Material {
     Material {

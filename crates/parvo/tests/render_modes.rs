@@ -2,45 +2,16 @@
 //! specular, emission, alpha (blend and mask), bump and normal maps, the
 //! projector light, transparency order and the Gouraud rules.
 
-use parvo::glam::{DVec3, Vec2, Vec3};
+use parvo::glam::{Vec2, Vec3};
 use parvo::{
-    render, AlphaMode, Camera, ColorSpace, Encoding, Filter, Image, ImageSettings, Light,
-    LightKind, Material, Mesh, MipOptions, MipPyramid, Object, PixelFormat, Projector,
-    RenderOptions, Sampler, Scene, ShadingMode, TexelData, Texture, TextureLayer, TextureMode,
-    Wrap,
+    render, AlphaMode, ColorSpace, Filter, Image, Light, LightKind, Material, Mesh, MipOptions,
+    MipPyramid, Projector, RenderOptions, Sampler, Scene, ShadingMode, TexelData, Texture,
+    TextureLayer, TextureMode, Wrap,
 };
 use std::sync::Arc;
 
-/// A camera at (0, 0, 5) looking down −z, 90° vertical field of view: on a
-/// `n x n` image, pixel (i, j) sees the plane z = 0 at
-/// x = 10 (i + 1/2)/n − 5, y = 5 − 10 (j + 1/2)/n.
-fn camera() -> Camera {
-    Camera {
-        eye: DVec3::new(0.0, 0.0, 5.0),
-        target: DVec3::ZERO,
-        up: DVec3::Y,
-        fov_y_deg: 90.0,
-        near: 0.1,
-        far: 100.0,
-    }
-}
-
-/// A square in the plane z = `z`, half-size `h`, facing +z; u along +x and
-/// v along +y, so dP/du = (2h, 0, 0) and dP/dv = (0, 2h, 0).
-fn square(z: f32, h: f32) -> Mesh {
-    Mesh {
-        positions: vec![
-            Vec3::new(-h, -h, z),
-            Vec3::new(h, -h, z),
-            Vec3::new(h, h, z),
-            Vec3::new(-h, h, z),
-        ],
-        normals: vec![Vec3::Z; 4],
-        uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
-        indices: vec![[0, 1, 2], [0, 2, 3]],
-        ..Default::default()
-    }
-}
+mod common;
+use common::{bytes, square};
 
 /// A quad through the plane z = slope·x, covering x, y in [−h, h].
 fn tilted(slope: f32, h: f32) -> Mesh {
@@ -55,58 +26,17 @@ fn tilted(slope: f32, h: f32) -> Mesh {
     }
 }
 
+/// An `n x n` scene (see [`common::scene`]).
 fn scene(n: u32, objects: Vec<(Mesh, Material)>, lights: Vec<Light>) -> Scene {
-    let mut s = Scene {
-        camera: camera(),
-        image: ImageSettings {
-            width: n,
-            height: n,
-            background: Vec3::ZERO,
-            encoding: Encoding::Linear,
-            spp: 1,
-        },
-        a_glob: Vec3::splat(0.2),
-        shading: ShadingMode::Phong,
-        lights,
-        ..Default::default()
-    };
-    for (k, (mesh, m)) in objects.into_iter().enumerate() {
-        s.materials.push(m);
-        s.material_names.push(format!("m{k}"));
-        s.objects.push(Object {
-            name: format!("o{k}"),
-            mesh,
-            material: k,
-        });
-    }
-    s
+    common::scene(n, n, objects, lights)
 }
 
 /// Linear float RGB of every pixel.
 fn floats(s: &Scene) -> Vec<Vec3> {
-    let r = render(
-        s,
-        &RenderOptions {
-            format: PixelFormat::F32,
-            ..Default::default()
-        },
-    )
-    .unwrap();
-    match r.image.into_data() {
-        TexelData::F32(d) => d.chunks_exact(3).map(Vec3::from_slice).collect(),
-        _ => panic!("expected float output"),
-    }
-}
-
-fn bytes(s: &Scene) -> Vec<u8> {
-    match render(s, &RenderOptions::default())
-        .unwrap()
-        .image
-        .into_data()
-    {
-        TexelData::U8(d) => d,
-        _ => panic!("expected 8-bit output"),
-    }
+    common::floats(s)
+        .chunks_exact(3)
+        .map(Vec3::from_slice)
+        .collect()
 }
 
 /// A linear float texture of `w x h` texels with `c` channels.
