@@ -1,33 +1,10 @@
 //! `parvo mipmap` and `parvo info`, run as the built binary.
 
 use parvo::{ColorSpace, Image, LoadOptions, SampleFormat};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::path::Path;
 
-/// A fresh, empty folder under the system temp dir.
-fn temp_dir(name: &str) -> PathBuf {
-    static N: AtomicU32 = AtomicU32::new(0);
-    let dir = std::env::temp_dir().join(format!(
-        "parvo-cli-image-{}-{}-{name}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn parvo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_parvo"))
-        .args(args)
-        .output()
-        .expect("run parvo")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+mod common;
+use common::{parvo, s, stderr, temp_dir};
 
 fn write_image(path: &Path, w: u32, h: u32, c: u8, format: SampleFormat) {
     let space = match format {
@@ -45,10 +22,6 @@ fn write_image(path: &Path, w: u32, h: u32, c: u8, format: SampleFormat) {
     .unwrap()
     .save(path)
     .unwrap();
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]

@@ -1,37 +1,10 @@
 //! `parvo normalmap`, run as the built binary.
 
 use parvo::{ColorSpace, Image, LoadOptions, TexelData};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::path::Path;
 
-/// A fresh, empty folder under the system temp dir.
-fn temp_dir(name: &str) -> PathBuf {
-    static N: AtomicU32 = AtomicU32::new(0);
-    let dir = std::env::temp_dir().join(format!(
-        "parvo-cli-normalmap-{}-{}-{name}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn parvo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_parvo"))
-        .args(args)
-        .output()
-        .expect("run parvo")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{parvo, s, stderr, temp_dir};
 
 /// An 8-bit grey PNG whose codes are `f(x, y)`.
 fn write_height(path: &Path, w: u32, h: u32, f: impl Fn(u32, u32) -> u8) {

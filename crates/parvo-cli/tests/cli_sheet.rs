@@ -2,37 +2,10 @@
 //! binary.
 
 use parvo::{ColorSpace, Image, LoadOptions, SampleFormat, TexelData};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::path::Path;
 
-/// A fresh, empty folder under the system temp dir.
-fn temp_dir(name: &str) -> PathBuf {
-    static N: AtomicU32 = AtomicU32::new(0);
-    let dir = std::env::temp_dir().join(format!(
-        "parvo-cli-sheet-{}-{}-{name}",
-        std::process::id(),
-        N.fetch_add(1, Ordering::Relaxed)
-    ));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn parvo(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_parvo"))
-        .args(args)
-        .output()
-        .expect("run parvo")
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{parvo, s, stderr, temp_dir};
 
 /// 8x4 RGB8 with codes (4x, 16y, 100): as linear data, each 2x2 box
 /// average is exact, so level 1 texel (i, j) is (8i + 2, 32j + 8, 100).
