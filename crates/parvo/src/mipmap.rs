@@ -54,7 +54,7 @@ use crate::error::{Error, Result};
 use crate::image::{Image, SampleFormat, TexelData};
 use crate::sampler::Wrap;
 use rayon::prelude::*;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// The reduction kernel used to build each level from the one above.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -92,15 +92,171 @@ impl Default for MipOptions {
 
 /// An image and its chain of reduced levels, level 0 first, down to 1x1.
 /// Every level has the sample format, channels and colour space of level 0.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// 8-bit RGB and RGBA pyramids also carry, made on first use (or by
+/// [`MipPyramid::prepare_sampling`]), the sampler's copy of their levels:
+/// premultiplied linear RGBA in 16 bits per channel ([`Linear16`]).
+#[derive(Clone)]
 pub struct MipPyramid {
     levels: Vec<Image>,
+    linear16: OnceLock<Option<Arc<Linear16>>>,
+}
+
+impl PartialEq for MipPyramid {
+    /// Pyramids are equal when their levels are (the sampling copy follows from them).
+    fn eq(&self, other: &MipPyramid) -> bool {
+        self.levels == other.levels
+    }
+}
+
+impl std::fmt::Debug for MipPyramid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MipPyramid")
+            .field("levels", &self.levels)
+            .finish_non_exhaustive()
+    }
+}
+
+/// The sampler's copy of an 8-bit RGB or RGBA pyramid: every texel as
+/// premultiplied linear RGBA, each channel `round(32768 c)` (see
+/// [`Linear16::ONE`]) in 16 bits of one `u64` (red in the low 16 bits, alpha
+/// in the high 16), all levels in one array.
+///
+/// Decoding the 8-bit sRGB codes once, here, instead of at every texel fetch
+/// makes a bilinear tap four loads (one per corner) instead of sixteen table
+/// lookups, and lets the AVX2 path load both texels of a row at once. The
+/// unit is a power of two, so the filters can work on the stored integers
+/// and scale only their result, exactly as if each texel had been scaled.
+/// The rounding is at most 2^-16 per channel, far below half a step of the
+/// 8-bit output (every 8-bit code survives the round trip exactly: tested).
+#[derive(Debug)]
+pub struct Linear16 {
+    texels: Vec<u64>,
+    /// (offset into `texels`, width, height) per level.
+    levels: Vec<(usize, u32, u32)>,
+}
+
+impl Linear16 {
+    /// The stored value of 1.0 (2^15, so that 1.0 fits in 16 bits and
+    /// scaling by it is exact).
+    pub const ONE: u32 = 1 << 15;
+
+    /// The copy of `levels` (8-bit, 3 or 4 channels, like level 0), or None
+    /// when they are not that, or hold more than 2^31 texels in all.
+    fn new(levels: &[Image]) -> Option<Linear16> {
+        let base = levels.first()?;
+        let c = base.channels() as usize;
+        if base.format() != SampleFormat::U8 || !(c == 3 || c == 4) {
+            return None;
+        }
+        let srgb = base.color_space() == ColorSpace::Srgb;
+        let lut = srgb8_decode_table();
+        let mut offsets = Vec::with_capacity(levels.len());
+        let mut total = 0usize;
+        for l in levels {
+            let texels = l.width() as usize * l.height() as usize;
+            let ok = l.channels() == base.channels()
+                && l.color_space() == base.color_space()
+                && matches!(l.data(), TexelData::U8(d) if d.len() == texels * c);
+            if !ok {
+                return None;
+            }
+            offsets.push((total, l.width(), l.height()));
+            total = total.checked_add(texels)?;
+        }
+        if total > i32::MAX as usize {
+            return None;
+        }
+        // round(ONE c) of each code's linear value, computed in f64 from the
+        // decode table (the values the 8-bit path filters).
+        let colour: [f64; 256] = std::array::from_fn(|v| {
+            if srgb {
+                lut[v] as f64
+            } else {
+                v as f64 / 255.0
+            }
+        });
+        let q = |x: f64| (x * Linear16::ONE as f64).round() as u64;
+        let colour16: [u64; 256] = std::array::from_fn(|v| q(colour[v]));
+        let mut texels = vec![0u64; total];
+        for (l, &(at, w, h)) in levels.iter().zip(&offsets) {
+            let TexelData::U8(d) = l.data() else {
+                return None;
+            };
+            let out = &mut texels[at..at + w as usize * h as usize];
+            let rows = out
+                .par_chunks_mut(w as usize)
+                .zip(d.par_chunks(w as usize * c));
+            rows.for_each(|(o, src)| {
+                for (t, b) in o.iter_mut().zip(src.chunks_exact(c)) {
+                    *t = if c == 3 {
+                        colour16[b[0] as usize]
+                            | colour16[b[1] as usize] << 16
+                            | colour16[b[2] as usize] << 32
+                            | (Linear16::ONE as u64) << 48
+                    } else {
+                        let a = b[3] as f64 / 255.0;
+                        q(colour[b[0] as usize] * a)
+                            | q(colour[b[1] as usize] * a) << 16
+                            | q(colour[b[2] as usize] * a) << 32
+                            | q(a) << 48
+                    };
+                }
+            });
+        }
+        Some(Linear16 {
+            texels,
+            levels: offsets,
+        })
+    }
+
+    /// All texels, level after level.
+    pub fn texels(&self) -> &[u64] {
+        &self.texels
+    }
+
+    /// (offset into [`Linear16::texels`], width, height) of each level.
+    pub fn levels(&self) -> &[(usize, u32, u32)] {
+        &self.levels
+    }
+
+    /// Level `d`'s texels, row after row.
+    pub fn level(&self, d: usize) -> &[u64] {
+        let (at, w, h) = self.levels[d];
+        &self.texels[at..at + w as usize * h as usize]
+    }
+
+    /// Bytes of storage.
+    pub fn byte_size(&self) -> usize {
+        self.texels.len() * 8
+    }
 }
 
 impl MipPyramid {
     /// A pyramid with only level 0 (for `nearest` and `bilinear`).
     pub fn single(base: Image) -> MipPyramid {
-        MipPyramid { levels: vec![base] }
+        MipPyramid::with_levels(vec![base])
+    }
+
+    fn with_levels(levels: Vec<Image>) -> MipPyramid {
+        MipPyramid {
+            levels,
+            linear16: OnceLock::new(),
+        }
+    }
+
+    /// The sampler's 16-bit linear copy of an 8-bit RGB or RGBA pyramid
+    /// (see [`Linear16`]), made on the first call; None for other formats.
+    pub fn linear16(&self) -> Option<&Linear16> {
+        self.linear16
+            .get_or_init(|| Linear16::new(&self.levels).map(Arc::new))
+            .as_deref()
+    }
+
+    /// Makes whatever the sampler derives from the levels now (the
+    /// [`Linear16`] copy), so that the first lookups do not pay for it.
+    pub fn prepare_sampling(&self) {
+        let _ = self.linear16();
     }
 
     /// A pyramid from levels made elsewhere. Level `d` must be
@@ -111,7 +267,7 @@ impl MipPyramid {
                 "a pyramid needs at least one level".into(),
             ));
         }
-        Ok(MipPyramid { levels })
+        Ok(MipPyramid::with_levels(levels))
     }
 
     /// Builds the full chain from `base`, following the rules of the module
@@ -188,7 +344,7 @@ fn build_with(base: Image, options: &MipOptions, allow_fast: bool) -> Result<Mip
         }
         levels.push(next);
     }
-    Ok(MipPyramid { levels })
+    Ok(MipPyramid::with_levels(levels))
 }
 
 // ---------------------------------------------------------------------------
@@ -1176,5 +1332,114 @@ mod tests {
             }
         }
         assert!((bessel_i0(1.0) - 1.266_065_877_752_008_4).abs() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod linear16_tests {
+    use super::*;
+    use crate::sampler::{Filter, Sampler, TexCoord2D};
+
+    /// The sRGB curve of SCENES.md in f64, independent of the decode table.
+    fn srgb_to_linear_f64(code: u8) -> f64 {
+        let c = code as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    }
+
+    fn unpack(t: u64) -> [u64; 4] {
+        [t & 0xffff, t >> 16 & 0xffff, t >> 32 & 0xffff, t >> 48]
+    }
+
+    #[test]
+    fn texels_are_premultiplied_linear_in_units_of_2_to_the_minus_15() {
+        // Two RGBA texels: (128, 64, 255, 128) and (10, 200, 0, 255).
+        let bytes = vec![128, 64, 255, 128, 10, 200, 0, 255];
+        let img = Image::new(2, 1, 4, ColorSpace::Srgb, TexelData::U8(bytes)).unwrap();
+        let p = MipPyramid::build(img, &MipOptions::default()).unwrap();
+        let l = p.linear16().expect("8-bit RGBA has a copy");
+        assert_eq!(l.levels(), &[(0, 2, 1), (2, 1, 1)]);
+        let q = |x: f64| (x * 32768.0).round() as u64;
+        let a = 128.0 / 255.0;
+        assert_eq!(
+            unpack(l.level(0)[0]),
+            [
+                q(srgb_to_linear_f64(128) * a),
+                q(srgb_to_linear_f64(64) * a),
+                q(a), // code 255 is exactly 1
+                q(a)
+            ]
+        );
+        assert_eq!(
+            unpack(l.level(0)[1]),
+            [
+                q(srgb_to_linear_f64(10)),
+                q(srgb_to_linear_f64(200)),
+                0,
+                32768
+            ]
+        );
+        // Level 1 is the copy of the stored 8-bit level 1.
+        let TexelData::U8(d) = p.levels()[1].data() else {
+            panic!("8-bit level")
+        };
+        let a1 = d[3] as f64 / 255.0;
+        assert_eq!(unpack(l.level(1)[0])[3], q(a1));
+        assert_eq!(unpack(l.level(1)[0])[0], q(srgb_to_linear_f64(d[0]) * a1));
+    }
+
+    #[test]
+    fn every_8_bit_code_survives_the_copy_exactly() {
+        // 256 texels, one per code, in sRGB and in linear, RGB and opaque RGBA.
+        for cs in [ColorSpace::Srgb, ColorSpace::Linear] {
+            for c in [3u8, 4] {
+                let bytes: Vec<u8> = (0..=255u8)
+                    .flat_map(|v| {
+                        let mut t = vec![v, 255 - v, v / 2];
+                        if c == 4 {
+                            t.push(255);
+                        }
+                        t
+                    })
+                    .collect();
+                let img = Image::new(256, 1, c, cs, TexelData::U8(bytes)).unwrap();
+                let p = MipPyramid::single(img);
+                let s = Sampler::new(Filter::Nearest);
+                for v in 0..=255u8 {
+                    let got = s.sample(&p, TexCoord2D::point((v as f32 + 0.5) / 256.0, 0.5));
+                    let encode = |x: f32| match cs {
+                        ColorSpace::Srgb => linear_to_srgb8(x),
+                        ColorSpace::Linear => unorm8(x),
+                    };
+                    assert_eq!(
+                        [encode(got.x), encode(got.y), encode(got.z)],
+                        [v, 255 - v, v / 2],
+                        "{cs:?} {c} channels, code {v}"
+                    );
+                    assert_eq!(got.w, 1.0);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn only_8_bit_colour_pyramids_have_a_copy() {
+        let grey = Image::new(2, 2, 1, ColorSpace::Srgb, TexelData::U8(vec![0; 4])).unwrap();
+        assert!(MipPyramid::single(grey).linear16().is_none());
+        let wide = Image::new(1, 1, 3, ColorSpace::Linear, TexelData::U16(vec![0; 3])).unwrap();
+        assert!(MipPyramid::single(wide).linear16().is_none());
+        let rgb = Image::new(4, 2, 3, ColorSpace::Srgb, TexelData::U8(vec![7; 24])).unwrap();
+        let p = MipPyramid::build(rgb, &MipOptions::default()).unwrap();
+        let l = p.linear16().unwrap();
+        assert_eq!(l.levels(), &[(0, 4, 2), (8, 2, 1), (10, 1, 1)]);
+        assert_eq!(l.texels().len(), 11);
+        assert_eq!(l.byte_size(), 88);
+        // Clones share the copy; equality ignores it.
+        let c = p.clone();
+        assert!(std::ptr::eq(c.linear16().unwrap(), l));
+        assert_eq!(c, p);
     }
 }

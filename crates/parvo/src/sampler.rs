@@ -327,15 +327,53 @@ impl Sampler {
 
 /// A way of turning stored samples into premultiplied linear RGBA.
 trait Format: Copy {
-    type S: Copy;
-    /// (channels, sRGB) of the 8-bit formats the SIMD path handles.
-    const SIMD_U8: Option<(usize, bool)> = None;
-    /// The samples as bytes, for the SIMD path's formats.
-    fn bytes(_data: &[Self::S]) -> Option<&[u8]> {
+    type S: Copy + 'static;
+    /// The texels as the AVX2 path takes them: only [`Lin16`]'s.
+    fn words(_data: &[Self::S]) -> Option<&[u64]> {
         None
     }
+    /// Stored units per 1.0: `fetch` returns values times `SCALE`, filters
+    /// work on them, and results are divided by it at the end (a power of
+    /// two, so that this is exact).
+    const SCALE: f32 = 1.0;
     fn slice(data: &TexelData) -> &[Self::S];
     fn fetch(self, data: &[Self::S], texel: usize) -> Vec4;
+}
+
+/// The 16-bit linear premultiplied RGBA copy of an 8-bit RGB or RGBA
+/// pyramid ([`crate::mipmap::Linear16`]): what 8-bit colour textures are
+/// filtered from.
+#[derive(Clone, Copy)]
+struct Lin16;
+
+/// A [`Lin16`] texel as premultiplied linear RGBA in units of 2^-15 (the
+/// stored integers, see [`crate::mipmap::Linear16`]).
+#[inline(always)]
+fn unpack16(t: u64) -> Vec4 {
+    Vec4::new(
+        (t & 0xffff) as f32,
+        (t >> 16 & 0xffff) as f32,
+        (t >> 32 & 0xffff) as f32,
+        (t >> 48) as f32,
+    )
+}
+
+impl Format for Lin16 {
+    type S = u64;
+    const SCALE: f32 = crate::mipmap::Linear16::ONE as f32;
+    fn words(data: &[u64]) -> Option<&[u64]> {
+        Some(data)
+    }
+    fn slice(_data: &TexelData) -> &[u64] {
+        &[]
+    }
+    #[inline(always)]
+    fn fetch(self, data: &[u64], texel: usize) -> Vec4 {
+        // SAFETY: as for `U8::fetch`: the level holds w * h texels and the
+        // index was wrapped into it.
+        debug_assert!(texel < data.len());
+        unpack16(unsafe { *data.get_unchecked(texel) })
+    }
 }
 
 /// Assembles premultiplied RGBA from `C` decoded samples; `alpha` is the last
@@ -375,10 +413,6 @@ impl<const C: usize, const SRGB: bool> U8<C, SRGB> {
 
 impl<const C: usize, const SRGB: bool> Format for U8<C, SRGB> {
     type S = u8;
-    const SIMD_U8: Option<(usize, bool)> = if C >= 3 { Some((C, SRGB)) } else { None };
-    fn bytes(data: &[u8]) -> Option<&[u8]> {
-        Some(data)
-    }
     fn slice(data: &TexelData) -> &[u8] {
         match data {
             TexelData::U8(d) => d,
@@ -478,6 +512,9 @@ fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
             f(&Pyramid::new(texture, $fmt))
         };
     }
+    if let Some(l16) = texture.linear16() {
+        return f(&Pyramid::from_linear16(l16));
+    }
     match (base.format(), base.channels(), base.color_space()) {
         (SampleFormat::U8, 1, Srgb) => go!(U8::<1, true>::new()),
         (SampleFormat::U8, 2, Srgb) => go!(U8::<2, true>::new()),
@@ -568,20 +605,54 @@ struct Pyramid<'a, F: Format> {
     fmt: F,
     levels: [Level<'a, F::S>; MAX_LEVELS],
     n: usize,
+    /// For [`Lin16`]: the array all levels lie in (the AVX2 path indexes it).
+    all: &'a [F::S],
+}
+
+impl<'a, S: Copy> Level<'a, S> {
+    fn new(data: &'a [S], w: u32, h: u32) -> Level<'a, S> {
+        Level {
+            data,
+            w: w as i32,
+            h: h as i32,
+            mask_w: pow2_mask(w),
+            mask_h: pow2_mask(h),
+            fw: w as f32,
+            fh: h as f32,
+        }
+    }
+
+    const EMPTY: Level<'a, S> = Level {
+        data: &[],
+        w: 1,
+        h: 1,
+        mask_w: 0,
+        mask_h: 0,
+        fw: 1.0,
+        fh: 1.0,
+    };
+}
+
+impl<'a> Pyramid<'a, Lin16> {
+    fn from_linear16(l16: &'a crate::mipmap::Linear16) -> Self {
+        let mut levels = [Level::EMPTY; MAX_LEVELS];
+        let n = l16.levels().len().min(MAX_LEVELS);
+        for (d, slot) in levels[..n].iter_mut().enumerate() {
+            let (_, w, h) = l16.levels()[d];
+            *slot = Level::new(l16.level(d), w, h);
+        }
+        Pyramid {
+            fmt: Lin16,
+            levels,
+            n,
+            all: l16.texels(),
+        }
+    }
 }
 
 impl<'a, F: Format> Pyramid<'a, F> {
     fn new(texture: &'a MipPyramid, fmt: F) -> Self {
-        let empty = Level {
-            data: &[][..],
-            w: 1,
-            h: 1,
-            mask_w: 0,
-            mask_h: 0,
-            fw: 1.0,
-            fh: 1.0,
-        };
-        let mut levels = [empty; MAX_LEVELS];
+        let mut levels = [Level::EMPTY; MAX_LEVELS];
         let mut n = 0;
         let base = texture.base();
         for (slot, img) in levels.iter_mut().zip(texture.levels()) {
@@ -594,18 +665,15 @@ impl<'a, F: Format> Pyramid<'a, F> {
             {
                 break;
             }
-            *slot = Level {
-                data,
-                w: img.width() as i32,
-                h: img.height() as i32,
-                mask_w: pow2_mask(img.width()),
-                mask_h: pow2_mask(img.height()),
-                fw: img.width() as f32,
-                fh: img.height() as f32,
-            };
+            *slot = Level::new(data, img.width(), img.height());
             n += 1;
         }
-        Pyramid { fmt, levels, n }
+        Pyramid {
+            fmt,
+            levels,
+            n,
+            all: &[],
+        }
     }
 
     /// One texel of `lvl` after wrapping, premultiplied.
@@ -1081,6 +1149,40 @@ fn gauss(q: f32) -> f32 {
 
 impl<F: Format> SampleOne for Pyramid<'_, F> {
     fn sample_batch(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4], simd: bool) {
+        self.sample_batch_stored(s, coords, out, simd);
+        if F::SCALE != 1.0 {
+            let len = coords.len().min(out.len());
+            for o in &mut out[..len] {
+                *o *= 1.0 / F::SCALE;
+            }
+        }
+    }
+
+    fn sample(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        let (c, info) = if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
+            self.one::<true>(s, tc)
+        } else {
+            self.one::<false>(s, tc)
+        };
+        (c * (1.0 / F::SCALE), info)
+    }
+}
+
+impl<F: Format> Pyramid<'_, F> {
+    /// The sampler's border colour, premultiplied, in stored units.
+    fn border(s: &Sampler) -> Vec4 {
+        let b = s.border;
+        Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w) * F::SCALE
+    }
+
+    /// [`SampleOne::sample_batch`] in stored units.
+    fn sample_batch_stored(
+        &self,
+        s: &Sampler,
+        coords: &[TexCoord2D],
+        out: &mut [Vec4],
+        simd: bool,
+    ) {
         #[cfg(target_arch = "x86_64")]
         if simd && self.sample_batch_simd(s, coords, out) {
             return;
@@ -1094,44 +1196,29 @@ impl<F: Format> SampleOne for Pyramid<'_, F> {
         }
     }
 
-    fn sample(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
-        if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
-            self.one::<true>(s, tc)
-        } else {
-            self.one::<false>(s, tc)
-        }
-    }
-}
-
-impl<F: Format> Pyramid<'_, F> {
     /// The AVX2 path, if it handles this format and filter (see `simd`).
     #[cfg(target_arch = "x86_64")]
     fn sample_batch_simd(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) -> bool {
-        let Some((channels, srgb)) = F::SIMD_U8 else {
+        let Some(all) = F::words(self.all) else {
             return false;
         };
         if !matches!(s.filter, Filter::Trilinear | Filter::Fpa) {
             return false;
         }
-        if self.n > MAX_LEVELS.min(16) {
-            return false;
-        }
-        let mut levels: [simd::LevelBytes; 16] = [(&[][..], 1, 1); 16];
+        let mut levels = [(0usize, 1i32, 1i32); MAX_LEVELS];
         for (slot, l) in levels.iter_mut().zip(&self.levels[..self.n]) {
-            let Some(data) = F::bytes(l.data) else {
-                return false;
-            };
-            *slot = (data, l.w, l.h);
+            let data = F::words(l.data).unwrap_or_default();
+            // Every level is a subslice of `all` (`from_linear16`).
+            let at = (data.as_ptr() as usize).wrapping_sub(all.as_ptr() as usize) / 8;
+            *slot = (at, l.w, l.h);
         }
-        let b = s.border;
-        let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
-        simd::sample_u8(channels, srgb, &levels[..self.n], s, border, coords, out)
+        let border = Self::border(s);
+        simd::sample_lin16(all, &levels[..self.n], s, border, coords, out)
     }
 
     fn batch<const REP: bool>(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
         // One loop per filter, so that each inlines its own path.
-        let b = s.border;
-        let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
+        let border = Self::border(s);
         let pairs = out.iter_mut().zip(coords.iter().map(sanitize));
         match s.filter {
             Filter::Nearest => pairs.for_each(|(o, tc)| *o = self.nearest(s, border, tc.u, tc.v)),
@@ -1157,8 +1244,7 @@ impl<F: Format> Pyramid<'_, F> {
     #[inline]
     fn one<const REP: bool>(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
         let tc = sanitize(&tc);
-        let b = s.border;
-        let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
+        let border = Self::border(s);
         let one = LookupInfo {
             lod: 0.0,
             probes: 1.0,
@@ -1451,20 +1537,20 @@ mod tests {
         let s = Sampler::new(Filter::Trilinear).sanitized();
         let mut out = [Vec4::ZERO; 4];
         let coords = [TexCoord2D::point(0.3, 0.7); 4];
-        let mut ran = false;
-        let pyr = Pyramid::new(&tex, U8::<3, true>::new());
-        ran |= pyr.sample_batch_simd(&s, &coords, &mut out);
+        let pyr = Pyramid::from_linear16(tex.linear16().expect("8-bit RGB has a copy"));
+        let ran = pyr.sample_batch_simd(&s, &coords, &mut out);
         assert_eq!(ran, simd::enabled());
         if std::env::var("PARVO_SIMD").map_or(true, |v| v != "0") {
             assert_eq!(simd::enabled(), is_x86_feature_detected!("avx2"));
         }
         // Formats it does not handle fall back.
         let grey = random_u8_pyramid(8, 8, 1, ColorSpace::Srgb, 5);
+        assert!(grey.linear16().is_none());
         let pyr = Pyramid::new(&grey, U8::<1, true>::new());
         assert!(!pyr.sample_batch_simd(&s, &coords, &mut out));
         let mut ewa = s;
         ewa.filter = Filter::Ewa;
-        let pyr = Pyramid::new(&tex, U8::<3, true>::new());
+        let pyr = Pyramid::from_linear16(tex.linear16().expect("8-bit RGB has a copy"));
         assert!(!pyr.sample_batch_simd(&ewa, &coords, &mut out));
     }
 

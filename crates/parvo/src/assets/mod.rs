@@ -255,6 +255,7 @@ pub(crate) fn image_texture(
             ..MipOptions::default()
         },
     )?;
+    pyramid.prepare_sampling();
     Ok(Texture::Image {
         pyramid: Arc::new(pyramid),
         sampler: Sampler {

@@ -1,35 +1,35 @@
-//! AVX2 path for 8-bit RGB and RGBA textures (sRGB or linear): trilinear
-//! and footprint assembly, eight bilinear taps at a time.
+//! AVX2 path for 8-bit RGB and RGBA textures, on their 16-bit linear copy
+//! ([`crate::mipmap::Linear16`]): trilinear and footprint assembly, eight
+//! bilinear taps at a time.
 //!
 //! Trilinear runs eight lookups per step: the level of detail of each lane,
 //! then bilinear on the two levels and the blend. Footprint assembly first
 //! computes the probe count and level of eight lookups, then lays out each
 //! lookup's probe lines as taps (a tap is a level and a position); the taps
 //! of many lookups are evaluated eight at a time, and the lines are combined
-//! in the scalar path's order with the same `Vec4` operations. Texels come
-//! from gathers, the sRGB decode from gathers on the 256-entry table, and the
-//! level parameters of each lane from permutes. Every step performs the
-//! scalar path's operations in the same order, without fused multiply-adds,
-//! so the results are bit-identical to it
-//! (`simd_and_scalar_paths_agree_bit_for_bit` checks it). Bilinear on level 0
-//! stays scalar: measured, the vector version was slower.
+//! in the scalar path's order with the same `Vec4` operations.
+//!
+//! A texel is one 64-bit gather lane (all levels lie in one array, so a
+//! 32-bit index reaches any of them); the four 16-bit channels are widened in
+//! place, so the arithmetic runs on two lookups' RGBA per register, the
+//! layout `[Vec4; 8]` has in memory, and the results are stored as they are.
+//! Every step performs the scalar path's operations in the same order,
+//! without fused multiply-adds, so the results are bit-identical to it
+//! (`simd_and_scalar_paths_agree_bit_for_bit` checks it). Bilinear on level
+//! 0 stays scalar.
 //!
 //! Chosen at run time with `is_x86_feature_detected!("avx2")`; setting the
 //! environment variable `PARVO_SIMD=0` turns it off (for A/B measurements).
 
-use super::{fast_log2, floor_frac, Filter, Sampler, TexCoord2D, Wrap};
-use crate::color::srgb8_decode_table;
+use super::{fast_log2, Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::arch::x86_64::*;
-use std::cell::RefCell;
 use std::sync::OnceLock;
 
 /// Most levels the path handles (level tables are two 8-lane registers).
 const MAX_LEVELS: usize = 16;
 /// Largest level side the path handles (keeps the f64 wrap arithmetic exact).
 const MAX_SIDE: i32 = 1 << 20;
-/// Taps evaluated per flush.
-const CAP: usize = 512;
 
 /// Whether the AVX2 path may run on this machine.
 pub(super) fn enabled() -> bool {
@@ -39,79 +39,48 @@ pub(super) fn enabled() -> bool {
     })
 }
 
-/// One level as the scalar path sees it: texel bytes, width, height.
-pub(super) type LevelBytes<'a> = (&'a [u8], i32, i32);
-
 /// Samples `coords` into `out` with the AVX2 path if it handles this case
-/// (8-bit, 3 or 4 channels, trilinear or fpa, at most 16 levels of
-/// sides up to 2^20); returns false, touching nothing, otherwise.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn sample_u8(
-    channels: usize,
-    srgb: bool,
-    levels: &[LevelBytes],
+/// (trilinear or fpa, at most 16 levels of sides up to 2^20); returns false,
+/// touching nothing, otherwise. `levels` are (offset into `all`, width,
+/// height).
+pub(super) fn sample_lin16(
+    all: &[u64],
+    levels: &[(usize, i32, i32)],
     s: &Sampler,
     border: Vec4,
     coords: &[TexCoord2D],
     out: &mut [Vec4],
 ) -> bool {
     let n = levels.len();
-    // Bilinear on level 0 stays scalar: measured, the vector path was slower.
     if !matches!(s.filter, Filter::Trilinear | Filter::Fpa)
-        || !(channels == 3 || channels == 4)
         || n == 0
         || n > MAX_LEVELS
+        || all.len() > i32::MAX as usize
         || !enabled()
     {
         return false;
     }
-    for &(data, w, h) in levels {
-        let texels = w as usize * h as usize;
-        if !(1..=MAX_SIDE).contains(&w)
-            || !(1..=MAX_SIDE).contains(&h)
-            || data.len() != texels * channels
-            || data.len() > (i32::MAX / 2) as usize
-        {
-            return false;
-        }
-    }
-    // Levels of fewer than 4 bytes (a 1x1 RGB level) are read from a padded copy,
-    // so that every tap can load a whole 32-bit word.
-    let mut pad = [[0u8; 4]; MAX_LEVELS];
-    let lut = srgb8_decode_table();
-    let base = lut.as_ptr() as *const i32;
     let mut t = Tables {
         w: [1; MAX_LEVELS],
         h: [1; MAX_LEVELS],
-        last: [0; MAX_LEVELS],
-        rel: [0; MAX_LEVELS],
-        base,
-        lut: lut.as_ptr(),
+        off: [0; MAX_LEVELS],
+        base: all.as_ptr() as *const i64,
         n,
     };
-    for (d, &(data, w, h)) in levels.iter().enumerate() {
-        let ptr = if data.len() < 4 {
-            pad[d][..data.len()].copy_from_slice(data);
-            pad[d].as_ptr()
-        } else {
-            data.as_ptr()
-        };
+    for (d, &(at, w, h)) in levels.iter().enumerate() {
+        if !(1..=MAX_SIDE).contains(&w)
+            || !(1..=MAX_SIDE).contains(&h)
+            || at + (w as usize * h as usize) > all.len()
+        {
+            return false;
+        }
         t.w[d] = w;
         t.h[d] = h;
-        t.last[d] = data.len().max(4) as i32 - 4;
-        t.rel[d] = (ptr as i64).wrapping_sub(base as i64);
+        t.off[d] = at as i32;
     }
-    // SAFETY: `enabled()` checked that the CPU has AVX2; the tables describe
-    // live slices (or `pad`, alive until the end of this function) of the
-    // lengths checked above.
-    unsafe {
-        match (channels, srgb) {
-            (3, true) => run::<3, true>(&t, levels, s, border, coords, out),
-            (3, false) => run::<3, false>(&t, levels, s, border, coords, out),
-            (4, true) => run::<4, true>(&t, levels, s, border, coords, out),
-            _ => run::<4, false>(&t, levels, s, border, coords, out),
-        }
-    }
+    // SAFETY: `enabled()` checked that the CPU has AVX2; every level lies
+    // inside `all` (checked above), which has fewer than 2^31 texels.
+    unsafe { run(&t, s, border, coords, out) }
     true
 }
 
@@ -119,184 +88,36 @@ pub(super) fn sample_u8(
 struct Tables {
     w: [i32; MAX_LEVELS],
     h: [i32; MAX_LEVELS],
-    /// Byte offset of the last 32-bit word of the level.
-    last: [i32; MAX_LEVELS],
-    /// Address of the level's bytes relative to `base`.
-    rel: [i64; MAX_LEVELS],
-    base: *const i32,
-    lut: *const f32,
+    /// Index of the level's first texel in the texel array.
+    off: [i32; MAX_LEVELS],
+    base: *const i64,
     n: usize,
-}
-
-/// One line of taps of a lookup: `len` consecutive taps from `start`.
-#[derive(Clone, Copy)]
-struct Line {
-    start: usize,
-    len: usize,
-    /// The mean of the taps as `probe_line` forms it (a sum from zero times
-    /// 1/len), or else the single tap as it is.
-    mean: bool,
-}
-
-/// How a lookup combines its lines: `c0`, or `c0 + (c1 - c0) * t`.
-#[derive(Clone, Copy)]
-struct Plan {
-    out: usize,
-    l0: Line,
-    l1: Option<(Line, f32)>,
-}
-
-/// Taps waiting to be evaluated, and their results (structure of arrays).
-struct Taps {
-    /// Taps' levels; 8 spare entries for the vector stores of `probe_line`.
-    d: [i32; CAP + 8],
-    u: [f32; CAP + 8],
-    v: [f32; CAP + 8],
-    r: [[f32; CAP]; 4],
-    len: usize,
-    plans: Vec<Plan>,
-}
-
-impl Taps {
-    fn new_boxed() -> Box<Taps> {
-        Box::new(Taps {
-            d: [0; CAP + 8],
-            u: [0.0; CAP + 8],
-            v: [0.0; CAP + 8],
-            r: [[0.0; CAP]; 4],
-            len: 0,
-            plans: Vec::with_capacity(CAP),
-        })
-    }
-
-    #[inline(always)]
-    fn push(&mut self, d: usize, u: f32, v: f32) {
-        let k = self.len;
-        self.d[k] = d as i32;
-        self.u[k] = u;
-        self.v[k] = v;
-        self.len = k + 1;
-    }
-
-    /// A line of one tap.
-    #[inline(always)]
-    fn single(&mut self, d: usize, u: f32, v: f32) -> Line {
-        let start = self.len;
-        self.push(d, u, v);
-        Line {
-            start,
-            len: 1,
-            mean: false,
-        }
-    }
-
-    /// `probe_line`'s taps: `count` evenly along (mu, mv) through (u, v),
-    /// eight at a time (the scalar arithmetic per lane).
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn probe_line(&mut self, d: usize, count: usize, mu: f32, mv: f32, tc: &TexCoord2D) -> Line {
-        let start = self.len;
-        assert!(start + count <= CAP);
-        let inv = _mm256_set1_ps(1.0 / count as f32);
-        let half = _mm256_set1_ps(0.5);
-        let (mu, mv) = (_mm256_set1_ps(mu), _mm256_set1_ps(mv));
-        let (u, v) = (_mm256_set1_ps(tc.u), _mm256_set1_ps(tc.v));
-        let dd = _mm256_set1_epi32(d as i32);
-        let mut i = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
-        let mut k = start;
-        while k < start + count {
-            let t = _mm256_sub_ps(
-                _mm256_mul_ps(_mm256_add_ps(_mm256_cvtepi32_ps(i), half), inv),
-                half,
-            );
-            // SAFETY: k < start + count <= CAP, and the arrays hold CAP + 8 entries.
-            unsafe {
-                _mm256_storeu_si256(self.d.as_mut_ptr().add(k) as *mut __m256i, dd);
-                _mm256_storeu_ps(
-                    self.u.as_mut_ptr().add(k),
-                    _mm256_add_ps(u, _mm256_mul_ps(mu, t)),
-                );
-                _mm256_storeu_ps(
-                    self.v.as_mut_ptr().add(k),
-                    _mm256_add_ps(v, _mm256_mul_ps(mv, t)),
-                );
-            }
-            i = _mm256_add_epi32(i, _mm256_set1_epi32(8));
-            k += 8;
-        }
-        self.len = start + count;
-        Line {
-            start,
-            len: count,
-            mean: true,
-        }
-    }
-
-    #[inline(always)]
-    fn tap(&self, k: usize) -> Vec4 {
-        Vec4::new(self.r[0][k], self.r[1][k], self.r[2][k], self.r[3][k])
-    }
-
-    #[inline(always)]
-    fn line(&self, l: Line) -> Vec4 {
-        if !l.mean {
-            return self.tap(l.start);
-        }
-        let inv = 1.0 / l.len as f32;
-        let mut sum = Vec4::ZERO;
-        for k in l.start..l.start + l.len {
-            sum += self.tap(k);
-        }
-        sum * inv
-    }
-}
-
-/// `trilinear_at`'s lines for a clamped `lod`.
-#[inline(always)]
-fn plan_trilinear(
-    taps: &mut Taps,
-    n: usize,
-    lod: f32,
-    u: f32,
-    v: f32,
-) -> (Line, Option<(Line, f32)>) {
-    if lod <= 0.0 {
-        return (taps.single(0, u, v), None);
-    }
-    let top = (n - 1) as f32;
-    if lod >= top {
-        return (taps.single(n - 1, u, v), None);
-    }
-    let (d0, t) = floor_frac(lod);
-    let d0 = d0 as usize;
-    let l0 = taps.single(d0, u, v);
-    if t == 0.0 {
-        return (l0, None);
-    }
-    (l0, Some((taps.single(d0 + 1, u, v), t)))
-}
-
-/// Probe counts, levels and major axes of eight `fpa` lookups.
-#[derive(Default)]
-struct FpaLanes {
-    n: [f32; 8],
-    lod: [f32; 8],
-    mu: [f32; 8],
-    mv: [f32; 8],
 }
 
 /// The scalar `fpa`'s probe count, level and major axis (same arithmetic,
 /// see `Pyramid::fpa`) for eight lookups.
+struct FpaLanes {
+    n: __m256,
+    lod: __m256,
+    mu: __m256,
+    mv: __m256,
+}
+
+/// Gathers one field of eight coordinates into a register.
+#[inline(always)]
+fn field(lanes: &[TexCoord2D; 8], f: fn(&TexCoord2D) -> f32) -> __m256 {
+    let a: [f32; 8] = std::array::from_fn(|i| f(&lanes[i]));
+    // SAFETY: `a` holds 8 floats (an unaligned load needs only SSE, which
+    // x86-64 always has).
+    unsafe { _mm256_loadu_ps(a.as_ptr()) }
+}
+
+#[inline]
 #[target_feature(enable = "avx2")]
 fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes {
-    let field = |f: fn(&TexCoord2D) -> f32| {
-        let a: [f32; 8] = std::array::from_fn(|i| f(&lanes[i]));
-        // SAFETY: `a` holds 8 floats.
-        unsafe { _mm256_loadu_ps(a.as_ptr()) }
-    };
     let (w8, h8) = (_mm256_set1_ps(fw), _mm256_set1_ps(fh));
-    let (dudx, dvdx) = (field(|c| c.dudx), field(|c| c.dvdx));
-    let (dudy, dvdy) = (field(|c| c.dudy), field(|c| c.dvdy));
+    let (dudx, dvdx) = (field(lanes, |c| c.dudx), field(lanes, |c| c.dvdx));
+    let (dudy, dvdy) = (field(lanes, |c| c.dudy), field(lanes, |c| c.dvdy));
     let ax = _mm256_mul_ps(finite_or_zero(dudx), w8);
     let ay = _mm256_mul_ps(finite_or_zero(dvdx), h8);
     let bx = _mm256_mul_ps(finite_or_zero(dudy), w8);
@@ -330,174 +151,216 @@ fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes
     let n = _mm256_blendv_ps(x, cap, _mm256_cmp_ps::<_CMP_GT_OQ>(x, cap));
     // (major / n).max(minor): the non-NaN one if minor is NaN.
     let probe = _mm256_max_ps(minor, _mm256_div_ps(major, n));
-    let lod = fast_log2_8(probe);
-    // clamp_lod.
+    let lod = clamp_lod8(s, fast_log2_8(probe));
+    FpaLanes { n, lod, mu, mv }
+}
+
+/// `Sampler::clamp_lod` per lane (on a sanitized sampler).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn clamp_lod8(s: &Sampler, lod: __m256) -> __m256 {
     let l = _mm256_add_ps(lod, _mm256_set1_ps(s.lod_bias));
     let min = _mm256_set1_ps(s.min_lod);
     let max = _mm256_set1_ps(s.max_lod);
     let l = _mm256_blendv_ps(min, l, _mm256_cmp_ps::<_CMP_GT_OQ>(l, min));
-    let lod = _mm256_blendv_ps(max, l, _mm256_cmp_ps::<_CMP_LT_OQ>(l, max));
-    let mut r = FpaLanes::default();
-    // SAFETY: each array holds 8 floats.
-    unsafe {
-        _mm256_storeu_ps(r.n.as_mut_ptr(), n);
-        _mm256_storeu_ps(r.lod.as_mut_ptr(), lod);
-        _mm256_storeu_ps(r.mu.as_mut_ptr(), mu);
-        _mm256_storeu_ps(r.mv.as_mut_ptr(), mv);
-    }
-    r
+    _mm256_blendv_ps(max, l, _mm256_cmp_ps::<_CMP_LT_OQ>(l, max))
 }
 
-/// The scalar `fpa`'s lines for `n` probes at level `lod` along (mu, mv).
-#[allow(clippy::too_many_arguments)]
+/// `trilinear_at`'s choice of levels per lane for a clamped `lod`: the
+/// first level, the blend fraction, and the lanes that blend with the next
+/// level (neither magnification nor the top level, and a fraction not 0).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn plan_fpa(
-    taps: &mut Taps,
-    n_levels: usize,
-    n: f32,
-    lod: f32,
-    mu: f32,
-    mv: f32,
-    tc: &TexCoord2D,
-) -> (Line, Option<(Line, f32)>) {
-    if n <= 1.0 {
-        return plan_trilinear(taps, n_levels, lod, tc.u, tc.v);
-    }
-    let count = n as usize;
-    if lod <= 0.0 {
-        return (taps.probe_line(0, count, mu, mv, tc), None);
-    }
-    let top = n_levels - 1;
-    if lod >= top as f32 {
-        return (taps.probe_line(top, count, mu, mv, tc), None);
-    }
-    let (d0, t) = floor_frac(lod);
-    let d0 = d0 as usize;
-    let l0 = taps.probe_line(d0, count, mu, mv, tc);
-    if t == 0.0 {
-        return (l0, None);
-    }
-    let l1 = taps.probe_line(d0 + 1, count.div_ceil(2), mu, mv, tc);
-    (l0, Some((l1, t)))
+fn levels_of(n_levels: usize, lod: __m256) -> (__m256i, __m256, __m256) {
+    let top = (n_levels - 1) as i32;
+    let (d0, frac) = floor_frac8(lod);
+    let low = _mm256_cmp_ps::<_CMP_LE_OQ>(lod, _mm256_setzero_ps());
+    let high = _mm256_cmp_ps::<_CMP_GE_OQ>(lod, _mm256_set1_ps(top as f32));
+    let between = _mm256_andnot_ps(_mm256_or_ps(low, high), _mm256_set1_ps(f32::from_bits(!0)));
+    let d0 = _mm256_blendv_epi8(
+        _mm256_and_si256(_mm256_castps_si256(high), _mm256_set1_epi32(top)),
+        d0,
+        _mm256_castps_si256(between),
+    );
+    let blend = _mm256_andnot_ps(
+        _mm256_cmp_ps::<_CMP_EQ_OQ>(frac, _mm256_setzero_ps()),
+        between,
+    );
+    (d0, frac, blend)
 }
 
 /// Plans, evaluates and combines every lookup of the batch.
 ///
 /// # Safety
-/// The CPU must support AVX2, and `t` must describe live level slices.
+/// The CPU must support AVX2, and `t` must describe levels inside the texel array.
 #[target_feature(enable = "avx2")]
-unsafe fn run<const C: usize, const SRGB: bool>(
-    t: &Tables,
-    levels: &[LevelBytes],
-    s: &Sampler,
-    border: Vec4,
-    coords: &[TexCoord2D],
-    out: &mut [Vec4],
-) {
-    if s.filter == Filter::Trilinear {
-        trilinear_all::<C, SRGB>(t, levels, s, border, coords, out);
-        return;
-    }
-    TAPS.with(|cell| {
-        let mut slot = cell.borrow_mut();
-        let taps = slot.get_or_insert_with(Taps::new_boxed);
-        plan_and_flush::<C, SRGB>(t, levels, s, border, coords, out, taps);
-    });
-}
-
-thread_local! {
-    /// Each thread's tap buffers, kept between calls (they are 14 KiB).
-    static TAPS: RefCell<Option<Box<Taps>>> = const { RefCell::new(None) };
-}
-
-/// The body of [`run`], on a thread's tap buffers.
-#[target_feature(enable = "avx2")]
-fn plan_and_flush<const C: usize, const SRGB: bool>(
-    t: &Tables,
-    levels: &[LevelBytes],
-    s: &Sampler,
-    border: Vec4,
-    coords: &[TexCoord2D],
-    out: &mut [Vec4],
-    taps: &mut Taps,
-) {
-    taps.len = 0;
-    taps.plans.clear();
-    let cap = s.aniso_cap().floor() as usize;
-    let max_taps = cap + cap.div_ceil(2);
-    let (fw, fh) = (levels[0].1 as f32, levels[0].2 as f32);
-    let n = t.n;
-    let len = coords.len().min(out.len());
-    let mut fpa = FpaLanes::default();
-    for (k, tc) in coords[..len].iter().enumerate() {
-        if k % 8 == 0 {
-            let mut lanes = [TexCoord2D::default(); 8];
-            let m = (len - k).min(8);
-            lanes[..m].copy_from_slice(&coords[k..k + m]);
-            fpa = fpa_lanes(s, fw, fh, &lanes);
-        }
-        if taps.len + max_taps > CAP {
-            flush::<C, SRGB>(t, s, border, taps, out);
-        }
-        let tc = super::sanitize(tc);
-        let i = k % 8;
-        let (l0, l1) = plan_fpa(taps, n, fpa.n[i], fpa.lod[i], fpa.mu[i], fpa.mv[i], &tc);
-        taps.plans.push(Plan { out: k, l0, l1 });
-    }
-    flush::<C, SRGB>(t, s, border, taps, out);
-}
-
-/// Evaluates the pending taps and writes the pending lookups.
-#[target_feature(enable = "avx2")]
-fn flush<const C: usize, const SRGB: bool>(
-    t: &Tables,
-    s: &Sampler,
-    border: Vec4,
-    taps: &mut Taps,
-    out: &mut [Vec4],
-) {
-    // Pad to a multiple of 8 with harmless taps (level 0 at the origin).
-    while taps.len % 8 != 0 {
-        taps.push(0, 0.0, 0.0);
-    }
+unsafe fn run(t: &Tables, s: &Sampler, border: Vec4, coords: &[TexCoord2D], out: &mut [Vec4]) {
     let lv = LevelRegs::new(t);
+    let (fw, fh) = (t.w[0] as f32, t.h[0] as f32);
+    if s.filter == Filter::Trilinear {
+        by_eight(coords, out, |lanes| {
+            trilinear8(t, &lv, s, border, fw, fh, lanes)
+        });
+    } else {
+        by_eight(coords, out, |lanes| fpa8(t, &lv, s, border, fw, fh, lanes));
+    }
+}
+
+/// `out[i] = lookup(coords[i])`, eight at a time (the last group padded
+/// with default coordinates).
+#[inline(always)]
+fn by_eight(
+    coords: &[TexCoord2D],
+    out: &mut [Vec4],
+    lookup: impl Fn(&[TexCoord2D; 8]) -> [__m256; 4],
+) {
+    let len = coords.len().min(out.len());
     let mut k = 0;
-    while k < taps.len {
-        // SAFETY: k + 8 <= taps.len <= CAP, within the arrays.
-        let (d, u, v) = unsafe {
-            (
-                _mm256_loadu_si256(taps.d.as_ptr().add(k) as *const __m256i),
-                _mm256_loadu_ps(taps.u.as_ptr().add(k)),
-                _mm256_loadu_ps(taps.v.as_ptr().add(k)),
-            )
-        };
-        let c = bilinear8::<C, SRGB>(t, &lv, s, border, d, u, v);
-        for (ch, reg) in c.iter().enumerate() {
-            // SAFETY: as above.
-            unsafe { _mm256_storeu_ps(taps.r[ch].as_mut_ptr().add(k), *reg) };
-        }
+    while k + 8 <= len {
+        let lanes: &[TexCoord2D; 8] = coords[k..k + 8].try_into().expect("8 lanes");
+        let c = lookup(lanes);
+        // SAFETY: k + 8 <= len <= out.len().
+        unsafe { store8(out.as_mut_ptr().add(k), c) };
         k += 8;
     }
-    for p in &taps.plans {
-        let c0 = taps.line(p.l0);
-        out[p.out] = match p.l1 {
-            None => c0,
-            Some((l1, tt)) => {
-                let c1 = taps.line(l1);
-                c0 + (c1 - c0) * tt
-            }
-        };
+    if k < len {
+        let m = len - k;
+        let mut lanes = [TexCoord2D::default(); 8];
+        lanes[..m].copy_from_slice(&coords[k..len]);
+        let c = lookup(&lanes);
+        let mut tmp = [Vec4::ZERO; 8];
+        // SAFETY: `tmp` holds 8 Vec4s.
+        unsafe { store8(tmp.as_mut_ptr(), c) };
+        out[k..len].copy_from_slice(&tmp[..m]);
     }
-    taps.plans.clear();
-    taps.len = 0;
+}
+
+/// Eight footprint-assembly lookups, one per lane: each lane walks its own
+/// probe lines (the scalar `fpa` and `probe_line`, per lane), probe `p` of
+/// every lane in step `p`, the sums kept in registers.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn fpa8(
+    t: &Tables,
+    lv: &LevelRegs,
+    s: &Sampler,
+    border: Vec4,
+    fw: f32,
+    fh: f32,
+    lanes: &[TexCoord2D; 8],
+) -> [__m256; 4] {
+    let f = fpa_lanes(s, fw, fh, lanes);
+    // `sanitize`: non-finite centres become 0.
+    let u = finite_or_zero(field(lanes, |c| c.u));
+    let v = finite_or_zero(field(lanes, |c| c.v));
+    let (d0, frac, blend) = levels_of(t.n, f.lod);
+    // One probe is `trilinear_at` itself: the centre, not a mean.
+    let single = _mm256_cmp_ps::<_CMP_LE_OQ>(f.n, _mm256_set1_ps(1.0));
+    let any_single = _mm256_movemask_ps(single) != 0;
+    let line = |d: __m256i, count: __m256| {
+        let l = lanes_of(lv, d);
+        let inv = _mm256_div_ps(_mm256_set1_ps(1.0), count);
+        let (count_p, inv_p) = (pairs(count), pairs(inv));
+        // Steps every lane takes, and steps some lane takes.
+        let (all, some) = (hmin(count) as usize, hmax(count) as usize);
+        let mut sum = [_mm256_setzero_ps(); 4];
+        let mut first = sum;
+        for p in 0..some {
+            let i = _mm256_set1_ps(p as f32);
+            let tt = _mm256_sub_ps(
+                _mm256_mul_ps(_mm256_add_ps(i, _mm256_set1_ps(0.5)), inv),
+                _mm256_set1_ps(0.5),
+            );
+            let mut pu = _mm256_add_ps(u, _mm256_mul_ps(f.mu, tt));
+            let mut pv = _mm256_add_ps(v, _mm256_mul_ps(f.mv, tt));
+            if any_single {
+                pu = _mm256_blendv_ps(pu, u, single);
+                pv = _mm256_blendv_ps(pv, v, single);
+            }
+            let c = bilinear8(t, &l, s, border, pu, pv);
+            if any_single && p == 0 {
+                first = c;
+            }
+            if p < all {
+                for k in 0..4 {
+                    sum[k] = _mm256_add_ps(sum[k], c[k]);
+                }
+            } else {
+                for k in 0..4 {
+                    let active = _mm256_cmp_ps::<_CMP_LT_OQ>(i, count_p[k]);
+                    sum[k] = _mm256_blendv_ps(sum[k], _mm256_add_ps(sum[k], c[k]), active);
+                }
+            }
+        }
+        let mut r = sum;
+        for k in 0..4 {
+            r[k] = _mm256_mul_ps(sum[k], inv_p[k]);
+        }
+        if any_single {
+            let single_p = pairs(single);
+            for k in 0..4 {
+                r[k] = _mm256_blendv_ps(r[k], first[k], single_p[k]);
+            }
+        }
+        r
+    };
+    let c0 = line(d0, f.n);
+    if _mm256_movemask_ps(blend) == 0 {
+        return c0;
+    }
+    // The next level's texels are twice as large: half the probes (rounded
+    // up) keep the same spacing in its texels.
+    let d1 = _mm256_sub_epi32(d0, _mm256_castps_si256(blend));
+    let n1 = _mm256_ceil_ps(_mm256_mul_ps(f.n, _mm256_set1_ps(0.5)));
+    let c1 = line(d1, n1);
+    let (frac, blend) = (pairs(frac), pairs(blend));
+    let mut c = c0;
+    for k in 0..4 {
+        let mixed = _mm256_add_ps(c0[k], _mm256_mul_ps(_mm256_sub_ps(c1[k], c0[k]), frac[k]));
+        c[k] = _mm256_blendv_ps(c0[k], mixed, blend[k]);
+    }
+    c
+}
+
+/// The smallest lane of `x`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn hmin(x: __m256) -> f32 {
+    let m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps::<1>(x));
+    let m = _mm_min_ps(m, _mm_movehl_ps(m, m));
+    let m = _mm_min_ss(m, _mm_shuffle_ps::<1>(m, m));
+    _mm_cvtss_f32(m)
+}
+
+/// The largest lane of `x`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn hmax(x: __m256) -> f32 {
+    let m = _mm_max_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps::<1>(x));
+    let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
+    let m = _mm_max_ss(m, _mm_shuffle_ps::<1>(m, m));
+    _mm_cvtss_f32(m)
+}
+
+/// Stores eight lookups held as pairs (see [`bilinear8`]) to `dst[0..8]`.
+///
+/// # Safety
+/// `dst` must be valid for writing 8 `Vec4`s.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn store8(dst: *mut Vec4, c: [__m256; 4]) {
+    let p = dst as *mut f32;
+    for (k, reg) in c.iter().enumerate() {
+        // SAFETY: the caller's promise; Vec4 is four f32s.
+        unsafe { _mm256_storeu_ps(p.add(8 * k), *reg) };
+    }
 }
 
 /// The level tables in registers: entries 0..8 and 8..16.
 struct LevelRegs {
     w: [__m256i; 2],
     h: [__m256i; 2],
-    last: [__m256i; 2],
+    off: [__m256i; 2],
 }
 
 impl LevelRegs {
@@ -513,7 +376,7 @@ impl LevelRegs {
         LevelRegs {
             w: load(&t.w),
             h: load(&t.h),
-            last: load(&t.last),
+            off: load(&t.off),
         }
     }
 }
@@ -557,18 +420,15 @@ fn rem_euclid8(i: __m256i, n: __m256i) -> __m256i {
     _mm256_set_m128i(hi, lo)
 }
 
-/// `Wrap::texel_index` per lane on axes of `n` texels: the index (0 where
-/// outside a border axis) and a mask of the lanes inside.
+/// `Wrap::texel_index` per lane on axes of `n` texels (`pow2`: every `n` is
+/// a power of two): the index (0 where outside a border axis) and a mask of
+/// the lanes inside.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn wrap8(mode: Wrap, i: __m256i, n: __m256i) -> (__m256i, __m256i) {
+fn wrap8(mode: Wrap, i: __m256i, n: __m256i, pow2: bool) -> (__m256i, __m256i) {
     let one = _mm256_set1_epi32(1);
     let all = _mm256_set1_epi32(-1);
     let nm1 = _mm256_sub_epi32(n, one);
-    let pow2 = _mm256_movemask_epi8(_mm256_cmpeq_epi32(
-        _mm256_and_si256(n, nm1),
-        _mm256_setzero_si256(),
-    )) == -1;
     match mode {
         Wrap::Repeat => {
             let k = if pow2 {
@@ -606,154 +466,182 @@ fn wrap8(mode: Wrap, i: __m256i, n: __m256i) -> (__m256i, __m256i) {
     }
 }
 
-/// Eight texels at texel indices `texel` of levels `d`, premultiplied
-/// linear RGBA, `fetch`'s arithmetic per lane.
+/// The lanes of `x` spread to pairs: register `k` (0..4) holds lane 2k in
+/// its low four entries and lane 2k + 1 in its high four, the layout of two
+/// `Vec4`s.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn fetch8<const C: usize, const SRGB: bool>(
-    t: &Tables,
-    rel: [__m256i; 2],
-    last: __m256i,
-    texel: __m256i,
-) -> [__m256; 4] {
-    let (off, shift) = if C == 3 {
-        // The last texel of a level: load the level's last word, shift out its first byte.
-        let off = _mm256_add_epi32(_mm256_add_epi32(texel, texel), texel);
-        let at = _mm256_min_epi32(off, last);
-        (at, _mm256_slli_epi32::<3>(_mm256_sub_epi32(off, at)))
-    } else {
-        (_mm256_slli_epi32::<2>(texel), _mm256_setzero_si256())
-    };
-    let a0 = _mm256_add_epi64(rel[0], _mm256_cvtepi32_epi64(_mm256_castsi256_si128(off)));
-    let a1 = _mm256_add_epi64(
-        rel[1],
-        _mm256_cvtepi32_epi64(_mm256_extracti128_si256::<1>(off)),
-    );
-    // SAFETY: base + rel[d] is the start of level d's bytes (or its padded
-    // copy) and 0 <= off <= len - 4 (texel indices are wrapped into the
-    // level, and the RGB offset is capped at the last word), so each lane
-    // reads 4 bytes inside the level.
-    let word = unsafe {
-        _mm256_set_m128i(
-            _mm256_i64gather_epi32::<1>(t.base, a1),
-            _mm256_i64gather_epi32::<1>(t.base, a0),
+fn pairs(x: __m256) -> [__m256; 4] {
+    let idx = |k: i32| {
+        _mm256_setr_epi32(
+            2 * k,
+            2 * k,
+            2 * k,
+            2 * k,
+            2 * k + 1,
+            2 * k + 1,
+            2 * k + 1,
+            2 * k + 1,
         )
     };
-    let word = _mm256_srlv_epi32(word, shift);
-    let ff = _mm256_set1_epi32(0xff);
-    let unit = _mm256_set1_ps(1.0 / 255.0);
-    let chan = |b: __m256i| {
-        if SRGB {
-            // SAFETY: b is in 0..=255 and the table has 256 entries.
-            unsafe { _mm256_i32gather_ps::<4>(t.lut, b) }
-        } else {
-            _mm256_mul_ps(_mm256_cvtepi32_ps(b), unit)
-        }
+    [
+        _mm256_permutevar8x32_ps(x, idx(0)),
+        _mm256_permutevar8x32_ps(x, idx(1)),
+        _mm256_permutevar8x32_ps(x, idx(2)),
+        _mm256_permutevar8x32_ps(x, idx(3)),
+    ]
+}
+
+/// The eight texels at indices `idx` of the texel array, as premultiplied
+/// linear RGBA pairs (see [`pairs`]): `unpack16` per lane.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn fetch8(t: &Tables, idx: __m256i) -> [__m256; 4] {
+    // SAFETY: every index lies inside a level, inside the texel array
+    // (`sample_lin16` checked the levels; indices are wrapped into them).
+    let (lo, hi) = unsafe {
+        (
+            _mm256_i32gather_epi64::<8>(t.base, _mm256_castsi256_si128(idx)),
+            _mm256_i32gather_epi64::<8>(t.base, _mm256_extracti128_si256::<1>(idx)),
+        )
     };
-    let r = chan(_mm256_and_si256(word, ff));
-    let g = chan(_mm256_and_si256(_mm256_srli_epi32::<8>(word), ff));
-    let b = chan(_mm256_and_si256(_mm256_srli_epi32::<16>(word), ff));
-    if C == 4 {
-        let a = _mm256_mul_ps(_mm256_cvtepi32_ps(_mm256_srli_epi32::<24>(word)), unit);
-        [
-            _mm256_mul_ps(r, a),
-            _mm256_mul_ps(g, a),
-            _mm256_mul_ps(b, a),
-            a,
-        ]
-    } else {
-        [r, g, b, _mm256_set1_ps(1.0)]
+    let widen = |x: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(x));
+    [
+        widen(_mm256_castsi256_si128(lo)),
+        widen(_mm256_extracti128_si256::<1>(lo)),
+        widen(_mm256_castsi256_si128(hi)),
+        widen(_mm256_extracti128_si256::<1>(hi)),
+    ]
+}
+
+/// The texels at indices `idx` and `idx + 1` of the texel array, as
+/// premultiplied linear RGBA pairs (see [`pairs`]), for taps whose two
+/// texels of a row are adjacent in memory: one 16-byte load per lane.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn fetch_rows(t: &Tables, idx: __m256i) -> ([__m256; 4], [__m256; 4]) {
+    let mut at = [0i32; 8];
+    // SAFETY: `at` holds 8 i32s.
+    unsafe { _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, idx) };
+    let zero = _mm256_setzero_si256();
+    let mut left = [_mm256_setzero_ps(); 4];
+    let mut right = [_mm256_setzero_ps(); 4];
+    for k in 0..4 {
+        // SAFETY: texel idx + 1 of each lane is its right neighbour in the
+        // same row of a level (the caller checked), so both texels lie
+        // inside the texel array.
+        let row = unsafe {
+            _mm256_loadu2_m128i(
+                t.base.add(at[2 * k + 1] as usize) as *const __m128i,
+                t.base.add(at[2 * k] as usize) as *const __m128i,
+            )
+        };
+        // Each 128-bit half is one lane's (left, right) texels; widening
+        // its low and high four channels gives the pairs of both.
+        let l = _mm256_unpacklo_epi16(row, zero);
+        let r = _mm256_unpackhi_epi16(row, zero);
+        left[k] = _mm256_cvtepi32_ps(l);
+        right[k] = _mm256_cvtepi32_ps(r);
+    }
+    (left, right)
+}
+
+/// The parameters of each lane's level.
+struct Lanes {
+    w: __m256i,
+    h: __m256i,
+    off: __m256i,
+    fw: __m256,
+    fh: __m256,
+    /// Whether every lane's width (height) is a power of two.
+    pow2_w: bool,
+    pow2_h: bool,
+}
+
+/// The parameters of levels `d` (one per lane).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn lanes_of(lv: &LevelRegs, d: __m256i) -> Lanes {
+    let w = lookup16(&lv.w, d);
+    let h = lookup16(&lv.h, d);
+    let pow2 = |n: __m256i| {
+        let nm1 = _mm256_sub_epi32(n, _mm256_set1_epi32(1));
+        let zero = _mm256_cmpeq_epi32(_mm256_and_si256(n, nm1), _mm256_setzero_si256());
+        _mm256_movemask_epi8(zero) == -1
+    };
+    Lanes {
+        w,
+        h,
+        off: lookup16(&lv.off, d),
+        fw: _mm256_cvtepi32_ps(w),
+        fh: _mm256_cvtepi32_ps(h),
+        pow2_w: pow2(w),
+        pow2_h: pow2(h),
     }
 }
 
-/// `bilinear_on` for eight taps: level `d`, position (u, v).
+/// `bilinear_on` for eight taps: levels `l`, position (u, v). The result is
+/// in pairs (see [`pairs`]).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn bilinear8<const C: usize, const SRGB: bool>(
+fn bilinear8(
     t: &Tables,
-    lv: &LevelRegs,
+    l: &Lanes,
     s: &Sampler,
     border: Vec4,
-    d: __m256i,
     u: __m256,
     v: __m256,
 ) -> [__m256; 4] {
-    let w = lookup16(&lv.w, d);
-    let h = lookup16(&lv.h, d);
-    let last = lookup16(&lv.last, d);
-    // SAFETY: d is in 0..n <= 16, the table's length.
-    let rel = unsafe {
-        [
-            _mm256_i32gather_epi64::<8>(t.rel.as_ptr(), _mm256_castsi256_si128(d)),
-            _mm256_i32gather_epi64::<8>(t.rel.as_ptr(), _mm256_extracti128_si256::<1>(d)),
-        ]
-    };
+    let (w, h) = (l.w, l.h);
     let half = _mm256_set1_ps(0.5);
-    let x = _mm256_sub_ps(_mm256_mul_ps(u, _mm256_cvtepi32_ps(w)), half);
-    let y = _mm256_sub_ps(_mm256_mul_ps(v, _mm256_cvtepi32_ps(h)), half);
+    let x = _mm256_sub_ps(_mm256_mul_ps(u, l.fw), half);
+    let y = _mm256_sub_ps(_mm256_mul_ps(v, l.fh), half);
     let (x0, fx) = floor_frac8(x);
     let (y0, fy) = floor_frac8(y);
     let one = _mm256_set1_epi32(1);
-    let (xa, vxa) = wrap8(s.wrap_u, x0, w);
-    let (xb, vxb) = wrap8(s.wrap_u, _mm256_add_epi32(x0, one), w);
-    let (ya, vya) = wrap8(s.wrap_v, y0, h);
-    let (yb, vyb) = wrap8(s.wrap_v, _mm256_add_epi32(y0, one), h);
-    let ra = _mm256_mullo_epi32(ya, w);
-    let rb = _mm256_mullo_epi32(yb, w);
+    let (xa, vxa) = wrap8(s.wrap_u, x0, w, l.pow2_w);
+    let (xb, vxb) = wrap8(s.wrap_u, _mm256_add_epi32(x0, one), w, l.pow2_w);
+    let (ya, vya) = wrap8(s.wrap_v, y0, h, l.pow2_h);
+    let (yb, vyb) = wrap8(s.wrap_v, _mm256_add_epi32(y0, one), h, l.pow2_h);
+    let ra = _mm256_add_epi32(l.off, _mm256_mullo_epi32(ya, w));
+    let rb = _mm256_add_epi32(l.off, _mm256_mullo_epi32(yb, w));
     let bordered = s.wrap_u == Wrap::ClampToBorder || s.wrap_v == Wrap::ClampToBorder;
-    let bc = [
-        _mm256_set1_ps(border.x),
-        _mm256_set1_ps(border.y),
-        _mm256_set1_ps(border.z),
-        _mm256_set1_ps(border.w),
-    ];
+    let bc = _mm256_setr_ps(
+        border.x, border.y, border.z, border.w, border.x, border.y, border.z, border.w,
+    );
     let corner = |row: __m256i, col: __m256i, vr: __m256i, vc: __m256i| {
-        let mut c = fetch8::<C, SRGB>(t, rel, last, _mm256_add_epi32(row, col));
+        let mut c = fetch8(t, _mm256_add_epi32(row, col));
         if bordered {
-            let inside = _mm256_castsi256_ps(_mm256_and_si256(vr, vc));
-            for (ch, b) in c.iter_mut().zip(bc) {
-                *ch = _mm256_blendv_ps(b, *ch, inside);
+            let inside = pairs(_mm256_castsi256_ps(_mm256_and_si256(vr, vc)));
+            for (ch, m) in c.iter_mut().zip(inside) {
+                *ch = _mm256_blendv_ps(bc, *ch, m);
             }
         }
         c
     };
-    let t00 = corner(ra, xa, vya, vxa);
-    let t10 = corner(ra, xb, vya, vxb);
-    let t01 = corner(rb, xa, vyb, vxa);
-    let t11 = corner(rb, xb, vyb, vxb);
+    // Where every right neighbour is the next texel in memory (all but the
+    // last column, without a border), each row of a tap is one 16-byte load.
+    let adjacent = _mm256_cmpeq_epi32(xb, _mm256_add_epi32(xa, one));
+    let (t00, t10, t01, t11) = if !bordered && _mm256_movemask_epi8(adjacent) == -1 {
+        let (t00, t10) = fetch_rows(t, _mm256_add_epi32(ra, xa));
+        let (t01, t11) = fetch_rows(t, _mm256_add_epi32(rb, xa));
+        (t00, t10, t01, t11)
+    } else {
+        (
+            corner(ra, xa, vya, vxa),
+            corner(ra, xb, vya, vxb),
+            corner(rb, xa, vyb, vxa),
+            corner(rb, xb, vyb, vxb),
+        )
+    };
+    let (fx, fy) = (pairs(fx), pairs(fy));
     let mut res = [_mm256_setzero_ps(); 4];
-    for ch in 0..4 {
-        let a = _mm256_add_ps(t00[ch], _mm256_mul_ps(_mm256_sub_ps(t10[ch], t00[ch]), fx));
-        let b = _mm256_add_ps(t01[ch], _mm256_mul_ps(_mm256_sub_ps(t11[ch], t01[ch]), fx));
-        res[ch] = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fy));
+    for k in 0..4 {
+        let a = _mm256_add_ps(t00[k], _mm256_mul_ps(_mm256_sub_ps(t10[k], t00[k]), fx[k]));
+        let b = _mm256_add_ps(t01[k], _mm256_mul_ps(_mm256_sub_ps(t11[k], t01[k]), fx[k]));
+        res[k] = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fy[k]));
     }
     res
-}
-
-/// Trilinear for the whole batch, eight lookups at a time: the level of
-/// detail per lane (the scalar `trilinear`'s arithmetic), then bilinear on
-/// the two levels and the blend.
-#[target_feature(enable = "avx2")]
-fn trilinear_all<const C: usize, const SRGB: bool>(
-    t: &Tables,
-    levels: &[LevelBytes],
-    s: &Sampler,
-    border: Vec4,
-    coords: &[TexCoord2D],
-    out: &mut [Vec4],
-) {
-    let lv = LevelRegs::new(t);
-    let (fw, fh) = (levels[0].1 as f32, levels[0].2 as f32);
-    let len = coords.len().min(out.len());
-    let mut k = 0;
-    while k < len {
-        let m = (len - k).min(8);
-        let mut lanes = [TexCoord2D::default(); 8];
-        lanes[..m].copy_from_slice(&coords[k..k + m]);
-        let c = trilinear8::<C, SRGB>(t, &lv, s, border, fw, fh, &lanes);
-        out[k..k + m].copy_from_slice(&c[..m]);
-        k += m;
-    }
 }
 
 /// Lanes of `x` that are not finite replaced by 0.
@@ -814,7 +702,7 @@ fn fast_log2_8(x: __m256) -> __m256 {
 /// Eight trilinear lookups.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn trilinear8<const C: usize, const SRGB: bool>(
+fn trilinear8(
     t: &Tables,
     lv: &LevelRegs,
     s: &Sampler,
@@ -822,60 +710,33 @@ fn trilinear8<const C: usize, const SRGB: bool>(
     fw: f32,
     fh: f32,
     lanes: &[TexCoord2D; 8],
-) -> [Vec4; 8] {
+) -> [__m256; 4] {
     // Transpose the eight coordinates (6 floats each) into registers.
-    let field = |f: fn(&TexCoord2D) -> f32| {
-        let a: [f32; 8] = std::array::from_fn(|i| f(&lanes[i]));
-        // SAFETY: `a` holds 8 floats.
-        unsafe { _mm256_loadu_ps(a.as_ptr()) }
-    };
-    let u = finite_or_zero(field(|c| c.u));
-    let v = finite_or_zero(field(|c| c.v));
+    let u = finite_or_zero(field(lanes, |c| c.u));
+    let v = finite_or_zero(field(lanes, |c| c.v));
     let (w8, h8) = (_mm256_set1_ps(fw), _mm256_set1_ps(fh));
-    let ax = _mm256_mul_ps(finite_or_zero(field(|c| c.dudx)), w8);
-    let ay = _mm256_mul_ps(finite_or_zero(field(|c| c.dvdx)), h8);
-    let bx = _mm256_mul_ps(finite_or_zero(field(|c| c.dudy)), w8);
-    let by = _mm256_mul_ps(finite_or_zero(field(|c| c.dvdy)), h8);
+    let ax = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dudx)), w8);
+    let ay = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dvdx)), h8);
+    let bx = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dudy)), w8);
+    let by = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dvdy)), h8);
     let la = _mm256_add_ps(_mm256_mul_ps(ax, ax), _mm256_mul_ps(ay, ay));
     let lb = _mm256_add_ps(_mm256_mul_ps(bx, bx), _mm256_mul_ps(by, by));
     // f32::max of two non-NaN values.
     let rho2 = _mm256_max_ps(la, lb);
-    let lod = _mm256_mul_ps(_mm256_set1_ps(0.5), fast_log2_8(rho2));
-    // clamp_lod.
-    let l = _mm256_add_ps(lod, _mm256_set1_ps(s.lod_bias));
-    let min = _mm256_set1_ps(s.min_lod);
-    let max = _mm256_set1_ps(s.max_lod);
-    let l = _mm256_blendv_ps(min, l, _mm256_cmp_ps::<_CMP_GT_OQ>(l, min));
-    let lod = _mm256_blendv_ps(max, l, _mm256_cmp_ps::<_CMP_LT_OQ>(l, max));
+    let lod = clamp_lod8(s, _mm256_mul_ps(_mm256_set1_ps(0.5), fast_log2_8(rho2)));
     // trilinear_at: magnification, the top level, or two levels.
-    let top = (t.n - 1) as i32;
-    let (d0, frac) = floor_frac8(lod);
-    let low = _mm256_cmp_ps::<_CMP_LE_OQ>(lod, _mm256_setzero_ps());
-    let high = _mm256_cmp_ps::<_CMP_GE_OQ>(lod, _mm256_set1_ps(top as f32));
-    let between = _mm256_andnot_ps(_mm256_or_ps(low, high), _mm256_set1_ps(f32::from_bits(!0)));
-    let d0 = _mm256_blendv_epi8(
-        _mm256_and_si256(_mm256_castps_si256(high), _mm256_set1_epi32(top)),
-        d0,
-        _mm256_castps_si256(between),
-    );
-    let blend = _mm256_andnot_ps(
-        _mm256_cmp_ps::<_CMP_EQ_OQ>(frac, _mm256_setzero_ps()),
-        between,
-    );
-    let c0 = bilinear8::<C, SRGB>(t, lv, s, border, d0, u, v);
+    let (d0, frac, blend) = levels_of(t.n, lod);
+    let c0 = bilinear8(t, &lanes_of(lv, d0), s, border, u, v);
+    if _mm256_movemask_ps(blend) == 0 {
+        return c0;
+    }
+    let d1 = _mm256_sub_epi32(d0, _mm256_castps_si256(blend));
+    let c1 = bilinear8(t, &lanes_of(lv, d1), s, border, u, v);
+    let (frac, blend) = (pairs(frac), pairs(blend));
     let mut c = c0;
-    if _mm256_movemask_ps(blend) != 0 {
-        let d1 = _mm256_sub_epi32(d0, _mm256_castps_si256(blend));
-        let c1 = bilinear8::<C, SRGB>(t, lv, s, border, d1, u, v);
-        for ch in 0..4 {
-            let mixed = _mm256_add_ps(c0[ch], _mm256_mul_ps(_mm256_sub_ps(c1[ch], c0[ch]), frac));
-            c[ch] = _mm256_blendv_ps(c0[ch], mixed, blend);
-        }
+    for k in 0..4 {
+        let mixed = _mm256_add_ps(c0[k], _mm256_mul_ps(_mm256_sub_ps(c1[k], c0[k]), frac[k]));
+        c[k] = _mm256_blendv_ps(c0[k], mixed, blend[k]);
     }
-    let mut arr = [[0.0f32; 8]; 4];
-    for (a, reg) in arr.iter_mut().zip(c) {
-        // SAFETY: `a` holds 8 floats.
-        unsafe { _mm256_storeu_ps(a.as_mut_ptr(), reg) };
-    }
-    std::array::from_fn(|i| Vec4::new(arr[0][i], arr[1][i], arr[2][i], arr[3][i]))
+    c
 }

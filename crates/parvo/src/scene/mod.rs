@@ -199,6 +199,7 @@ impl Scene {
                         ..MipOptions::default()
                     },
                 )?;
+                rebuilt.prepare_sampling();
                 *pyramid = Arc::new(rebuilt);
             }
         }
@@ -496,6 +497,7 @@ impl Resolver<'_> {
             },
         )
         .map_err(|e| self.err(Some(at), &field, e.to_string()))?;
+        pyramid.prepare_sampling();
         Ok(Texture::Image {
             pyramid: Arc::new(pyramid),
             sampler,
