@@ -1202,7 +1202,7 @@ impl<F: Format> Pyramid<'_, F> {
         let Some(all) = F::words(self.all) else {
             return false;
         };
-        if !matches!(s.filter, Filter::Trilinear | Filter::Fpa) {
+        if s.filter == Filter::Ewa {
             return false;
         }
         let mut levels = [(0usize, 1i32, 1i32); MAX_LEVELS];
@@ -1485,7 +1485,12 @@ mod tests {
         let mut checked = 0;
         for (i, &(w, h, ch, cs)) in textures.iter().enumerate() {
             let tex = random_u8_pyramid(w, h, ch, cs, 11 + i as u64);
-            for f in [Filter::Bilinear, Filter::Trilinear, Filter::Fpa] {
+            for f in [
+                Filter::Nearest,
+                Filter::Bilinear,
+                Filter::Trilinear,
+                Filter::Fpa,
+            ] {
                 for wu in Wrap::ALL {
                     for (j, wv) in Wrap::ALL.into_iter().enumerate() {
                         let mut s = Sampler::new(f);
@@ -1527,7 +1532,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(checked, textures.len() * 3 * 16);
+        assert_eq!(checked, textures.len() * 4 * 16);
     }
 
     #[cfg(target_arch = "x86_64")]

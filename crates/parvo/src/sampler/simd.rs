@@ -1,6 +1,6 @@
 //! AVX2 path for 8-bit RGB and RGBA textures, on their 16-bit linear copy
-//! ([`crate::mipmap::Linear16`]): trilinear and footprint assembly, eight
-//! bilinear taps at a time.
+//! ([`crate::mipmap::Linear16`]): nearest, bilinear, trilinear and
+//! footprint assembly, eight lookups (or bilinear taps) at a time.
 //!
 //! Trilinear runs eight lookups per step: the level of detail of each lane,
 //! then bilinear on the two levels and the blend. Footprint assembly first
@@ -15,8 +15,7 @@
 //! layout `[Vec4; 8]` has in memory, and the results are stored as they are.
 //! Every step performs the scalar path's operations in the same order,
 //! without fused multiply-adds, so the results are bit-identical to it
-//! (`simd_and_scalar_paths_agree_bit_for_bit` checks it). Bilinear on level
-//! 0 stays scalar.
+//! (`simd_and_scalar_paths_agree_bit_for_bit` checks it).
 //!
 //! Chosen at run time with `is_x86_feature_detected!("avx2")`; setting the
 //! environment variable `PARVO_SIMD=0` turns it off (for A/B measurements).
@@ -40,7 +39,7 @@ pub(super) fn enabled() -> bool {
 }
 
 /// Samples `coords` into `out` with the AVX2 path if it handles this case
-/// (trilinear or fpa, at most 16 levels of sides up to 2^20); returns false,
+/// (every filter but EWA, at most 16 levels of sides up to 2^20); returns false,
 /// touching nothing, otherwise. `levels` are (offset into `all`, width,
 /// height).
 pub(super) fn sample_lin16(
@@ -52,7 +51,7 @@ pub(super) fn sample_lin16(
     out: &mut [Vec4],
 ) -> bool {
     let n = levels.len();
-    if !matches!(s.filter, Filter::Trilinear | Filter::Fpa)
+    if s.filter == Filter::Ewa
         || n == 0
         || n > MAX_LEVELS
         || all.len() > i32::MAX as usize
@@ -197,13 +196,57 @@ fn levels_of(n_levels: usize, lod: __m256) -> (__m256i, __m256, __m256) {
 unsafe fn run(t: &Tables, s: &Sampler, border: Vec4, coords: &[TexCoord2D], out: &mut [Vec4]) {
     let lv = LevelRegs::new(t);
     let (fw, fh) = (t.w[0] as f32, t.h[0] as f32);
-    if s.filter == Filter::Trilinear {
-        by_eight(coords, out, |lanes| {
-            trilinear8(t, &lv, s, border, fw, fh, lanes)
-        });
-    } else {
-        by_eight(coords, out, |lanes| fpa8(t, &lv, s, border, fw, fh, lanes));
+    match s.filter {
+        Filter::Nearest => {
+            let l0 = lanes_of(&lv, _mm256_setzero_si256());
+            by_eight(coords, out, |lanes| nearest8(t, &l0, s, border, lanes));
+        }
+        Filter::Bilinear => {
+            let l0 = lanes_of(&lv, _mm256_setzero_si256());
+            by_eight(coords, out, |lanes| {
+                let u = finite_or_zero(field(lanes, |c| c.u));
+                let v = finite_or_zero(field(lanes, |c| c.v));
+                // SAFETY: `run` has AVX2.
+                unsafe { bilinear8(t, &l0, s, border, u, v) }
+            });
+        }
+        Filter::Trilinear => {
+            by_eight(coords, out, |lanes| {
+                trilinear8(t, &lv, s, border, fw, fh, lanes)
+            });
+        }
+        _ => by_eight(coords, out, |lanes| fpa8(t, &lv, s, border, fw, fh, lanes)),
     }
+}
+
+/// Eight `nearest` lookups on level 0 (`l`).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn nearest8(
+    t: &Tables,
+    l: &Lanes,
+    s: &Sampler,
+    border: Vec4,
+    lanes: &[TexCoord2D; 8],
+) -> [__m256; 4] {
+    let u = finite_or_zero(field(lanes, |c| c.u));
+    let v = finite_or_zero(field(lanes, |c| c.v));
+    let (i, _) = floor_frac8(_mm256_mul_ps(u, l.fw));
+    let (j, _) = floor_frac8(_mm256_mul_ps(v, l.fh));
+    let (x, vx) = wrap8(s.wrap_u, i, l.w, l.pow2_w);
+    let (y, vy) = wrap8(s.wrap_v, j, l.h, l.pow2_h);
+    let idx = _mm256_add_epi32(l.off, _mm256_add_epi32(_mm256_mullo_epi32(y, l.w), x));
+    let mut c = fetch8(t, idx);
+    if s.wrap_u == Wrap::ClampToBorder || s.wrap_v == Wrap::ClampToBorder {
+        let bc = _mm256_setr_ps(
+            border.x, border.y, border.z, border.w, border.x, border.y, border.z, border.w,
+        );
+        let inside = pairs(_mm256_castsi256_ps(_mm256_and_si256(vx, vy)));
+        for (ch, m) in c.iter_mut().zip(inside) {
+            *ch = _mm256_blendv_ps(bc, *ch, m);
+        }
+    }
+    c
 }
 
 /// `out[i] = lookup(coords[i])`, eight at a time (the last group padded
@@ -277,7 +320,8 @@ fn fpa8(
                 pu = _mm256_blendv_ps(pu, u, single);
                 pv = _mm256_blendv_ps(pv, v, single);
             }
-            let c = bilinear8(t, &l, s, border, pu, pv);
+            // SAFETY: this function has AVX2.
+            let c = unsafe { bilinear8(t, &l, s, border, pu, pv) };
             if any_single && p == 0 {
                 first = c;
             }
@@ -582,9 +626,14 @@ fn lanes_of(lv: &LevelRegs, d: __m256i) -> Lanes {
 
 /// `bilinear_on` for eight taps: levels `l`, position (u, v). The result is
 /// in pairs (see [`pairs`]).
-#[inline]
-#[target_feature(enable = "avx2")]
-fn bilinear8(
+///
+/// Always inlined, which a `target_feature` function cannot be: called, its
+/// result went through memory, which cost trilinear a tenth of its time.
+///
+/// # Safety
+/// Only for callers compiled with AVX2.
+#[inline(always)]
+unsafe fn bilinear8(
     t: &Tables,
     l: &Lanes,
     s: &Sampler,
@@ -606,33 +655,23 @@ fn bilinear8(
     let ra = _mm256_add_epi32(l.off, _mm256_mullo_epi32(ya, w));
     let rb = _mm256_add_epi32(l.off, _mm256_mullo_epi32(yb, w));
     let bordered = s.wrap_u == Wrap::ClampToBorder || s.wrap_v == Wrap::ClampToBorder;
-    let bc = _mm256_setr_ps(
-        border.x, border.y, border.z, border.w, border.x, border.y, border.z, border.w,
-    );
-    let corner = |row: __m256i, col: __m256i, vr: __m256i, vc: __m256i| {
-        let mut c = fetch8(t, _mm256_add_epi32(row, col));
-        if bordered {
-            let inside = pairs(_mm256_castsi256_ps(_mm256_and_si256(vr, vc)));
-            for (ch, m) in c.iter_mut().zip(inside) {
-                *ch = _mm256_blendv_ps(bc, *ch, m);
-            }
-        }
-        c
-    };
     // Where every right neighbour is the next texel in memory (all but the
     // last column, without a border), each row of a tap is one 16-byte load.
     let adjacent = _mm256_cmpeq_epi32(xb, _mm256_add_epi32(xa, one));
-    let (t00, t10, t01, t11) = if !bordered && _mm256_movemask_epi8(adjacent) == -1 {
+    let [t00, t10, t01, t11] = if !bordered && _mm256_movemask_epi8(adjacent) == -1 {
         let (t00, t10) = fetch_rows(t, _mm256_add_epi32(ra, xa));
         let (t01, t11) = fetch_rows(t, _mm256_add_epi32(rb, xa));
-        (t00, t10, t01, t11)
+        [t00, t10, t01, t11]
     } else {
-        (
-            corner(ra, xa, vya, vxa),
-            corner(ra, xb, vya, vxb),
-            corner(rb, xa, vyb, vxa),
-            corner(rb, xb, vyb, vxb),
-        )
+        let rows = [ra, ra, rb, rb];
+        let cols = [xa, xb, xa, xb];
+        let inside = [
+            _mm256_and_si256(vya, vxa),
+            _mm256_and_si256(vya, vxb),
+            _mm256_and_si256(vyb, vxa),
+            _mm256_and_si256(vyb, vxb),
+        ];
+        corners(t, bordered, border, rows, cols, inside)
     };
     let (fx, fy) = (pairs(fx), pairs(fy));
     let mut res = [_mm256_setzero_ps(); 4];
@@ -642,6 +681,34 @@ fn bilinear8(
         res[k] = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fy[k]));
     }
     res
+}
+
+/// The four corners of eight taps by gathers (texel indices `rows + cols`),
+/// the border colour where a corner is outside (`inside` is 0) if
+/// `bordered`: the general path of `bilinear8`, out of line.
+#[inline(never)]
+#[target_feature(enable = "avx2")]
+fn corners(
+    t: &Tables,
+    bordered: bool,
+    border: Vec4,
+    rows: [__m256i; 4],
+    cols: [__m256i; 4],
+    inside: [__m256i; 4],
+) -> [[__m256; 4]; 4] {
+    let bc = _mm256_setr_ps(
+        border.x, border.y, border.z, border.w, border.x, border.y, border.z, border.w,
+    );
+    std::array::from_fn(|k| {
+        let mut c = fetch8(t, _mm256_add_epi32(rows[k], cols[k]));
+        if bordered {
+            let inside = pairs(_mm256_castsi256_ps(inside[k]));
+            for (ch, m) in c.iter_mut().zip(inside) {
+                *ch = _mm256_blendv_ps(bc, *ch, m);
+            }
+        }
+        c
+    })
 }
 
 /// Lanes of `x` that are not finite replaced by 0.
@@ -726,12 +793,14 @@ fn trilinear8(
     let lod = clamp_lod8(s, _mm256_mul_ps(_mm256_set1_ps(0.5), fast_log2_8(rho2)));
     // trilinear_at: magnification, the top level, or two levels.
     let (d0, frac, blend) = levels_of(t.n, lod);
-    let c0 = bilinear8(t, &lanes_of(lv, d0), s, border, u, v);
+    // SAFETY: this function has AVX2.
+    let c0 = unsafe { bilinear8(t, &lanes_of(lv, d0), s, border, u, v) };
     if _mm256_movemask_ps(blend) == 0 {
         return c0;
     }
     let d1 = _mm256_sub_epi32(d0, _mm256_castps_si256(blend));
-    let c1 = bilinear8(t, &lanes_of(lv, d1), s, border, u, v);
+    // SAFETY: as above.
+    let c1 = unsafe { bilinear8(t, &lanes_of(lv, d1), s, border, u, v) };
     let (frac, blend) = (pairs(frac), pairs(blend));
     let mut c = c0;
     for k in 0..4 {
