@@ -9,6 +9,7 @@
 mod assets;
 mod color;
 mod compare;
+mod cpu;
 mod error;
 mod image;
 mod io;

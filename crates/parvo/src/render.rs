@@ -18,7 +18,11 @@
 // form that vectorises; iterator zips of five arrays would only obscure it.
 #![allow(clippy::needless_range_loop)]
 
-use crate::color::{linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace};
+mod interp;
+
+use crate::color::{
+    encode_srgb8_row, encode_unorm8_row, srgb8_to_linear, srgb_to_linear, ColorSpace,
+};
 use crate::displace::{displace, View};
 use crate::error::{Error, Result};
 use crate::geometry::Mesh;
@@ -616,6 +620,12 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     check_references(scene)?;
     check_shading_rules(scene)?;
     let (width, height) = (img.width, img.height);
+    // The sampler's copies of the textures (made at load for loaded scenes).
+    for t in &scene.textures {
+        if let Texture::Image { pyramid, .. } = t {
+            pyramid.prepare_sampling();
+        }
+    }
 
     // Camera and lights
     let view = scene.camera.view();
@@ -1164,7 +1174,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     let n = tw * th;
     s.depth.resize(n, 1.0);
     s.ids.resize(n, NO_TRIANGLE);
-    s.accum.clear();
+    // Not cleared: the first sample position writes every sample (below).
     s.accum.resize(n, Vec3::ZERO);
     s.color.resize(n, Vec3::ZERO);
     let max_layers = frame
@@ -1190,7 +1200,13 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     let background = frame.scene.image.background;
     let (mut raster_ns, mut shade_ns) = (0u128, 0u128);
 
-    for off in &frame.offsets {
+    for (pass, off) in frame.offsets.iter().enumerate() {
+        // The first sample position writes the accumulator instead of adding
+        // to it: every row is covered by background and material runs, so
+        // every sample is written (no clearing needed). `0 + x == x` except
+        // for x = -0, which the encoders give the same code, and which the
+        // float output turns into +0 (see the end).
+        let first = pass == 0;
         let ta = Instant::now();
         s.depth[..n].fill(1.0);
         s.ids[..n].fill(NO_TRIANGLE);
@@ -1228,13 +1244,14 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             let y = (rect.y0 as usize + row) as f64 + sy;
             let mut x = 0usize;
             while x < tw {
-                let id = s.ids[row * tw + x];
-                let mut end = x + 1;
+                let ids = &s.ids[row * tw..(row + 1) * tw];
+                let id = ids[x];
+                let mut end;
                 if id == NO_TRIANGLE {
-                    while end < tw && s.ids[row * tw + end] == NO_TRIANGLE {
-                        end += 1;
-                    }
-                    if direct {
+                    end = run_end(ids, x + 1, NO_TRIANGLE);
+                    if direct && first {
+                        s.accum[row * tw + x..row * tw + end].fill(background);
+                    } else if direct {
                         for a in &mut s.accum[row * tw + x..row * tw + end] {
                             *a += background;
                         }
@@ -1244,15 +1261,22 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                 } else {
                     // A run of samples with one material (any triangles).
                     let mat = frame.materials[id as usize];
+                    // The material is looked up only where the triangle changes.
+                    end = run_end(ids, x + 1, id);
                     while end < tw {
-                        let next = s.ids[row * tw + end];
+                        let next = ids[end];
                         if next == NO_TRIANGLE || frame.materials[next as usize] != mat {
                             break;
                         }
-                        end += 1;
+                        end = run_end(ids, end + 1, next);
                     }
                     let x0 = (rect.x0 as usize + x) as f64 + sx;
-                    shade_run(frame, mat, row * tw + x, x0, y, end - x, direct, s);
+                    let dest = match (direct, first) {
+                        (true, true) => RunDest::Write,
+                        (true, false) => RunDest::Add,
+                        (false, _) => RunDest::Color,
+                    };
+                    shade_run(frame, mat, row * tw + x, x0, y, end - x, dest, s);
                 }
                 x = end;
             }
@@ -1261,8 +1285,12 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             if !s.frags.is_empty() {
                 shade_fragments(frame, rect, sx, sy, s);
             }
-            for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
-                *a += *c;
+            if first {
+                s.accum[..n].copy_from_slice(&s.color[..n]);
+            } else {
+                for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
+                    *a += *c;
+                }
             }
         }
         raster_ns += (tb - ta).as_nanos();
@@ -1273,37 +1301,23 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     let ta = Instant::now();
     let inv = 1.0 / frame.spp as f32;
     for row in 0..th {
-        let acc = &s.accum[row * tw..(row + 1) * tw];
+        let acc = vec3_floats(&s.accum[row * tw..(row + 1) * tw]);
         match *target {
             Target::U8(ptr) => {
                 // SAFETY: this tile owns this row of `rect` (tiles are disjoint).
                 let out = unsafe { row_slice(ptr, frame.width, rect, row as u32) };
-                let px = out.chunks_exact_mut(3).zip(acc);
                 match frame.scene.image.encoding {
-                    Encoding::Srgb => {
-                        for (o, c) in px {
-                            let c = *c * inv;
-                            o[0] = linear_to_srgb8(c.x);
-                            o[1] = linear_to_srgb8(c.y);
-                            o[2] = linear_to_srgb8(c.z);
-                        }
-                    }
-                    Encoding::Linear => {
-                        for (o, c) in px {
-                            let c = *c * inv;
-                            o[0] = unorm8(c.x);
-                            o[1] = unorm8(c.y);
-                            o[2] = unorm8(c.z);
-                        }
-                    }
+                    Encoding::Srgb => encode_srgb8_row(acc, inv, out),
+                    Encoding::Linear => encode_unorm8_row(acc, inv, out),
                 }
             }
             Target::F32(ptr) => {
                 // SAFETY: as above.
                 let out = unsafe { row_slice(ptr, frame.width, rect, row as u32) };
-                for (o, c) in out.chunks_exact_mut(3).zip(acc) {
-                    let c = *c * inv;
-                    o.copy_from_slice(&[c.x, c.y, c.z]);
+                // `+ 0.0`: a sum that starts at +0 is never -0, so adding +0
+                // makes the written-then-added sum exactly the sum from 0.
+                for (o, &c) in out.iter_mut().zip(acc) {
+                    *o = (c + 0.0) * inv;
                 }
             }
         }
@@ -1314,10 +1328,49 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     )
 }
 
+/// The end of the run of `v` in `ids` from `from`: the first index at or
+/// after `from` whose id is not `v`, or `ids.len()`. Eight ids at a time
+/// (a branch-free comparison that vectorises), then one at a time.
+#[inline(always)]
+fn run_end(ids: &[u32], from: usize, v: u32) -> usize {
+    let mut i = from;
+    while let Some(c) = ids.get(i..i + 8) {
+        if c.iter().fold(0, |m, &id| m | (id ^ v)) != 0 {
+            break;
+        }
+        i += 8;
+    }
+    while i < ids.len() && ids[i] == v {
+        i += 1;
+    }
+    i
+}
+
+/// `k as f64` for every lane `k`.
+const LANE_F64: [f64; SPAN] = {
+    let mut t = [0.0; SPAN];
+    let mut k = 0;
+    while k < SPAN {
+        t[k] = k as f64;
+        k += 1;
+    }
+    t
+};
+
+/// Where [`shade_run`] puts its colours.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum RunDest {
+    /// Written to `s.accum` (the first sample position, without fragments).
+    Write,
+    /// Added to `s.accum` (later sample positions, without fragments).
+    Add,
+    /// Written to `s.color` (to be composited with fragments).
+    Color,
+}
+
 /// Shades a run of `len` consecutive opaque samples on one row that share a
 /// material (their triangles are `s.ids[at..at + len]`), starting at film
-/// position (`x0`, `y`), adding the colours to `s.accum[at..]` (`direct`)
-/// or writing them to `s.color[at..]`.
+/// position (`x0`, `y`), into `s.accum[at..]` or `s.color[at..]` (`dest`).
 #[allow(clippy::too_many_arguments)]
 fn shade_run(
     frame: &Frame,
@@ -1326,28 +1379,48 @@ fn shade_run(
     x0: f64,
     y: f64,
     len: usize,
-    direct: bool,
+    dest: RunDest,
     s: &mut Scratch,
 ) {
     let len = len.min(SPAN);
     let b = &mut *s.batch;
     b.len = len;
     b.ids[..len].copy_from_slice(&s.ids[at..at + len]);
+    // `k as f64` from a table: the conversion from usize does not vectorise.
     for k in 0..len {
-        b.x[k] = x0 + k as f64;
+        b.x[k] = x0 + LANE_F64[k];
     }
     b.y[..len].fill(y);
     shade_batch(frame, material, s);
     let out = &s.batch.out[..len];
-    if direct {
-        for (a, o) in s.accum[at..at + len].iter_mut().zip(out) {
-            *a += o.truncate();
+    match dest {
+        RunDest::Write => {
+            for (a, o) in s.accum[at..at + len].iter_mut().zip(out) {
+                *a = o.truncate();
+            }
         }
-    } else {
-        for (c, o) in s.color[at..at + len].iter_mut().zip(out) {
-            *c = o.truncate();
+        RunDest::Add => {
+            for (a, o) in s.accum[at..at + len].iter_mut().zip(out) {
+                *a += o.truncate();
+            }
+        }
+        RunDest::Color => {
+            for (c, o) in s.color[at..at + len].iter_mut().zip(out) {
+                *c = o.truncate();
+            }
         }
     }
+}
+
+// `vec3_floats` relies on this layout.
+const _: () = assert!(std::mem::size_of::<Vec3>() == 12 && std::mem::align_of::<Vec3>() == 4);
+
+/// The channels of `v` as one flat slice (x, y, z, x, ...).
+fn vec3_floats(v: &[Vec3]) -> &[f32] {
+    // SAFETY: glam's `Vec3` is `#[repr(C)] { x, y, z: f32 }` (12 bytes,
+    // align 4, checked above), so `v` is `3 * v.len()` consecutive f32s,
+    // borrowed for the same lifetime.
+    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const f32, v.len() * 3) }
 }
 
 /// Shades the fragments of transparent and cut-out triangles, then
@@ -1500,28 +1573,27 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
     let b = &mut **batch;
     let len = b.len.min(SPAN);
 
-    // Interpolation: 1/w, uv and its derivatives, per sample from its own triangle
+    // Interpolation: 1/w, uv and its derivatives, per sub-run of one triangle
     let needs_uv = plan.needs_uv(debug);
-    for k in 0..len {
-        let tri = &frame.setups[b.ids[k] as usize];
-        let (x, y) = (b.x[k], b.y[k]);
-        let q = tri.q.at(x, y);
-        let w = (1.0 / q) as f32;
-        ws[k] = w;
-        if needs_uv {
-            let (qa, qb) = (tri.q.a as f32, tri.q.b as f32);
-            let (pu, pv) = (&tri.attr[A_U], &tri.attr[A_V]);
-            let u = (pu.at(x, y) as f32) * w;
-            let v = (pv.at(x, y) as f32) * w;
-            coords[k] = TexCoord2D {
-                u,
-                v,
-                dudx: (pu.a as f32 - u * qa) * w * fp,
-                dvdx: (pv.a as f32 - v * qa) * w * fp,
-                dudy: (pu.b as f32 - u * qb) * w * fp,
-                dvdy: (pv.b as f32 - v * qb) * w * fp,
-            };
-        }
+    let mut k0 = 0;
+    while k0 < len {
+        let id = b.ids[k0];
+        let k1 = run_end(&b.ids[..len], k0 + 1, id);
+        let tri = &frame.setups[id as usize];
+        let planes = interp::UvPlanes {
+            q: &tri.q,
+            uv: needs_uv.then_some((&tri.attr[A_U], &tri.attr[A_V])),
+        };
+        let r = k0..k1;
+        interp::interpolate(
+            planes,
+            fp,
+            &b.x[r.clone()],
+            &b.y[r.clone()],
+            &mut ws[r.clone()],
+            &mut coords[r],
+        );
+        k0 = k1;
     }
     if plan.needs_context {
         fill_contexts(frame, b, len, fp, ws, coords, ctxs);
@@ -1596,7 +1668,12 @@ fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
     let out = &mut b.out;
     if let Some(r) = plan.replace {
         // Replace: lighting is not evaluated at all.
-        if plan.modulate.is_empty() {
+        if plan.modulate.is_empty() && plan.plain[r] {
+            // The texel's colour as it is (`layer_color` of a plain layer).
+            for (o, (t, &a)) in out[..len].iter_mut().zip(tex[r][..len].iter().zip(&alpha)) {
+                *o = t.truncate().extend(a);
+            }
+        } else if plan.modulate.is_empty() {
             for k in 0..len {
                 out[k] = layer_color(plan, tex, r, k).extend(alpha[k]);
             }

@@ -329,6 +329,7 @@ impl Sampler {
 trait Format: Copy {
     type S: Copy + 'static;
     /// The texels as the AVX2 path takes them: only [`Lin16`]'s.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     fn words(_data: &[Self::S]) -> Option<&[u64]> {
         None
     }
@@ -606,6 +607,7 @@ struct Pyramid<'a, F: Format> {
     levels: [Level<'a, F::S>; MAX_LEVELS],
     n: usize,
     /// For [`Lin16`]: the array all levels lie in (the AVX2 path indexes it).
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     all: &'a [F::S],
 }
 

@@ -13,6 +13,8 @@
 pub mod clip;
 
 use glam::{DVec3, DVec4};
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::*;
 
 /// Sub-pixel precision of the snapped vertex coordinates (bits).
 pub const SUBPIXEL_BITS: u32 = 8;
@@ -262,12 +264,59 @@ pub fn rasterize_tile(
     ids: &mut [u32],
 ) {
     debug_assert_eq!(depth.len(), rect.width() as usize * rect.height() as usize);
-    walk_tile(rect, tris, bin, depth_planes, offset, |i, z, tri| {
-        if z < depth[i] {
-            depth[i] = z;
-            ids[i] = tri;
+    let avx2 = crate::cpu::avx2();
+    walk_tile(rect, tris, bin, depth_planes, offset, |sp| {
+        let d = &mut depth[sp.at..sp.at + sp.len];
+        let ids = &mut ids[sp.at..sp.at + sp.len];
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            // SAFETY: the CPU has AVX2 (checked by `cpu::avx2`).
+            unsafe { depth_span_avx2(&sp, d, ids) };
+            return;
         }
+        let _ = avx2;
+        depth_span(&sp, 0, d, ids);
     });
+}
+
+/// The depth test (LESS) of span `sp`'s samples `i0..` on `depth`, `ids`
+/// (the span's samples from `i0` on).
+#[inline(always)]
+fn depth_span(sp: &Span, i0: usize, depth: &mut [f32], ids: &mut [u32]) {
+    for (i, (d, id)) in depth.iter_mut().zip(ids).enumerate() {
+        let z = sp.z(i0 + i);
+        if z < *d {
+            *d = z;
+            *id = sp.tri;
+        }
+    }
+}
+
+/// [`depth_span`] eight samples at a time: the same depth `z_row + za j`
+/// (no fused multiply-add) and the same ordered comparison (false for NaN).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn depth_span_avx2(sp: &Span, depth: &mut [f32], ids: &mut [u32]) {
+    let n = depth.len().min(ids.len());
+    let (z_row, za) = (_mm256_set1_ps(sp.z_row), _mm256_set1_ps(sp.za));
+    let tri = _mm256_set1_epi32(sp.tri as i32);
+    let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+    let mut i = 0;
+    while i + 8 <= n {
+        let j = _mm256_add_epi32(_mm256_set1_epi32(sp.j0 + i as i32), lane);
+        let z = _mm256_add_ps(z_row, _mm256_mul_ps(za, _mm256_cvtepi32_ps(j)));
+        // SAFETY: i + 8 <= n, within `depth` and `ids`.
+        unsafe {
+            let d = _mm256_loadu_ps(depth.as_ptr().add(i));
+            let nearer = _mm256_cmp_ps::<_CMP_LT_OQ>(z, d);
+            _mm256_storeu_ps(depth.as_mut_ptr().add(i), _mm256_blendv_ps(d, z, nearer));
+            let id = _mm256_loadu_si256(ids.as_ptr().add(i) as *const __m256i);
+            let id = _mm256_blendv_epi8(id, tri, _mm256_castps_si256(nearer));
+            _mm256_storeu_si256(ids.as_mut_ptr().add(i) as *mut __m256i, id);
+        }
+        i += 8;
+    }
+    depth_span(sp, i, &mut depth[i..n], &mut ids[i..n]);
 }
 
 /// One covered sample of a triangle that is not opaque.
@@ -293,19 +342,91 @@ pub fn rasterize_fragments(
     depth: &[f32],
     out: &mut Vec<Fragment>,
 ) {
-    walk_tile(rect, tris, bin, depth_planes, offset, |i, z, tri| {
-        if z < depth[i] {
-            out.push(Fragment {
-                at: i as u32,
-                z,
-                tri,
-            });
+    walk_tile(rect, tris, bin, depth_planes, offset, |sp| {
+        for i in 0..sp.len {
+            let (at, z) = (sp.at + i, sp.z(i));
+            if z < depth[at] {
+                out.push(Fragment {
+                    at: at as u32,
+                    z,
+                    tri: sp.tri,
+                });
+            }
         }
     });
 }
 
-/// Calls `visit(sample index, window depth, triangle)` for every sample of
-/// `rect` covered by a triangle of `bin` (top-left rule).
+/// The covered samples of one triangle on one row of a tile.
+#[derive(Clone, Copy, Debug)]
+struct Span {
+    /// Index of the first sample in the tile (row-major).
+    at: usize,
+    /// Covered samples.
+    len: usize,
+    /// Column of the first sample relative to the row's depth origin.
+    j0: i32,
+    /// Window depth at the row's origin (its first column in the box).
+    z_row: f32,
+    /// Window depth step per column.
+    za: f32,
+    /// Scene triangle.
+    tri: u32,
+}
+
+impl Span {
+    /// Window depth of the span's sample `i`: `z_row + za * j` with `j`
+    /// the column relative to the origin (exact in f32, `j < 2^24`).
+    #[inline(always)]
+    fn z(&self, i: usize) -> f32 {
+        self.z_row + self.za * (self.j0 + i as i32) as f32
+    }
+}
+
+/// Narrows the columns `[lo, hi]` to those `j` with `e + step * j >= 0`
+/// (exact integer arithmetic; the set is an interval).
+#[inline(always)]
+fn edge_span(e: i64, step: i64, lo: &mut i64, hi: &mut i64) {
+    if step > 0 {
+        // j >= ceil(-e / step) = -floor(e / step).
+        *lo = (*lo).max(-floor_div(e, step));
+    } else if step < 0 {
+        // j <= floor(e / -step).
+        *hi = (*hi).min(floor_div(e, -step));
+    } else if e < 0 {
+        *hi = -1;
+    }
+}
+
+/// `floor(a / d)` for `d > 0`, exactly. A 64-bit integer division costs
+/// tens of cycles, three per row and triangle; below 2^52 the operands are
+/// exact in f64, and the truncated, correctly rounded quotient is within one
+/// of the floor (`f64::floor` would be a library call without SSE4.1),
+/// which integer steps correct.
+#[inline(always)]
+fn floor_div(a: i64, d: i64) -> i64 {
+    debug_assert!(d > 0);
+    const EXACT: i64 = 1 << 52;
+    if !(-EXACT..EXACT).contains(&a) || d >= EXACT {
+        return a.div_euclid(d);
+    }
+    // |q d| <= |a| + 2 d < 2^54: no overflow.
+    let mut q = (a as f64 / d as f64) as i64;
+    while q * d > a {
+        q -= 1;
+    }
+    while (q + 1) * d <= a {
+        q += 1;
+    }
+    q
+}
+
+/// Calls `visit` with the covered span of every row of `rect` for every
+/// triangle of `bin` (top-left rule), in bin order.
+///
+/// A row's span comes from the three edge functions at its first column
+/// (`e + step·j >= 0` solved for the column `j` with exact integer
+/// division), the same samples a walk testing every column finds, since
+/// the intersection of the three half-planes with a row is an interval.
 #[inline(always)]
 fn walk_tile(
     rect: Rect,
@@ -313,7 +434,7 @@ fn walk_tile(
     bin: &[u32],
     depth_planes: &[Plane],
     offset: [i64; 2],
-    mut visit: impl FnMut(usize, f32, u32),
+    mut visit: impl FnMut(Span),
 ) {
     let stride = rect.width() as usize;
     let (sx, sy) = (
@@ -349,23 +470,20 @@ fn walk_tile(
         let za = zp.a as f32;
         for y in py0..=py1 {
             let row = (y as u32 - rect.y0) as usize * stride;
-            let z_row = zp.at(px0 as f64 + sx, y as f64 + sy) as f32;
-            let mut e = e_row;
-            let mut x = px0;
-            // Skip to the first covered sample, then run to the last.
-            while x <= px1 && (e[0] | e[1] | e[2]) < 0 {
-                e[0] += step_x[0];
-                e[1] += step_x[1];
-                e[2] += step_x[2];
-                x += 1;
+            let (mut lo, mut hi) = (0, px1 - px0);
+            for k in 0..3 {
+                edge_span(e_row[k], step_x[k], &mut lo, &mut hi);
             }
-            while x <= px1 && (e[0] | e[1] | e[2]) >= 0 {
-                let z = z_row + za * (x - px0) as f32;
-                visit(row + (x as u32 - rect.x0) as usize, z, t.tri);
-                e[0] += step_x[0];
-                e[1] += step_x[1];
-                e[2] += step_x[2];
-                x += 1;
+            if lo <= hi {
+                let x = px0 + lo;
+                visit(Span {
+                    at: row + (x - rect.x0 as i64) as usize,
+                    len: (hi - lo + 1) as usize,
+                    j0: lo as i32,
+                    z_row: zp.at(px0 as f64 + sx, y as f64 + sy) as f32,
+                    za,
+                    tri: t.tri,
+                });
             }
             e_row[0] += step_y[0];
             e_row[1] += step_y[1];
@@ -454,6 +572,172 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    /// The walk before spans were solved per row: every column tested.
+    fn walk_per_sample(
+        rect: Rect,
+        tris: &[RasterTri],
+        depth_planes: &[Plane],
+        offset: [i64; 2],
+        mut visit: impl FnMut(usize, f32, u32),
+    ) {
+        let stride = rect.width() as usize;
+        let (sx, sy) = (
+            offset[0] as f64 / SUBPIXEL as f64,
+            offset[1] as f64 / SUBPIXEL as f64,
+        );
+        for t in tris {
+            let [bx0, by0, bx1, by1] = t.bounds();
+            let ceil_px = |a: i64| -((-a) >> SUBPIXEL_BITS);
+            let px0 = ceil_px(bx0 - offset[0]).max(rect.x0 as i64);
+            let py0 = ceil_px(by0 - offset[1]).max(rect.y0 as i64);
+            let px1 = ((bx1 - offset[0]) >> SUBPIXEL_BITS).min(rect.x1 as i64 - 1);
+            let py1 = ((by1 - offset[1]) >> SUBPIXEL_BITS).min(rect.y1 as i64 - 1);
+            let zp = &depth_planes[t.tri as usize];
+            for y in py0..=py1 {
+                for x in px0..=px1 {
+                    let p = [x * SUBPIXEL + offset[0], y * SUBPIXEL + offset[1]];
+                    let inside = (0..3).all(|k| {
+                        let (a, b) = (t.v[k], t.v[(k + 1) % 3]);
+                        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                        dx * (p[1] - a[1]) - dy * (p[0] - a[0]) + t.bias[k] >= 0
+                    });
+                    if inside {
+                        let z_row = zp.at(px0 as f64 + sx, y as f64 + sy) as f32;
+                        let z = z_row + zp.a as f32 * (x - px0) as f32;
+                        let i =
+                            (y as u32 - rect.y0) as usize * stride + (x as u32 - rect.x0) as usize;
+                        visit(i, z, t.tri);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Random triangles (slivers, huge ones reaching far outside the tile,
+    /// vertices on sample positions) on an offset tile: the span walk finds
+    /// the same samples, depths and fragments, in the same order, as a test
+    /// of every sample.
+    #[test]
+    fn span_walk_matches_a_per_sample_walk() {
+        let mut h = 0x2545_F491_4F6C_DD1Du64;
+        let mut rnd = |m: i64| {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            (h % m as u64) as i64
+        };
+        let rect = Rect {
+            x0: 64,
+            y0: 128,
+            x1: 128,
+            y1: 170,
+        };
+        let (w, hgt) = (rect.width() as usize, rect.height() as usize);
+        let mut tris = Vec::new();
+        let mut planes = Vec::new();
+        while tris.len() < 400 {
+            let kind = rnd(4);
+            let v: [[i64; 2]; 3] = std::array::from_fn(|_| match kind {
+                // Inside and around the tile, any sub-pixel position.
+                0 => [rnd(96 * 256) + 48 * 256, rnd(80 * 256) + 110 * 256],
+                // On pixel centres, to provoke edge ties.
+                1 => [(rnd(80) + 56) * 256 + 128, (rnd(60) + 120) * 256 + 128],
+                // Far outside (a big triangle over the whole tile).
+                2 => [
+                    rnd(20_000 * 256) - 10_000 * 256,
+                    rnd(20_000 * 256) - 10_000 * 256,
+                ],
+                // Slivers: two vertices close together.
+                _ => [rnd(6 * 256) + 90 * 256, rnd(70 * 256) + 120 * 256],
+            });
+            let id = planes.len() as u32;
+            if let Some(t) = RasterTri::new(v, false, id) {
+                tris.push(t);
+                planes.push(Plane {
+                    a: (rnd(2001) - 1000) as f64 * 1.37e-6,
+                    b: (rnd(2001) - 1000) as f64 * 0.91e-6,
+                    c: 0.3 + rnd(1000) as f64 * 3.3e-4,
+                });
+            }
+        }
+        let bin: Vec<u32> = (0..tris.len() as u32).collect();
+        let mut covered = 0;
+        for offset in [[128, 128], [0, 0], [255, 3], [37, 201]] {
+            let (mut d0, mut i0) = (vec![1.0f32; w * hgt], vec![NO_TRIANGLE; w * hgt]);
+            let mut f0 = Vec::new();
+            walk_per_sample(rect, &tris, &planes, offset, |i, z, tri| {
+                f0.push(Fragment {
+                    at: i as u32,
+                    z,
+                    tri,
+                });
+                if z < d0[i] {
+                    d0[i] = z;
+                    i0[i] = tri;
+                }
+            });
+            let (mut d1, mut i1) = (vec![1.0f32; w * hgt], vec![NO_TRIANGLE; w * hgt]);
+            rasterize_tile(rect, &tris, &bin, &planes, offset, &mut d1, &mut i1);
+            assert_eq!(i0, i1, "offset {offset:?}");
+            let bits = |d: &[f32]| d.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&d0), bits(&d1), "offset {offset:?}");
+            // The scalar depth test too (the dispatch above takes AVX2 if it can).
+            let (mut d2, mut i2) = (vec![1.0f32; w * hgt], vec![NO_TRIANGLE; w * hgt]);
+            walk_tile(rect, &tris, &bin, &planes, offset, |sp| {
+                let r = sp.at..sp.at + sp.len;
+                depth_span(&sp, 0, &mut d2[r.clone()], &mut i2[r]);
+            });
+            assert_eq!(
+                (i0.clone(), bits(&d0)),
+                (i2, bits(&d2)),
+                "offset {offset:?}"
+            );
+            // Fragments in front of depth 2 (all of them), in walk order.
+            let mut f1 = Vec::new();
+            let far = vec![2.0f32; w * hgt];
+            rasterize_fragments(rect, &tris, &bin, &planes, offset, &far, &mut f1);
+            assert_eq!(f0, f1, "offset {offset:?}");
+            covered += f0.len();
+        }
+        // The test covers a good share of the tile's samples many times over.
+        assert!(covered > 4 * w * hgt, "{covered} samples covered");
+    }
+
+    #[test]
+    fn floor_div_is_exact() {
+        let mut h = 0x9E37_79B9_7F4A_7C15u64;
+        let mut cases = vec![
+            (0, 1),
+            (-1, 256),
+            (-256, 256),
+            (-257, 256),
+            (255, 256),
+            (256, 256),
+            ((1 << 52) - 1, 3),
+            (-(1 << 52), 7),
+            (1 << 52, 7),
+            (i64::MIN + 1, 1 << 40),
+            (i64::MAX, 3),
+            ((1 << 50) + 1, (1 << 50) + 1),
+            ((1 << 50) - 1, (1 << 25) + 3),
+        ];
+        for _ in 0..100_000 {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            let shift = (h >> 58) as u32; // 0..64
+            let a = (h as i64) >> shift;
+            let d = ((h >> 20) as i64 & ((1 << 40) - 1)) >> ((h >> 8) % 40) | 1;
+            cases.push((a, d));
+            // Multiples and their neighbours, where rounding matters most.
+            let m = (a >> 24).wrapping_mul(d);
+            cases.extend([(m, d), (m - 1, d), (m + 1, d)]);
+        }
+        for (a, d) in cases {
+            assert_eq!(floor_div(a, d), a.div_euclid(d), "{a} / {d}");
         }
     }
 
