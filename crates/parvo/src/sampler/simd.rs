@@ -558,20 +558,30 @@ fn fetch8(t: &Tables, idx: __m256i) -> [__m256; 4] {
     ]
 }
 
-/// The texels at indices `idx` and `idx + 1` of the texel array, as
-/// premultiplied linear RGBA pairs (see [`pairs`]), for taps whose two
-/// texels of a row are adjacent in memory: one 16-byte load per lane.
+/// Bilinear on taps whose two texels of a row are adjacent in memory: the
+/// texels at `row_a + {0, 1}` and `row_b + {0, 1}` of the texel array, one
+/// 16-byte load per lane and row, blended by `fx`, `fy` pair by pair (so
+/// that few registers are live at once).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn fetch_rows(t: &Tables, idx: __m256i) -> ([__m256; 4], [__m256; 4]) {
-    let mut at = [0i32; 8];
-    // SAFETY: `at` holds 8 i32s.
-    unsafe { _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, idx) };
+fn bilinear_rows(
+    t: &Tables,
+    row_a: __m256i,
+    row_b: __m256i,
+    fx: __m256,
+    fy: __m256,
+) -> [__m256; 4] {
+    let (mut at, mut bt) = ([0i32; 8], [0i32; 8]);
+    // SAFETY: each array holds 8 i32s.
+    unsafe {
+        _mm256_storeu_si256(at.as_mut_ptr() as *mut __m256i, row_a);
+        _mm256_storeu_si256(bt.as_mut_ptr() as *mut __m256i, row_b);
+    }
     let zero = _mm256_setzero_si256();
-    let mut left = [_mm256_setzero_ps(); 4];
-    let mut right = [_mm256_setzero_ps(); 4];
-    for k in 0..4 {
-        // SAFETY: texel idx + 1 of each lane is its right neighbour in the
+    // Each 128-bit half is one lane's (left, right) texels; widening its low
+    // and high four channels gives the pairs of both.
+    let load = |at: &[i32; 8], k: usize| {
+        // SAFETY: texel at[i] + 1 of each lane is its right neighbour in the
         // same row of a level (the caller checked), so both texels lie
         // inside the texel array.
         let row = unsafe {
@@ -580,14 +590,33 @@ fn fetch_rows(t: &Tables, idx: __m256i) -> ([__m256; 4], [__m256; 4]) {
                 t.base.add(at[2 * k] as usize) as *const __m128i,
             )
         };
-        // Each 128-bit half is one lane's (left, right) texels; widening
-        // its low and high four channels gives the pairs of both.
-        let l = _mm256_unpacklo_epi16(row, zero);
-        let r = _mm256_unpackhi_epi16(row, zero);
-        left[k] = _mm256_cvtepi32_ps(l);
-        right[k] = _mm256_cvtepi32_ps(r);
+        (
+            _mm256_cvtepi32_ps(_mm256_unpacklo_epi16(row, zero)),
+            _mm256_cvtepi32_ps(_mm256_unpackhi_epi16(row, zero)),
+        )
+    };
+    let mut res = [_mm256_setzero_ps(); 4];
+    for (k, r) in res.iter_mut().enumerate() {
+        let (t00, t10) = load(&at, k);
+        let (t01, t11) = load(&bt, k);
+        let idx = _mm256_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1);
+        let idx = _mm256_add_epi32(idx, _mm256_set1_epi32(2 * k as i32));
+        let (fx, fy) = (
+            _mm256_permutevar8x32_ps(fx, idx),
+            _mm256_permutevar8x32_ps(fy, idx),
+        );
+        *r = lerp2(t00, t10, t01, t11, fx, fy);
     }
-    (left, right)
+    res
+}
+
+/// `a = t00 + (t10 - t00) fx; b = t01 + (t11 - t01) fx; a + (b - a) fy`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn lerp2(t00: __m256, t10: __m256, t01: __m256, t11: __m256, fx: __m256, fy: __m256) -> __m256 {
+    let a = _mm256_add_ps(t00, _mm256_mul_ps(_mm256_sub_ps(t10, t00), fx));
+    let b = _mm256_add_ps(t01, _mm256_mul_ps(_mm256_sub_ps(t11, t01), fx));
+    _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fy))
 }
 
 /// The parameters of each lane's level.
@@ -658,29 +687,21 @@ unsafe fn bilinear8(
     // Where every right neighbour is the next texel in memory (all but the
     // last column, without a border), each row of a tap is one 16-byte load.
     let adjacent = _mm256_cmpeq_epi32(xb, _mm256_add_epi32(xa, one));
-    let [t00, t10, t01, t11] = if !bordered && _mm256_movemask_epi8(adjacent) == -1 {
-        let (t00, t10) = fetch_rows(t, _mm256_add_epi32(ra, xa));
-        let (t01, t11) = fetch_rows(t, _mm256_add_epi32(rb, xa));
-        [t00, t10, t01, t11]
-    } else {
-        let rows = [ra, ra, rb, rb];
-        let cols = [xa, xb, xa, xb];
-        let inside = [
-            _mm256_and_si256(vya, vxa),
-            _mm256_and_si256(vya, vxb),
-            _mm256_and_si256(vyb, vxa),
-            _mm256_and_si256(vyb, vxb),
-        ];
-        corners(t, bordered, border, rows, cols, inside)
-    };
-    let (fx, fy) = (pairs(fx), pairs(fy));
-    let mut res = [_mm256_setzero_ps(); 4];
-    for k in 0..4 {
-        let a = _mm256_add_ps(t00[k], _mm256_mul_ps(_mm256_sub_ps(t10[k], t00[k]), fx[k]));
-        let b = _mm256_add_ps(t01[k], _mm256_mul_ps(_mm256_sub_ps(t11[k], t01[k]), fx[k]));
-        res[k] = _mm256_add_ps(a, _mm256_mul_ps(_mm256_sub_ps(b, a), fy[k]));
+    if !bordered && _mm256_movemask_epi8(adjacent) == -1 {
+        let (a, b) = (_mm256_add_epi32(ra, xa), _mm256_add_epi32(rb, xa));
+        return bilinear_rows(t, a, b, fx, fy);
     }
-    res
+    let rows = [ra, ra, rb, rb];
+    let cols = [xa, xb, xa, xb];
+    let inside = [
+        _mm256_and_si256(vya, vxa),
+        _mm256_and_si256(vya, vxb),
+        _mm256_and_si256(vyb, vxa),
+        _mm256_and_si256(vyb, vxb),
+    ];
+    let [t00, t10, t01, t11] = corners(t, bordered, border, rows, cols, inside);
+    let (fx, fy) = (pairs(fx), pairs(fy));
+    std::array::from_fn(|k| lerp2(t00[k], t10[k], t01[k], t11[k], fx[k], fy[k]))
 }
 
 /// The four corners of eight taps by gathers (texel indices `rows + cols`),
