@@ -351,12 +351,22 @@ struct Lin16;
 /// stored integers, see [`crate::mipmap::Linear16`]).
 #[inline(always)]
 fn unpack16(t: u64) -> Vec4 {
-    Vec4::new(
-        (t & 0xffff) as f32,
-        (t >> 16 & 0xffff) as f32,
-        (t >> 32 & 0xffff) as f32,
-        (t >> 48) as f32,
-    )
+    // SSE2 (every x86-64 has it): widen the four 16-bit channels in place
+    // and convert them together.
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86-64 baseline.
+        unsafe {
+            let v = _mm_cvtsi64_si128(t as i64);
+            Vec4::from(_mm_cvtepi32_ps(_mm_unpacklo_epi16(v, _mm_setzero_si128())))
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let c = |k: u32| ((t >> k) as u32 & 0xffff) as i32 as f32;
+        Vec4::new(c(0), c(16), c(32), c(48))
+    }
 }
 
 impl Format for Lin16 {
