@@ -271,8 +271,8 @@ pub(crate) fn light_sums_span(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2, checked just above.
+        if crate::cpu::avx2() {
+            // SAFETY: the CPU supports AVX2 (checked by `cpu::avx2`).
             unsafe { light_sums_span_avx2(lights, a_glob, eye, shininess, s, len) };
             return;
         }
