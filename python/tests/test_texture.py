@@ -74,9 +74,11 @@ def test_wrap_modes():
 def test_srgb_texels_are_decoded_to_linear():
     t = parvo.Texture.from_array(np.full((2, 2, 3), 128, np.uint8))
     out = t.sample(0.3, 0.6, filter="nearest")
-    np.testing.assert_allclose(out[:3], srgb_decode(128 / 255), rtol=0, atol=1e-6)
+    # 8-bit colour textures are filtered from a 16-bit linear copy in units
+    # of 2^-15 (docs/filters.md): within 2^-16 of the exact decode.
+    np.testing.assert_allclose(out[:3], srgb_decode(128 / 255), rtol=0, atol=2**-16)
     lin = parvo.Texture.from_array(np.full((2, 2, 3), 128, np.uint8), color_space="linear")
-    np.testing.assert_allclose(lin.sample(0.3, 0.6)[:3], 128 / 255, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(lin.sample(0.3, 0.6)[:3], 128 / 255, rtol=0, atol=2**-16)
 
 
 def test_alpha_is_premultiplied():
