@@ -535,7 +535,7 @@ impl Taps {
     /// Even: (2i, 2i+1) with 1/2 each. Odd 2m+1: (2i, 2i+1, 2i+2) with
     /// ((m - i), m, (i + 1)) / (2m + 1).
     fn box_filter(n_in: u32, n_out: u32) -> Taps {
-        if n_in % 2 == 0 {
+        if n_in.is_multiple_of(2) {
             debug_assert_eq!(n_out, n_in / 2);
             return Taps {
                 n: 2,

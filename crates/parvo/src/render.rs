@@ -714,11 +714,15 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
             setup_chunk(&ctx, meshes[o], obj.material, &obj_frames[o], a, b)
         })
         .collect();
-    let mut setups = Vec::new();
-    let mut lit = Vec::new();
-    let mut frames = Vec::new();
-    let mut depth_planes = Vec::new();
-    let mut rasters = Vec::new();
+    // Exact capacities: growing these by doubling copied every triangle's
+    // setup several times into fresh pages (a third of the setup time of a
+    // million-triangle mesh went to those copies and their page faults).
+    let total = |f: fn(&SetupChunk) -> usize| chunks.iter().map(f).sum::<usize>();
+    let mut setups = Vec::with_capacity(total(|c| c.setups.len()));
+    let mut lit = Vec::with_capacity(total(|c| c.lit.len()));
+    let mut frames = Vec::with_capacity(total(|c| c.frames.len()));
+    let mut depth_planes = Vec::with_capacity(total(|c| c.depth.len()));
+    let mut rasters = Vec::with_capacity(total(|c| c.rasters.len()));
     for c in chunks {
         let base = setups.len() as u32;
         let fbase = frames.len() as u32;
@@ -736,9 +740,17 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
             t
         }));
     }
-    let (raster_t, raster): (Vec<RasterTri>, Vec<RasterTri>) = rasters
-        .into_iter()
-        .partition(|t| plans[setups[t.tri as usize].material as usize].transparent);
+    let transparent = |t: &RasterTri| plans[setups[t.tri as usize].material as usize].transparent;
+    let n_t = rasters.iter().filter(|t| transparent(t)).count();
+    let mut raster_t = Vec::with_capacity(n_t);
+    let mut raster = Vec::with_capacity(rasters.len() - n_t);
+    for t in rasters {
+        if transparent(&t) {
+            raster_t.push(t);
+        } else {
+            raster.push(t);
+        }
+    }
     let bins = Bins::new(&raster, width, height);
     let bins_t = Bins::new(&raster_t, width, height);
     let setup_ms = ms(t0);

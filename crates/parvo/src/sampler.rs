@@ -1732,7 +1732,7 @@ mod tests {
 
     fn checker(n: u32, check: u32) -> MipPyramid {
         box_pyramid(image_fn(n, n, |x, y| {
-            grey(((x / check + y / check) % 2 == 0) as u32 as f32)
+            grey((x / check + y / check).is_multiple_of(2) as u32 as f32)
         }))
     }
 

@@ -552,7 +552,7 @@ impl Resolver<'_> {
                         let x = (i + shift) % cell;
                         if j % bh.max(1) < p.line || x < p.line {
                             l
-                        } else if (row + (i + shift) / cell) % 3 == 0 {
+                        } else if (row + (i + shift) / cell).is_multiple_of(3) {
                             b
                         } else {
                             a
