@@ -1,10 +1,7 @@
 //! `parvo texture KIND --size N -o OUT.png [--set key=value ...] [--seed S] [--tileable]`
 
 use crate::{CliError, CliResult};
-use parvo::glam::Vec3;
-use parvo::{
-    linear_to_srgb8, ColorSpace, Image, Procedural, TexCoord2D, TexelData, TextureEvalContext,
-};
+use parvo::{linear_to_srgb8, ColorSpace, Image, Procedural, TexelData, TextureEvalContext};
 use rayon::prelude::*;
 use std::path::PathBuf;
 
@@ -85,28 +82,12 @@ pub fn run(args: Args) -> CliResult {
 /// texel's footprint, and encodes it as sRGB 8-bit RGB.
 fn bake(texture: &Procedural, n: u32) -> Result<Image, CliError> {
     let side = n as usize;
-    let d = 1.0 / n as f32;
     let mut data = vec![0u8; side * side * 3];
     data.par_chunks_mut(side * 3)
         .enumerate()
         .for_each(|(j, row)| {
-            let v = (j as f32 + 0.5) * d;
             for (i, texel) in row.chunks_exact_mut(3).enumerate() {
-                let u = (i as f32 + 0.5) * d;
-                let ctx = TextureEvalContext {
-                    p: Vec3::new(u, v, 0.0),
-                    dpdx: Vec3::new(d, 0.0, 0.0),
-                    dpdy: Vec3::new(0.0, d, 0.0),
-                    n: Vec3::Z,
-                    uv: TexCoord2D {
-                        u,
-                        v,
-                        dudx: d,
-                        dvdx: 0.0,
-                        dudy: 0.0,
-                        dvdy: d,
-                    },
-                };
+                let ctx = TextureEvalContext::texel_centre(i, j, n);
                 let c = texture.eval(&ctx);
                 texel[0] = linear_to_srgb8(c.x);
                 texel[1] = linear_to_srgb8(c.y);

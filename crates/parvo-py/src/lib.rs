@@ -604,24 +604,7 @@ fn procedural<'py>(
     }
     let texture = procedural_from(kind, params)?;
     let n = size as usize;
-    let d = 1.0 / size as f32;
-    let eval = |i: usize, j: usize| {
-        let (u, v) = ((i as f32 + 0.5) * d, (j as f32 + 0.5) * d);
-        texture.eval(&TextureEvalContext {
-            p: Vec3::new(u, v, 0.0),
-            dpdx: Vec3::new(d, 0.0, 0.0),
-            dpdy: Vec3::new(0.0, d, 0.0),
-            n: Vec3::Z,
-            uv: TexCoord2D {
-                u,
-                v,
-                dudx: d,
-                dvdx: 0.0,
-                dudy: 0.0,
-                dvdy: d,
-            },
-        })
-    };
+    let eval = |i: usize, j: usize| texture.eval(&TextureEvalContext::texel_centre(i, j, size));
     let solid = texture.is_solid();
     let shape = [n, n, 3];
     let array = if srgb8 {

@@ -143,12 +143,19 @@ fn encoder() -> &'static Srgb8Encoder {
 /// Negative values and NaN give 0, values above 1 give 255.
 #[inline]
 pub fn linear_to_srgb8(c: f32) -> u8 {
-    let enc = encoder();
-    // `max` maps NaN and negatives to 0; above 1 the buckets hold 255, and no
-    // value compares >= the NaN threshold of 255.
-    let c = c.max(0.0);
-    let code = enc.buckets[(c.to_bits() >> BUCKET_SHIFT) as usize];
-    code + (c >= enc.thresholds[code as usize]) as u8
+    encoder().encode(c)
+}
+
+impl Srgb8Encoder {
+    /// [`linear_to_srgb8`] with the table at hand.
+    #[inline(always)]
+    fn encode(&self, c: f32) -> u8 {
+        // `max` maps NaN and negatives to 0; above 1 the buckets hold 255,
+        // and no value compares >= the NaN threshold of 255.
+        let c = c.max(0.0);
+        let code = self.buckets[(c.to_bits() >> BUCKET_SHIFT) as usize];
+        code + (c >= self.thresholds[code as usize]) as u8
+    }
 }
 
 /// `dst[i] = linear_to_srgb8(src[i] * scale)` for a row of samples (flat
@@ -185,9 +192,7 @@ pub(crate) fn encode_unorm8_row(src: &[f32], scale: f32, dst: &mut [u8]) {
 #[inline(always)]
 fn srgb8_row_scalar(enc: &Srgb8Encoder, src: &[f32], scale: f32, dst: &mut [u8]) {
     for (o, &c) in dst.iter_mut().zip(src) {
-        let c = (c * scale).max(0.0);
-        let code = enc.buckets[(c.to_bits() >> BUCKET_SHIFT) as usize];
-        *o = code + (c >= enc.thresholds[code as usize]) as u8;
+        *o = enc.encode(c * scale);
     }
 }
 

@@ -37,7 +37,7 @@
 
 use crate::color::srgb8_decode_table;
 use crate::image::TexelData;
-use crate::mipmap::MipPyramid;
+use crate::mipmap::{Linear16, MipPyramid};
 use glam::Vec4;
 
 #[cfg(target_arch = "x86_64")]
@@ -328,24 +328,29 @@ impl Sampler {
 /// A way of turning stored samples into premultiplied linear RGBA.
 trait Format: Copy {
     type S: Copy + 'static;
-    /// The texels as the AVX2 path takes them: only [`Lin16`]'s.
+    /// The 16-bit copy the AVX2 path samples: only [`Lin16`] has one.
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-    fn words(_data: &[Self::S]) -> Option<&[u64]> {
+    fn linear16(&self) -> Option<&Linear16> {
         None
     }
     /// Stored units per 1.0: `fetch` returns values times `SCALE`, filters
     /// work on them, and results are divided by it at the end (a power of
     /// two, so that this is exact).
     const SCALE: f32 = 1.0;
-    fn slice(data: &TexelData) -> &[Self::S];
     fn fetch(self, data: &[Self::S], texel: usize) -> Vec4;
+}
+
+/// A format whose samples are an image's own ([`Pyramid::new`] views the
+/// levels of a [`MipPyramid`] through it).
+trait Stored: Format {
+    fn slice(data: &TexelData) -> &[Self::S];
 }
 
 /// The 16-bit linear premultiplied RGBA copy of an 8-bit RGB or RGBA
 /// pyramid ([`crate::mipmap::Linear16`]): what 8-bit colour textures are
 /// filtered from.
 #[derive(Clone, Copy)]
-struct Lin16;
+struct Lin16<'a>(&'a Linear16);
 
 /// A [`Lin16`] texel as premultiplied linear RGBA in units of 2^-15 (the
 /// stored integers, see [`crate::mipmap::Linear16`]).
@@ -369,14 +374,11 @@ fn unpack16(t: u64) -> Vec4 {
     }
 }
 
-impl Format for Lin16 {
+impl Format for Lin16<'_> {
     type S = u64;
-    const SCALE: f32 = crate::mipmap::Linear16::ONE as f32;
-    fn words(data: &[u64]) -> Option<&[u64]> {
-        Some(data)
-    }
-    fn slice(_data: &TexelData) -> &[u64] {
-        &[]
+    const SCALE: f32 = Linear16::ONE as f32;
+    fn linear16(&self) -> Option<&Linear16> {
+        Some(self.0)
     }
     #[inline(always)]
     fn fetch(self, data: &[u64], texel: usize) -> Vec4 {
@@ -422,14 +424,17 @@ impl<const C: usize, const SRGB: bool> U8<C, SRGB> {
     }
 }
 
-impl<const C: usize, const SRGB: bool> Format for U8<C, SRGB> {
-    type S = u8;
+impl<const C: usize, const SRGB: bool> Stored for U8<C, SRGB> {
     fn slice(data: &TexelData) -> &[u8] {
         match data {
             TexelData::U8(d) => d,
             _ => &[],
         }
     }
+}
+
+impl<const C: usize, const SRGB: bool> Format for U8<C, SRGB> {
+    type S = u8;
     #[inline(always)]
     fn fetch(self, data: &[u8], texel: usize) -> Vec4 {
         // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
@@ -488,11 +493,14 @@ impl<T, const C: usize, const SRGB: bool> Wide<T, C, SRGB> {
     const NEW: Self = Wide(std::marker::PhantomData);
 }
 
-impl<T: WideSample, const C: usize, const SRGB: bool> Format for Wide<T, C, SRGB> {
-    type S = T;
+impl<T: WideSample, const C: usize, const SRGB: bool> Stored for Wide<T, C, SRGB> {
     fn slice(data: &TexelData) -> &[T] {
         T::slice(data)
     }
+}
+
+impl<T: WideSample, const C: usize, const SRGB: bool> Format for Wide<T, C, SRGB> {
+    type S = T;
     #[inline(always)]
     fn fetch(self, data: &[T], texel: usize) -> Vec4 {
         // SAFETY: `Pyramid::new` keeps only levels whose slice holds w * h * C
@@ -616,9 +624,6 @@ struct Pyramid<'a, F: Format> {
     fmt: F,
     levels: [Level<'a, F::S>; MAX_LEVELS],
     n: usize,
-    /// For [`Lin16`]: the array all levels lie in (the AVX2 path indexes it).
-    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-    all: &'a [F::S],
 }
 
 impl<'a, S: Copy> Level<'a, S> {
@@ -645,8 +650,8 @@ impl<'a, S: Copy> Level<'a, S> {
     };
 }
 
-impl<'a> Pyramid<'a, Lin16> {
-    fn from_linear16(l16: &'a crate::mipmap::Linear16) -> Self {
+impl<'a> Pyramid<'a, Lin16<'a>> {
+    fn from_linear16(l16: &'a Linear16) -> Self {
         let mut levels = [Level::EMPTY; MAX_LEVELS];
         let n = l16.levels().len().min(MAX_LEVELS);
         for (d, slot) in levels[..n].iter_mut().enumerate() {
@@ -654,15 +659,14 @@ impl<'a> Pyramid<'a, Lin16> {
             *slot = Level::new(l16.level(d), w, h);
         }
         Pyramid {
-            fmt: Lin16,
+            fmt: Lin16(l16),
             levels,
             n,
-            all: l16.texels(),
         }
     }
 }
 
-impl<'a, F: Format> Pyramid<'a, F> {
+impl<'a, F: Stored> Pyramid<'a, F> {
     fn new(texture: &'a MipPyramid, fmt: F) -> Self {
         let mut levels = [Level::EMPTY; MAX_LEVELS];
         let mut n = 0;
@@ -680,14 +684,11 @@ impl<'a, F: Format> Pyramid<'a, F> {
             *slot = Level::new(data, img.width(), img.height());
             n += 1;
         }
-        Pyramid {
-            fmt,
-            levels,
-            n,
-            all: &[],
-        }
+        Pyramid { fmt, levels, n }
     }
+}
 
+impl<'a, F: Format> Pyramid<'a, F> {
     /// One texel of `lvl` after wrapping, premultiplied.
     #[inline(always)]
     fn texel(&self, lvl: &Level<'a, F::S>, s: &Sampler, border: Vec4, i: i32, j: i32) -> Vec4 {
@@ -1211,21 +1212,11 @@ impl<F: Format> Pyramid<'_, F> {
     /// The AVX2 path, if it handles this format and filter (see `simd`).
     #[cfg(target_arch = "x86_64")]
     fn sample_batch_simd(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) -> bool {
-        let Some(all) = F::words(self.all) else {
+        let Some(l16) = self.fmt.linear16() else {
             return false;
         };
-        if s.filter == Filter::Ewa {
-            return false;
-        }
-        let mut levels = [(0usize, 1i32, 1i32); MAX_LEVELS];
-        for (slot, l) in levels.iter_mut().zip(&self.levels[..self.n]) {
-            let data = F::words(l.data).unwrap_or_default();
-            // Every level is a subslice of `all` (`from_linear16`).
-            let at = (data.as_ptr() as usize).wrapping_sub(all.as_ptr() as usize) / 8;
-            *slot = (at, l.w, l.h);
-        }
-        let border = Self::border(s);
-        simd::sample_lin16(all, &levels[..self.n], s, border, coords, out)
+        let levels = &l16.levels()[..self.n];
+        simd::sample_lin16(l16.texels(), levels, s, Self::border(s), coords, out)
     }
 
     fn batch<const REP: bool>(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {

@@ -44,7 +44,7 @@ pub(super) fn enabled() -> bool {
 /// height).
 pub(super) fn sample_lin16(
     all: &[u64],
-    levels: &[(usize, i32, i32)],
+    levels: &[(usize, u32, u32)],
     s: &Sampler,
     border: Vec4,
     coords: &[TexCoord2D],
@@ -67,14 +67,14 @@ pub(super) fn sample_lin16(
         n,
     };
     for (d, &(at, w, h)) in levels.iter().enumerate() {
-        if !(1..=MAX_SIDE).contains(&w)
-            || !(1..=MAX_SIDE).contains(&h)
+        if !(1..=MAX_SIDE as u32).contains(&w)
+            || !(1..=MAX_SIDE as u32).contains(&h)
             || at + (w as usize * h as usize) > all.len()
         {
             return false;
         }
-        t.w[d] = w;
-        t.h[d] = h;
+        t.w[d] = w as i32;
+        t.h[d] = h as i32;
         t.off[d] = at as i32;
     }
     // SAFETY: `enabled()` checked that the CPU has AVX2; every level lies
