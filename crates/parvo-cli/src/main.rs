@@ -38,6 +38,8 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // `PARVO_SIMD=0` selects the portable paths (bit-identical, for A/B timing).
+    parvo::set_simd(std::env::var("PARVO_SIMD").map_or(true, |v| v != "0"));
     let result = match cli.command {
         Some(Command::Mipmap(a)) => cmd_mipmap::run(a),
         Some(Command::Info(a)) => cmd_info::run(a),

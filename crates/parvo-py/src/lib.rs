@@ -1387,6 +1387,8 @@ mod _parvo {
     #[pymodule_init]
     fn init(m: &pyo3::Bound<'_, pyo3::types::PyModule>) -> pyo3::PyResult<()> {
         use pyo3::prelude::*;
+        // `PARVO_SIMD=0` selects the portable paths (bit-identical, for A/B timing).
+        parvo::set_simd(std::env::var("PARVO_SIMD").map_or(true, |v| v != "0"));
         let modes: Vec<&str> = parvo::TextureMode::ALL.iter().map(|x| x.name()).collect();
         m.add("TEXTURE_MODES", modes)?;
         let filters: Vec<&str> = parvo::Filter::ALL.iter().map(|x| x.name()).collect();

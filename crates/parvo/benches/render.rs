@@ -15,6 +15,8 @@ fn load(name: &str) -> Scene {
 }
 
 fn bench(c: &mut Criterion) {
+    // `PARVO_SIMD=0` measures the portable path (the library never reads the environment).
+    parvo::set_simd(std::env::var("PARVO_SIMD").map_or(true, |v| v != "0"));
     let mut g = c.benchmark_group("render_640x360");
     g.sample_size(20);
     let mut pg = load("plane_grazing");

@@ -111,6 +111,8 @@ fn grazing_coords() -> Vec<TexCoord2D> {
 }
 
 fn bench(c: &mut Criterion) {
+    // `PARVO_SIMD=0` measures the portable path (the library never reads the environment).
+    parvo::set_simd(std::env::var("PARVO_SIMD").map_or(true, |v| v != "0"));
     let tex = checker_pyramid();
     for (name, coords) in [
         ("random", random_coords(1 << 16)),

@@ -281,9 +281,43 @@ fn unorm8_row_avx2(src: &[f32], scale: f32, dst: &mut [u8]) {
     }
 }
 
+// The heat ramp of error maps and false-colour debug views
+
+/// Control points of the ramp (close to matplotlib's *inferno*): black for
+/// no error, through purple and orange, to pale yellow at full scale.
+const RAMP: [[f32; 3]; 9] = [
+    [0.0, 0.0, 4.0],
+    [31.0, 12.0, 72.0],
+    [85.0, 15.0, 109.0],
+    [136.0, 34.0, 106.0],
+    [186.0, 54.0, 85.0],
+    [227.0, 89.0, 51.0],
+    [249.0, 140.0, 10.0],
+    [249.0, 201.0, 50.0],
+    [252.0, 255.0, 164.0],
+];
+
+/// The ramp colour at `t` in [0, 1] (clamped), as sRGB bytes.
+pub fn heat_ramp(t: f32) -> [u8; 3] {
+    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
+    let f = t * (RAMP.len() - 1) as f32;
+    let i = (f as usize).min(RAMP.len() - 2);
+    let s = f - i as f32;
+    let (p, q) = (RAMP[i], RAMP[i + 1]);
+    std::array::from_fn(|k| (p[k] + s * (q[k] - p[k]) + 0.5) as u8)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ramp_ends() {
+        assert_eq!(heat_ramp(0.0), [0, 0, 4]);
+        assert_eq!(heat_ramp(1.0), [252, 255, 164]);
+        assert_eq!(heat_ramp(2.0), [252, 255, 164]);
+        assert_eq!(heat_ramp(f32::NAN), [0, 0, 4]);
+    }
 
     fn reference_encode(c: f64) -> u8 {
         let c = c.clamp(0.0, 1.0);

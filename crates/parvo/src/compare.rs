@@ -31,7 +31,7 @@
 //! the inverse of the scene's `P · V` (1,334,400 pixels, rows 385..1079, at
 //! 1920 × 1080), optionally cut to a band ([`Band`]).
 
-use crate::color::ColorSpace;
+use crate::color::{heat_ramp, ColorSpace};
 use crate::error::{Error, Result};
 use crate::image::{Image, TexelData};
 use glam::{DMat4, DVec3, DVec4};
@@ -752,33 +752,9 @@ impl Default for HeatmapOptions {
     }
 }
 
-/// Control points of the ramp (close to matplotlib's *inferno*): black for
-/// no error, through purple and orange, to pale yellow at full scale.
-const RAMP: [[f32; 3]; 9] = [
-    [0.0, 0.0, 4.0],
-    [31.0, 12.0, 72.0],
-    [85.0, 15.0, 109.0],
-    [136.0, 34.0, 106.0],
-    [186.0, 54.0, 85.0],
-    [227.0, 89.0, 51.0],
-    [249.0, 140.0, 10.0],
-    [249.0, 201.0, 50.0],
-    [252.0, 255.0, 164.0],
-];
-
-/// The ramp colour at `t` in [0, 1] (clamped), as sRGB bytes.
-pub fn heat_ramp(t: f32) -> [u8; 3] {
-    let t = if t.is_nan() { 0.0 } else { t.clamp(0.0, 1.0) };
-    let f = t * (RAMP.len() - 1) as f32;
-    let i = (f as usize).min(RAMP.len() - 2);
-    let s = f - i as f32;
-    let (p, q) = (RAMP[i], RAMP[i + 1]);
-    std::array::from_fn(|k| (p[k] + s * (q[k] - p[k]) + 0.5) as u8)
-}
-
 /// The error heat map of `a` against `b`: each pixel's magnitude is the
 /// largest |a − b| over R, G, B (8-bit codes), divided by the full scale and
-/// mapped through [`heat_ramp`]. Pixels outside `mask` get
+/// mapped through [`heat_ramp`](crate::color::heat_ramp). Pixels outside `mask` get
 /// `options.outside`. Returns an 8-bit sRGB RGB image and the full scale
 /// used (in codes; 0 for identical images, which map to the ramp's start).
 pub fn error_heatmap(
@@ -855,14 +831,6 @@ mod tests {
         let m = Mask::Rows(3, 100).resolve(3, 4).unwrap();
         assert_eq!(m.row_span(), Some((3, 3)));
         assert_eq!(Mask::Rows(9, 10).resolve(3, 4).unwrap().count(), 0);
-    }
-
-    #[test]
-    fn ramp_ends() {
-        assert_eq!(heat_ramp(0.0), [0, 0, 4]);
-        assert_eq!(heat_ramp(1.0), [252, 255, 164]);
-        assert_eq!(heat_ramp(2.0), [252, 255, 164]);
-        assert_eq!(heat_ramp(f32::NAN), [0, 0, 4]);
     }
 
     #[test]

@@ -1,20 +1,29 @@
-//! Run-time CPU feature choice for the renderer's AVX2 paths (row
-//! encoders, interpolation, depth spans).
+//! Run-time CPU feature choice for the AVX2 paths (sampler, row encoders,
+//! interpolation, depth spans, span lighting): the one detector of the crate.
+//!
+//! The library never reads the environment. Callers that want the portable
+//! path (for A/B measurements; the CLI and the Python bindings honour
+//! `PARVO_SIMD=0`) switch SIMD off with [`set_simd`]. Both paths give
+//! bit-identical results, so the switch changes speed only.
 
-#[cfg(target_arch = "x86_64")]
-use std::sync::OnceLock;
+use std::sync::atomic::{AtomicBool, Ordering};
 
-/// Whether the AVX2 paths may run: the CPU has AVX2 and the environment
-/// variable `PARVO_SIMD` is not `0` (for A/B measurements, as for the
-/// sampler's path). Decided once per process.
-/// Always false on other architectures (the AVX2 code is compiled only for
-/// x86-64).
+/// Whether the caller allows the SIMD paths (default: yes).
+static ALLOWED: AtomicBool = AtomicBool::new(true);
+
+/// Allows (`true`, the default) or forbids the SIMD fast paths for the whole
+/// process. Results are bit-identical either way; only speed changes.
+pub fn set_simd(enabled: bool) {
+    ALLOWED.store(enabled, Ordering::Relaxed);
+}
+
+/// Whether the AVX2 paths run: allowed by [`set_simd`] and the CPU has AVX2
+/// (detected once per process). Always false on other architectures (the
+/// AVX2 code is compiled only for x86-64).
 #[cfg(target_arch = "x86_64")]
 pub(crate) fn avx2() -> bool {
-    static ON: OnceLock<bool> = OnceLock::new();
-    *ON.get_or_init(|| {
-        std::env::var("PARVO_SIMD").map_or(true, |v| v != "0") && is_x86_feature_detected!("avx2")
-    })
+    static DETECTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    ALLOWED.load(Ordering::Relaxed) && *DETECTED.get_or_init(|| is_x86_feature_detected!("avx2"))
 }
 
 #[cfg(not(target_arch = "x86_64"))]

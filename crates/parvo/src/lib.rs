@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 
 mod assets;
+mod camera;
 mod color;
 mod compare;
 mod cpu;
@@ -25,6 +26,7 @@ mod light;
 mod material;
 mod math;
 mod normalmap;
+mod output;
 pub mod raster;
 mod render;
 mod scene;
@@ -35,13 +37,14 @@ pub use assets::{
     light_rig, orbit_cameras, Asset, AssetFormat, AssetOptions, AssetPart, Orbit, StageOptions,
 };
 pub use color::{
-    linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,
+    heat_ramp, linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,
 };
 pub use compare::{
-    compare, error_heatmap, error_stats, error_stats_masked, heat_ramp, image_to_rgb8,
-    max_abs_error, psnr_from_mse, psnr_linear, psnr_srgb, ssim, ssim_masked, Band, Comparison,
-    ErrorStats, HeatmapOptions, Mask, PixelMask, Rgb8View, SsimWindow,
+    compare, error_heatmap, error_stats, error_stats_masked, image_to_rgb8, max_abs_error,
+    psnr_from_mse, psnr_linear, psnr_srgb, ssim, ssim_masked, Band, Comparison, ErrorStats,
+    HeatmapOptions, Mask, PixelMask, Rgb8View, SsimWindow,
 };
+pub use cpu::set_simd;
 pub use error::{Error, Result};
 pub use image::{Image, SampleFormat, TexelData};
 pub use io::{ImageInfo, LoadOptions};
@@ -53,6 +56,7 @@ pub use procedural::{
 pub use sampler::{Filter, Sampler, TexCoord2D, Wrap};
 pub use texture::{Texture, TextureEvalContext};
 // The renderer.
+pub use camera::Camera;
 pub use displace::{displace, View};
 pub use geometry::{Mesh, MeshData};
 pub use light::{Exponent, Light, LightKind, PreparedLight, Projector};
@@ -62,9 +66,9 @@ pub use material::{
 };
 pub use math::{look_at, perspective, Transform};
 pub use normalmap::bake_normal_map;
+pub use output::{Encoding, ImageSettings, PixelFormat, RenderLimits};
 pub use render::{
-    allowed_modes, render, sample_offsets, Camera, DebugView, Encoding, ImageSettings, PixelFormat,
-    RenderLimits, RenderOptions, RenderStats, Rendered,
+    allowed_modes, render, sample_offsets, DebugView, RenderOptions, RenderStats, Rendered,
 };
 pub use scene::{Object, Scene, SceneLimits};
 pub use shading::{light_sums, LightSums, ShadingMode};

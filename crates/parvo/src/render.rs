@@ -29,7 +29,7 @@ use crate::geometry::Mesh;
 use crate::image::{Image, TexelData};
 use crate::light::{Exponent, LightKind, PreparedLight, PreparedProjector};
 use crate::material::{AlphaMode, Channel, GreenAxis, Material, TextureMode};
-use crate::math::{look_at, perspective};
+use crate::output::{Encoding, PixelFormat, RenderLimits};
 use crate::raster::{
     self, Bins, Fragment, Homogeneous, Plane, RasterTri, Rect, NO_TRIANGLE, SUBPIXEL, TILE_SIZE,
 };
@@ -40,162 +40,10 @@ use crate::shading::{
 };
 use crate::tangent::{mikktspace, uv_derivatives};
 use crate::texture::{Texture, TextureEvalContext};
-use glam::{DMat4, DVec3, DVec4, Vec3, Vec4};
+use glam::{DMat4, DVec4, Vec3, Vec4};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
-
-/// A perspective camera: `gluLookAt(eye, target, up)` and
-/// `gluPerspective(fov_y, aspect = W/H, near, far)`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Camera {
-    /// Eye position.
-    pub eye: DVec3,
-    /// Point looked at.
-    pub target: DVec3,
-    /// Up direction.
-    pub up: DVec3,
-    /// Vertical field of view in degrees.
-    pub fov_y_deg: f64,
-    /// Near plane distance.
-    pub near: f64,
-    /// Far plane distance.
-    pub far: f64,
-}
-
-impl Default for Camera {
-    fn default() -> Self {
-        Camera {
-            eye: DVec3::new(0.0, 0.0, 5.0),
-            target: DVec3::ZERO,
-            up: DVec3::Y,
-            fov_y_deg: 45.0,
-            near: 0.1,
-            far: 100.0,
-        }
-    }
-}
-
-impl Camera {
-    /// `camera_from_world` (gluLookAt).
-    pub fn view(&self) -> DMat4 {
-        look_at(self.eye, self.target, self.up)
-    }
-
-    /// `clip_from_camera` (gluPerspective) for `aspect = width / height`.
-    pub fn projection(&self, aspect: f64) -> DMat4 {
-        perspective(self.fov_y_deg, aspect, self.near, self.far)
-    }
-}
-
-/// How linear colour becomes output values.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Encoding {
-    /// 8-bit output is sRGB-encoded (exact IEC 61966-2-1 curve).
-    #[default]
-    Srgb,
-    /// 8-bit output is `floor(255 c + 0.5)` (classic GL, no conversion).
-    Linear,
-}
-
-/// The sample type of the rendered image.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum PixelFormat {
-    /// 8-bit RGB, clamped and encoded per [`Encoding`] (PNG).
-    #[default]
-    U8,
-    /// Linear float RGB, unclamped (EXR).
-    F32,
-}
-
-/// Image settings of a scene.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ImageSettings {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// Colour where no geometry is (linear RGB).
-    pub background: Vec3,
-    /// 8-bit output encoding.
-    pub encoding: Encoding,
-    /// Samples per pixel (stratified, box filter).
-    pub spp: u32,
-}
-
-impl Default for ImageSettings {
-    fn default() -> Self {
-        ImageSettings {
-            width: 640,
-            height: 360,
-            background: Vec3::ZERO,
-            encoding: Encoding::Srgb,
-            spp: 1,
-        }
-    }
-}
-
-/// Limits checked before anything is allocated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct RenderLimits {
-    /// Largest image side.
-    pub max_side: u32,
-    /// Largest samples per pixel.
-    pub max_spp: u32,
-    /// Largest frame memory (output image + per-tile buffers), bytes.
-    pub max_bytes: u64,
-}
-
-impl Default for RenderLimits {
-    fn default() -> Self {
-        RenderLimits {
-            max_side: 32768,
-            max_spp: 4096,
-            max_bytes: 4 << 30,
-        }
-    }
-}
-
-impl RenderLimits {
-    /// Checks `image` against the limits: `Error::Parameter` for a zero
-    /// size, `Error::Limits` for anything too large.
-    pub fn check(&self, image: &ImageSettings) -> Result<()> {
-        let (w, h, spp) = (image.width, image.height, image.spp);
-        if w == 0 || h == 0 || spp == 0 {
-            return Err(Error::Parameter(format!(
-                "image {w}x{h} with {spp} samples per pixel: all must be at least 1"
-            )));
-        }
-        if w > self.max_side || h > self.max_side {
-            return Err(Error::Limits(format!(
-                "image {w}x{h}: sides are limited to {} pixels (raise RenderLimits::max_side)",
-                self.max_side
-            )));
-        }
-        if spp > self.max_spp {
-            return Err(Error::Limits(format!(
-                "{spp} samples per pixel: limited to {} (raise RenderLimits::max_spp)",
-                self.max_spp
-            )));
-        }
-        let bytes = frame_bytes(w, h);
-        if bytes > self.max_bytes {
-            return Err(Error::Limits(format!(
-                "image {w}x{h} needs about {} MiB of frame memory, more than the limit of {} MiB \
-                 (raise RenderLimits::max_bytes)",
-                bytes >> 20,
-                self.max_bytes >> 20
-            )));
-        }
-        Ok(())
-    }
-}
-
-/// Upper bound of the frame memory: float RGB output, plus the per-tile
-/// results before assembly.
-fn frame_bytes(w: u32, h: u32) -> u64 {
-    w as u64 * h as u64 * 12 * 2
-}
 
 /// False-colour views of the texture pipeline, instead of the shaded image.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -1883,7 +1731,7 @@ fn debug_footprint(frame: &Frame, plan: &MaterialPlan, view: DebugView, tc: TexC
         let (l1, l2) = (mean + disc, (mean - disc).max(0.0));
         let ratio = if l2 > 0.0 { (l1 / l2).sqrt() } else { 64.0 };
         let t = (ratio.max(1.0).log2() / 4.0).clamp(0.0, 1.0);
-        let [r8, g8, b8] = crate::compare::heat_ramp(t);
+        let [r8, g8, b8] = crate::color::heat_ramp(t);
         Vec3::new(
             srgb8_to_linear(r8),
             srgb8_to_linear(g8),

@@ -1548,9 +1548,7 @@ mod tests {
         let pyr = Pyramid::from_linear16(tex.linear16().expect("8-bit RGB has a copy"));
         let ran = pyr.sample_batch_simd(&s, &coords, &mut out);
         assert_eq!(ran, simd::enabled());
-        if std::env::var("PARVO_SIMD").map_or(true, |v| v != "0") {
-            assert_eq!(simd::enabled(), is_x86_feature_detected!("avx2"));
-        }
+        assert_eq!(simd::enabled(), is_x86_feature_detected!("avx2"));
         // Formats it does not handle fall back.
         let grey = random_u8_pyramid(8, 8, 1, ColorSpace::Srgb, 5);
         assert!(grey.linear16().is_none());

@@ -10,6 +10,7 @@ use super::{
     face_normal, file_name, image_texture, read_file, transform_mesh, Asset, AssetOptions,
     AssetPart,
 };
+use crate::camera::Camera;
 use crate::color::ColorSpace;
 use crate::error::{Error, Result};
 use crate::geometry::MeshData;
@@ -17,7 +18,6 @@ use crate::image::{Image, TexelData};
 use crate::io::LoadOptions;
 use crate::light::{Light, LightKind};
 use crate::material::{AlphaMode, Channel, Material, TextureLayer, TextureMode, UvTransform};
-use crate::render::Camera;
 use crate::sampler::{Filter, Wrap};
 use ::gltf as gl;
 use glam::{DMat4, DQuat, DVec2, DVec3, Vec2, Vec3, Vec4};

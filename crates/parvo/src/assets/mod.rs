@@ -16,13 +16,13 @@ mod stage;
 
 pub use stage::{light_rig, orbit_cameras, Orbit, StageOptions};
 
+use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::geometry::{Mesh, MeshData};
 use crate::image::Image;
 use crate::light::Light;
 use crate::material::Material;
 use crate::mipmap::{MipOptions, MipPyramid};
-use crate::render::Camera;
 use crate::sampler::{Filter, Sampler, Wrap};
 use crate::texture::Texture;
 use glam::{DMat4, DVec3, Vec4};

@@ -2,8 +2,9 @@
 //! given direction, and a three-light studio rig.
 
 use super::Asset;
+use crate::camera::Camera;
 use crate::light::{Light, LightKind};
-use crate::render::{Camera, ImageSettings};
+use crate::output::ImageSettings;
 use crate::scene::{Object, Scene};
 use crate::shading::ShadingMode;
 use glam::{DMat4, DVec3, Vec3};

@@ -6,8 +6,7 @@
 //! the derivative formulas in f32 lanes, with the scalar path's operations
 //! in the same order and without fused multiply-adds, so the two are
 //! bit-identical (`avx2_and_scalar_interpolation_agree_bit_for_bit`). Chosen
-//! at run time with `is_x86_feature_detected!("avx2")`; setting the
-//! environment variable `PARVO_SIMD=0` turns it off.
+//! at run time by [`crate::cpu`]; [`crate::set_simd`] turns it off.
 
 use crate::raster::Plane;
 use crate::sampler::TexCoord2D;

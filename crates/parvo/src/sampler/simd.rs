@@ -17,25 +17,21 @@
 //! without fused multiply-adds, so the results are bit-identical to it
 //! (`simd_and_scalar_paths_agree_bit_for_bit` checks it).
 //!
-//! Chosen at run time with `is_x86_feature_detected!("avx2")`; setting the
-//! environment variable `PARVO_SIMD=0` turns it off (for A/B measurements).
+//! Chosen at run time by [`crate::cpu`] (AVX2 detected once); the caller can
+//! turn it off with [`crate::set_simd`] (the CLI does for `PARVO_SIMD=0`).
 
 use super::{fast_log2, Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::arch::x86_64::*;
-use std::sync::OnceLock;
 
 /// Most levels the path handles (level tables are two 8-lane registers).
 const MAX_LEVELS: usize = 16;
 /// Largest level side the path handles (keeps the f64 wrap arithmetic exact).
 const MAX_SIDE: i32 = 1 << 20;
 
-/// Whether the AVX2 path may run on this machine.
+/// Whether the AVX2 path may run (the crate's one detector, [`crate::cpu`]).
 pub(super) fn enabled() -> bool {
-    static ON: OnceLock<bool> = OnceLock::new();
-    *ON.get_or_init(|| {
-        std::env::var("PARVO_SIMD").map_or(true, |v| v != "0") && is_x86_feature_detected!("avx2")
-    })
+    crate::cpu::avx2()
 }
 
 /// Samples `coords` into `out` with the AVX2 path if it handles this case

@@ -8,6 +8,7 @@
 mod desc;
 
 use crate::assets::{Asset, AssetOptions};
+use crate::camera::Camera;
 use crate::color::{linear_to_srgb8, ColorSpace};
 use crate::error::{Error, Result};
 use crate::geometry::{self, Mesh, MeshData};
@@ -20,7 +21,7 @@ use crate::material::{
 };
 use crate::math::Transform;
 use crate::mipmap::{MipOptions, MipPyramid};
-use crate::render::{Camera, Encoding, ImageSettings, RenderLimits};
+use crate::output::{Encoding, ImageSettings, RenderLimits};
 use crate::sampler::{Filter, Sampler, Wrap};
 use crate::shading::ShadingMode;
 use crate::texture::Texture;

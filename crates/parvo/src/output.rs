@@ -1,0 +1,115 @@
+//! What a render produces: the image settings (size, samples per pixel,
+//! background, 8-bit encoding), the output pixel format, and the limits that
+//! are checked before a frame is allocated.
+
+use crate::error::{Error, Result};
+use glam::Vec3;
+
+/// How linear colour becomes output values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Encoding {
+    /// 8-bit output is sRGB-encoded (exact IEC 61966-2-1 curve).
+    #[default]
+    Srgb,
+    /// 8-bit output is `floor(255 c + 0.5)` (classic GL, no conversion).
+    Linear,
+}
+
+/// The sample type of the rendered image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum PixelFormat {
+    /// 8-bit RGB, clamped and encoded per [`Encoding`] (PNG).
+    #[default]
+    U8,
+    /// Linear float RGB, unclamped (EXR).
+    F32,
+}
+
+/// Image settings of a scene.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ImageSettings {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Colour where no geometry is (linear RGB).
+    pub background: Vec3,
+    /// 8-bit output encoding.
+    pub encoding: Encoding,
+    /// Samples per pixel (stratified, box filter).
+    pub spp: u32,
+}
+
+impl Default for ImageSettings {
+    fn default() -> Self {
+        ImageSettings {
+            width: 640,
+            height: 360,
+            background: Vec3::ZERO,
+            encoding: Encoding::Srgb,
+            spp: 1,
+        }
+    }
+}
+
+/// Limits checked before anything is allocated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderLimits {
+    /// Largest image side.
+    pub max_side: u32,
+    /// Largest samples per pixel.
+    pub max_spp: u32,
+    /// Largest frame memory (output image + per-tile buffers), bytes.
+    pub max_bytes: u64,
+}
+
+impl Default for RenderLimits {
+    fn default() -> Self {
+        RenderLimits {
+            max_side: 32768,
+            max_spp: 4096,
+            max_bytes: 4 << 30,
+        }
+    }
+}
+
+impl RenderLimits {
+    /// Checks `image` against the limits: `Error::Parameter` for a zero
+    /// size, `Error::Limits` for anything too large.
+    pub fn check(&self, image: &ImageSettings) -> Result<()> {
+        let (w, h, spp) = (image.width, image.height, image.spp);
+        if w == 0 || h == 0 || spp == 0 {
+            return Err(Error::Parameter(format!(
+                "image {w}x{h} with {spp} samples per pixel: all must be at least 1"
+            )));
+        }
+        if w > self.max_side || h > self.max_side {
+            return Err(Error::Limits(format!(
+                "image {w}x{h}: sides are limited to {} pixels (raise RenderLimits::max_side)",
+                self.max_side
+            )));
+        }
+        if spp > self.max_spp {
+            return Err(Error::Limits(format!(
+                "{spp} samples per pixel: limited to {} (raise RenderLimits::max_spp)",
+                self.max_spp
+            )));
+        }
+        let bytes = frame_bytes(w, h);
+        if bytes > self.max_bytes {
+            return Err(Error::Limits(format!(
+                "image {w}x{h} needs about {} MiB of frame memory, more than the limit of {} MiB \
+                 (raise RenderLimits::max_bytes)",
+                bytes >> 20,
+                self.max_bytes >> 20
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Upper bound of the frame memory: float RGB output, plus the per-tile
+/// results before assembly.
+fn frame_bytes(w: u32, h: u32) -> u64 {
+    w as u64 * h as u64 * 12 * 2
+}
