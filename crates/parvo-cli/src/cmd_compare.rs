@@ -3,6 +3,7 @@
 //! The metrics are the library's (`parvo::compare`); this file reads the two
 //! files, checks their sizes, and prints.
 
+use crate::mask::parse_mask;
 use crate::{CliError, CliResult};
 use parvo::{Comparison, HeatmapOptions, Image, LoadOptions, Mask, Rgb8View, SsimWindow};
 use std::path::{Path, PathBuf};
@@ -14,8 +15,11 @@ pub struct Args {
     pub a: PathBuf,
     /// Second image (the reference).
     pub b: PathBuf,
-    /// Pixels to compare: all, plane_grazing, plane_grazing:far|mid|near, or
-    /// rows:START..END (inclusive, rows from the top).
+    /// Pixels to compare: all, plane_grazing, plane_grazing:far|mid|near
+    /// (the pixels entirely on the plane of the benchmark scene, computed
+    /// from its camera and plane), scene:FILE[:far|mid|near] (the same for
+    /// any scene file's camera and geometry), or rows:START..END (inclusive,
+    /// rows from the top).
     #[arg(long, default_value = "all", value_parser = parse_mask)]
     pub mask: Mask,
     /// Write an error heat map (max |a - b| over R, G, B per pixel, through
@@ -36,10 +40,6 @@ pub struct Args {
     /// the string "inf"; SSIM is null when skipped or when no window fits).
     #[arg(long)]
     pub json: bool,
-}
-
-fn parse_mask(s: &str) -> Result<Mask, String> {
-    s.parse().map_err(|e: parvo::Error| e.to_string())
 }
 
 fn parse_window(s: &str) -> Result<SsimWindow, String> {

@@ -9,6 +9,7 @@ mod cmd_mipmap;
 mod cmd_normalmap;
 mod cmd_render;
 mod cmd_texture;
+mod mask;
 
 /// parvo: a fast, deterministic CPU renderer and texture toolkit.
 ///

@@ -115,6 +115,23 @@ fn masks_and_heatmap() {
     assert_eq!(v["mask"], "plane_grazing");
     assert_eq!(v["pixels"], 69 * 192);
     assert_eq!(v["psnr_srgb"], "inf");
+    // The same mask from the scene file's camera and plane.
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenes/bench/plane_grazing.toml"
+    );
+    let mask = format!("scene:{scene}:mid");
+    let v = json(&parvo(&[
+        "compare",
+        s(&a),
+        s(&b),
+        "--mask",
+        &mask,
+        "--json",
+    ]));
+    assert_eq!(v["mask"], mask);
+    // Mid band: rows ceil(0.42 H) .. ceil(0.60 H) - 1 = 46..64.
+    assert_eq!(v["pixels"], 19 * 192);
     let v = json(&parvo(&[
         "compare",
         s(&a),
@@ -178,4 +195,10 @@ fn errors_exit_with_code_1_and_a_message() {
     // A malformed mask is a usage error.
     let out = parvo(&["compare", s(&a), s(&a), "--mask", "rows:9..2"]);
     assert!(!out.status.success());
+    // A mask scene that does not exist names the file.
+    let out = parvo(&["compare", s(&a), s(&a), "--mask", "scene:nowhere.toml"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8(out.stderr)
+        .unwrap()
+        .contains("nowhere.toml"));
 }

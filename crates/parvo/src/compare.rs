@@ -26,18 +26,21 @@
 //! use_sample_covariance=False)` computes (checked to 1e-15 on 1080p
 //! images).
 //!
-//! Masks: [`Mask::PlaneGrazing`] is the mask of `SCENES.md` computed for any
-//! W × H by casting the rays through the four corners of every pixel with
-//! the inverse of the scene's `P · V` (1,334,400 pixels, rows 385..1079, at
+//! Masks: [`Mask::Covered`] keeps the pixels whose four corners all cast
+//! rays that hit a scene's triangles, computed for any W × H with the inverse
+//! of the scene camera's `P · V`. With plane_grazing's camera and plane it is
+//! the mask of `SCENES.md` (1,334,400 pixels, rows 385..1079, at
 //! 1920 × 1080), optionally cut to a band ([`Band`]).
 
+use crate::camera::Camera;
 use crate::color::{heat_ramp, ColorSpace};
 use crate::error::{Error, Result};
 use crate::image::{Image, TexelData};
-use glam::{DMat4, DVec3, DVec4};
+use glam::{DVec3, DVec4};
 use rayon::prelude::*;
 use std::fmt;
 use std::str::FromStr;
+use std::sync::Arc;
 
 // ---------------------------------------------------------------- inputs
 
@@ -195,8 +198,19 @@ impl FromStr for Band {
     }
 }
 
+/// What a coverage mask is computed from: a camera and the world-space
+/// triangles it looks at (a scene's camera and geometry, see
+/// `Scene::coverage`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Coverage {
+    /// The camera (its projection takes the image's aspect `W/H`).
+    pub camera: Camera,
+    /// The triangles, world space.
+    pub triangles: Vec<[DVec3; 3]>,
+}
+
 /// Which pixels a comparison covers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub enum Mask {
     /// Every pixel.
     #[default]
@@ -204,10 +218,14 @@ pub enum Mask {
     /// Rows `start..=end` (inclusive, counted from the top, as `SCENES.md`
     /// writes row ranges); rows past the image are ignored.
     Rows(u32, u32),
-    /// The `plane_grazing` mask of `SCENES.md`: pixels whose four corners all
-    /// cast rays that hit y = 0 with |x| ≤ 100 and |z| ≤ 100, for any W × H;
-    /// optionally restricted to one depth band.
-    PlaneGrazing {
+    /// Pixels whose four film corners all cast rays that hit the coverage's
+    /// triangles, for any W × H: with plane_grazing's camera and plane this is
+    /// the mask of `SCENES.md`. Optionally restricted to one depth band.
+    Covered {
+        /// The mask's name in reports (`plane_grazing`, `scene:PATH`).
+        name: String,
+        /// The camera and triangles.
+        coverage: Arc<Coverage>,
         /// The band, or `None` for the whole mask.
         band: Option<Band>,
     },
@@ -222,9 +240,9 @@ impl Mask {
             )));
         }
         let n = width as usize * height as usize;
-        let bits = match *self {
+        let bits = match self {
             Mask::All => vec![true; n],
-            Mask::Rows(start, end) => {
+            &Mask::Rows(start, end) => {
                 if start > end {
                     return Err(Error::Parameter(format!(
                         "row mask {start}..{end}: start is after end"
@@ -238,8 +256,8 @@ impl Mask {
                 }
                 bits
             }
-            Mask::PlaneGrazing { band } => {
-                let mut bits = plane_grazing_mask(width, height);
+            Mask::Covered { coverage, band, .. } => {
+                let mut bits = coverage_mask(coverage, width, height);
                 if let Some(band) = band {
                     let (lo, hi) = band.row_range(height);
                     for (y, row) in bits.chunks_mut(width as usize).enumerate() {
@@ -264,31 +282,32 @@ impl fmt::Display for Mask {
         match self {
             Mask::All => write!(f, "all"),
             Mask::Rows(s, e) => write!(f, "rows:{s}..{e}"),
-            Mask::PlaneGrazing { band: None } => write!(f, "plane_grazing"),
-            Mask::PlaneGrazing { band: Some(b) } => write!(f, "plane_grazing:{}", b.name()),
+            Mask::Covered {
+                name, band: None, ..
+            } => write!(f, "{name}"),
+            Mask::Covered {
+                name,
+                band: Some(b),
+                ..
+            } => write!(f, "{name}:{}", b.name()),
         }
     }
 }
 
 impl FromStr for Mask {
     type Err = Error;
-    /// `all`, `plane_grazing`, `plane_grazing:far|mid|near`, or
-    /// `rows:START..END` (inclusive; `START..=END` is accepted too).
+    /// `all` or `rows:START..END` (inclusive; `START..=END` is accepted too).
+    /// Coverage masks need a scene: see [`Mask::Covered`] and
+    /// [`Mask::split_band`].
     fn from_str(s: &str) -> Result<Mask> {
         let bad = || {
             Error::Parameter(format!(
-                "mask {s:?}: expected all, plane_grazing, plane_grazing:far|mid|near or rows:START..END"
+                "mask {s:?}: expected all, plane_grazing, plane_grazing:far|mid|near, \
+                 scene:FILE[:far|mid|near] or rows:START..END"
             ))
         };
-        match s {
-            "all" => return Ok(Mask::All),
-            "plane_grazing" => return Ok(Mask::PlaneGrazing { band: None }),
-            _ => {}
-        }
-        if let Some(b) = s.strip_prefix("plane_grazing:") {
-            return Ok(Mask::PlaneGrazing {
-                band: Some(b.parse()?),
-            });
+        if s == "all" {
+            return Ok(Mask::All);
         }
         if let Some(r) = s.strip_prefix("rows:") {
             let (a, b) = r.split_once("..").ok_or_else(bad)?;
@@ -303,6 +322,20 @@ impl FromStr for Mask {
             return Ok(Mask::Rows(start, end));
         }
         Err(bad())
+    }
+}
+
+impl Mask {
+    /// Splits a coverage mask's name from its band suffix:
+    /// `plane_grazing:far` gives `("plane_grazing", Some(Band::Far))`; a
+    /// suffix that is not a band stays part of the name (`scene:a.toml`).
+    pub fn split_band(s: &str) -> (&str, Option<Band>) {
+        if let Some((name, b)) = s.rsplit_once(':') {
+            if let Ok(band) = b.parse() {
+                return (name, Some(band));
+            }
+        }
+        (s, None)
     }
 }
 
@@ -354,24 +387,34 @@ impl PixelMask {
     }
 }
 
-/// The plane_grazing camera of `SCENES.md`: `world_from_clip`, the inverse
-/// of `P · V` with `gluLookAt(eye, eye + forward, +y)` and
-/// `gluPerspective(60°, W/H, 0.01, 1000)`.
-fn plane_grazing_world_from_clip(width: u32, height: u32) -> DMat4 {
-    let pitch = (-10.0f64).to_radians();
-    let eye = DVec3::new(0.0, 1.0, 0.0);
-    let forward = DVec3::new(0.0, pitch.sin(), -pitch.cos());
-    let view = DMat4::look_at_rh(eye, eye + forward, DVec3::Y);
-    let aspect = width as f64 / height as f64;
-    let proj = DMat4::perspective_rh_gl(60.0f64.to_radians(), aspect, 0.01, 1000.0);
-    (proj * view).inverse()
+/// Whether the ray `origin + t dir`, `t >= 0`, hits the triangle (edges
+/// included, with a relative tolerance of 1e-12 so that a ray through an
+/// edge shared by two triangles hits at least one).
+fn ray_hits(origin: DVec3, dir: DVec3, [a, b, c]: &[DVec3; 3]) -> bool {
+    // Möller–Trumbore.
+    const EPS: f64 = 1e-12;
+    let (e1, e2) = (b - a, c - a);
+    let p = dir.cross(e2);
+    let det = e1.dot(p);
+    if det.abs() <= f64::MIN_POSITIVE || !det.is_finite() {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = origin - a;
+    let u = s.dot(p) * inv;
+    let q = s.cross(e1);
+    let v = dir.dot(q) * inv;
+    let t = e2.dot(q) * inv;
+    u >= -EPS && v >= -EPS && u + v <= 1.0 + EPS && t >= 0.0
 }
 
-/// Exactly the `SCENES.md` mask for `width × height`.
-fn plane_grazing_mask(width: u32, height: u32) -> Vec<bool> {
-    let world_from_clip = plane_grazing_world_from_clip(width, height);
+/// The coverage mask for `width × height`: pixels whose four film corners
+/// all cast rays (from the near plane) that hit a triangle.
+fn coverage_mask(coverage: &Coverage, width: u32, height: u32) -> Vec<bool> {
+    let aspect = width as f64 / height as f64;
+    let cam = &coverage.camera;
+    let world_from_clip = (cam.projection(aspect) * cam.view()).inverse();
     let (w, h) = (width as usize, height as usize);
-    // Does the ray through film corner (px, py) hit the quad?
     let corner_hits = |px: usize, py: usize| -> bool {
         let ndc_x = 2.0 * px as f64 / width as f64 - 1.0;
         let ndc_y = 1.0 - 2.0 * py as f64 / height as f64;
@@ -381,12 +424,7 @@ fn plane_grazing_mask(width: u32, height: u32) -> Vec<bool> {
         };
         let near = unproject(-1.0);
         let dir = unproject(1.0) - near;
-        if dir.y >= 0.0 {
-            return false;
-        }
-        let t = -near.y / dir.y;
-        let hit = near + t * dir;
-        hit.x.abs() <= 100.0 && hit.z.abs() <= 100.0
+        coverage.triangles.iter().any(|t| ray_hits(near, dir, t))
     };
     let corners: Vec<Vec<bool>> = (0..=h)
         .into_par_iter()

@@ -41,8 +41,8 @@ pub use color::{
 };
 pub use compare::{
     compare, error_heatmap, error_stats, error_stats_masked, image_to_rgb8, max_abs_error,
-    psnr_from_mse, psnr_linear, psnr_srgb, ssim, ssim_masked, Band, Comparison, ErrorStats,
-    HeatmapOptions, Mask, PixelMask, Rgb8View, SsimWindow,
+    psnr_from_mse, psnr_linear, psnr_srgb, ssim, ssim_masked, Band, Comparison, Coverage,
+    ErrorStats, HeatmapOptions, Mask, PixelMask, Rgb8View, SsimWindow,
 };
 pub use cpu::set_simd;
 pub use error::{Error, Result};

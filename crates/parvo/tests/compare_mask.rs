@@ -1,12 +1,35 @@
-//! The plane_grazing mask and bands of SCENES.md, and mask parsing.
+//! The plane_grazing mask and bands of SCENES.md, computed from the scene
+//! file's camera and plane, and mask parsing.
 
-use parvo::{Band, Mask};
+use parvo::{Band, Coverage, Mask, Scene};
+use std::path::Path;
+use std::sync::Arc;
+
+/// The coverage mask of `scenes/bench/plane_grazing.toml`: its camera and
+/// its triangles.
+fn plane_grazing(band: Option<Band>) -> Mask {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench/plane_grazing.toml");
+    let scene = Scene::load(&path).unwrap();
+    let o = &scene.objects[0];
+    let triangles = o
+        .mesh
+        .indices
+        .iter()
+        .map(|t| t.map(|i| o.mesh.positions[i as usize].as_dvec3()))
+        .collect();
+    Mask::Covered {
+        name: "plane_grazing".into(),
+        coverage: Arc::new(Coverage {
+            camera: scene.camera,
+            triangles,
+        }),
+        band,
+    }
+}
 
 #[test]
 fn plane_grazing_mask_at_1080p_matches_scenes_md() {
-    let m = Mask::PlaneGrazing { band: None }
-        .resolve(1920, 1080)
-        .unwrap();
+    let m = plane_grazing(None).resolve(1920, 1080).unwrap();
     assert_eq!(m.count(), 1_334_400);
     assert_eq!(m.row_span(), Some((385, 1079)));
     // Every masked row is full (the side edges enter above row 385).
@@ -24,9 +47,7 @@ fn plane_grazing_bands_at_1080p() {
     ];
     let mut total = 0;
     for (band, first, last) in expect {
-        let m = Mask::PlaneGrazing { band: Some(band) }
-            .resolve(1920, 1080)
-            .unwrap();
+        let m = plane_grazing(Some(band)).resolve(1920, 1080).unwrap();
         assert_eq!(m.row_span(), Some((first, last)), "{band:?}");
         assert_eq!(m.count(), (last - first + 1) as u64 * 1920, "{band:?}");
         total += m.count();
@@ -39,9 +60,7 @@ fn plane_grazing_mask_with_partial_rows() {
     // A very wide image: the side edges x = +-100 cut the first masked rows.
     // Figures from the peers' numpy implementation (common.py,
     // PlaneGrazing.full_coverage_mask) at the same size.
-    let m = Mask::PlaneGrazing { band: None }
-        .resolve(4000, 300)
-        .unwrap();
+    let m = plane_grazing(None).resolve(4000, 300).unwrap();
     assert_eq!(m.count(), 740_086);
     assert_eq!(m.row_span(), Some((107, 299)));
     let row = |y| (0..4000).filter(|&x| m.contains(x, y)).count();
@@ -62,12 +81,12 @@ fn plane_grazing_mask_other_sizes() {
         (64, 36, 1_472, 13),
         (7, 1000, 4_501, 357),
     ] {
-        let m = Mask::PlaneGrazing { band: None }.resolve(w, h).unwrap();
+        let m = plane_grazing(None).resolve(w, h).unwrap();
         assert_eq!(m.count(), count, "{w}x{h}");
         assert_eq!(m.row_span(), Some((first, h - 1)), "{w}x{h}");
     }
     // One pixel straddles the horizon: nothing is entirely on the plane.
-    let m = Mask::PlaneGrazing { band: None }.resolve(1, 1).unwrap();
+    let m = plane_grazing(None).resolve(1, 1).unwrap();
     assert_eq!(m.count(), 0);
     assert_eq!(m.row_span(), None);
 }
@@ -75,31 +94,30 @@ fn plane_grazing_mask_other_sizes() {
 #[test]
 fn rows_mask_matches_plane_grazing_at_1080p() {
     let rows = Mask::Rows(385, 1079).resolve(1920, 1080).unwrap();
-    let plane = Mask::PlaneGrazing { band: None }
-        .resolve(1920, 1080)
-        .unwrap();
+    let plane = plane_grazing(None).resolve(1920, 1080).unwrap();
     assert_eq!(rows, plane);
 }
 
 #[test]
 fn masks_parse_and_print() {
-    for s in [
-        "all",
-        "plane_grazing",
-        "plane_grazing:far",
-        "plane_grazing:mid",
-        "plane_grazing:near",
-        "rows:385..1079",
-    ] {
+    for s in ["all", "rows:385..1079"] {
         let m: Mask = s.parse().unwrap();
         assert_eq!(m.to_string(), s);
     }
     assert_eq!("rows:3..=7".parse::<Mask>().unwrap(), Mask::Rows(3, 7));
+    assert_eq!(plane_grazing(None).to_string(), "plane_grazing");
     assert_eq!(
-        "plane_grazing:near".parse::<Mask>().unwrap(),
-        Mask::PlaneGrazing {
-            band: Some(Band::Near)
-        }
+        plane_grazing(Some(Band::Mid)).to_string(),
+        "plane_grazing:mid"
+    );
+    assert_eq!(
+        Mask::split_band("plane_grazing:near"),
+        ("plane_grazing", Some(Band::Near))
+    );
+    assert_eq!(Mask::split_band("scene:a.toml"), ("scene:a.toml", None));
+    assert_eq!(
+        Mask::split_band("scene:a.toml:far"),
+        ("scene:a.toml", Some(Band::Far))
     );
     for bad in [
         "",
@@ -108,7 +126,7 @@ fn masks_parse_and_print() {
         "rows:5",
         "rows:7..3",
         "rows:a..b",
-        "plane_grazing:top",
+        "plane_grazing",
     ] {
         assert!(bad.parse::<Mask>().is_err(), "{bad:?}");
     }
