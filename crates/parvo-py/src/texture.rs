@@ -1,0 +1,226 @@
+//! `Texture`: an image texture (level 0 and its mip pyramid, built once)
+//! and its sampling API.
+
+use crate::arrays::{image_from_array, image_to_array, Texels};
+use crate::errors::{py_err, value_err};
+use crate::names::{
+    color_space_name, color_space_of, filter_of, format_name, kernel_of, load_options, wrap_of,
+};
+use crate::sampling::{columns, sample_into};
+use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray1};
+use parvo::glam::Vec4;
+use parvo::{Image, MipOptions, MipPyramid, Sampler};
+use pyo3::prelude::*;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// An image texture: level 0 and its mip pyramid, built once.
+#[pyclass(frozen, module = "parvo._parvo", name = "Texture")]
+pub(crate) struct PyTexture {
+    pub(crate) pyramid: Arc<MipPyramid>,
+}
+
+fn mip_options(
+    kernel: &str,
+    wrap_u: &str,
+    wrap_v: &str,
+    alpha_coverage: Option<f32>,
+) -> PyResult<MipOptions> {
+    Ok(MipOptions {
+        kernel: kernel_of(kernel)?,
+        wrap: [wrap_of(wrap_u)?, wrap_of(wrap_v)?],
+        alpha_coverage,
+    })
+}
+
+/// The pyramid of the image that `image` makes, built with the GIL released.
+fn build(
+    py: Python<'_>,
+    opts: &MipOptions,
+    image: impl Send + FnOnce() -> parvo::Result<Image>,
+) -> PyResult<MipPyramid> {
+    py.detach(|| MipPyramid::build(image()?, opts))
+        .map_err(py_err)
+}
+
+impl PyTexture {
+    fn from_pyramid(pyramid: MipPyramid) -> PyTexture {
+        PyTexture {
+            pyramid: Arc::new(pyramid),
+        }
+    }
+}
+
+#[pymethods]
+impl PyTexture {
+    /// A texture from an (H, W) or (H, W, C) array of uint8, uint16, float32
+    /// or float64 samples (float64 is stored as float32).
+    #[staticmethod]
+    #[pyo3(signature = (array, color_space=None, kernel="box", wrap_u="repeat", wrap_v="repeat", alpha_coverage=None))]
+    fn from_array(
+        py: Python<'_>,
+        array: Texels<'_>,
+        color_space: Option<&str>,
+        kernel: &str,
+        wrap_u: &str,
+        wrap_v: &str,
+        alpha_coverage: Option<f32>,
+    ) -> PyResult<PyTexture> {
+        let image = image_from_array(&array, color_space_of(color_space)?)?;
+        let opts = mip_options(kernel, wrap_u, wrap_v, alpha_coverage)?;
+        build(py, &opts, || Ok(image)).map(PyTexture::from_pyramid)
+    }
+
+    /// A texture from an image file (PNG, JPEG, EXR, HDR).
+    #[staticmethod]
+    #[pyo3(signature = (path, color_space=None, kernel="box", wrap_u="repeat", wrap_v="repeat", alpha_coverage=None))]
+    fn open(
+        py: Python<'_>,
+        path: PathBuf,
+        color_space: Option<&str>,
+        kernel: &str,
+        wrap_u: &str,
+        wrap_v: &str,
+        alpha_coverage: Option<f32>,
+    ) -> PyResult<PyTexture> {
+        let load = load_options(color_space)?;
+        let opts = mip_options(kernel, wrap_u, wrap_v, alpha_coverage)?;
+        build(py, &opts, || Image::open(&path, &load)).map(PyTexture::from_pyramid)
+    }
+
+    /// Width of level 0.
+    #[getter]
+    fn width(&self) -> u32 {
+        self.pyramid.base().width()
+    }
+
+    /// Height of level 0.
+    #[getter]
+    fn height(&self) -> u32 {
+        self.pyramid.base().height()
+    }
+
+    /// Channels per texel (1 to 4).
+    #[getter]
+    fn channels(&self) -> u8 {
+        self.pyramid.base().channels()
+    }
+
+    /// Sample type: "uint8", "uint16" or "float32".
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        format_name(self.pyramid.base().format())
+    }
+
+    /// "srgb" or "linear".
+    #[getter]
+    fn color_space(&self) -> &'static str {
+        color_space_name(self.pyramid.base().color_space())
+    }
+
+    /// Number of mip levels.
+    #[getter]
+    fn level_count(&self) -> usize {
+        self.pyramid.level_count()
+    }
+
+    /// Bytes of texel storage, all levels.
+    #[getter]
+    fn nbytes(&self) -> usize {
+        self.pyramid.byte_size()
+    }
+
+    /// Level `level` as an (h, w, C) array of the stored samples.
+    #[pyo3(signature = (level=0))]
+    fn to_array<'py>(&self, py: Python<'py>, level: usize) -> PyResult<Bound<'py, PyAny>> {
+        let levels = self.pyramid.levels();
+        let image = levels.get(level).ok_or_else(|| {
+            value_err(format!(
+                "level {level}: the texture has {} levels",
+                levels.len()
+            ))
+        })?;
+        image_to_array(py, image)
+    }
+
+    /// A new pyramid of level 0 built with these options, every level as an array.
+    #[pyo3(signature = (kernel="box", wrap_u="repeat", wrap_v="repeat", alpha_coverage=None))]
+    fn mipmap<'py>(
+        &self,
+        py: Python<'py>,
+        kernel: &str,
+        wrap_u: &str,
+        wrap_v: &str,
+        alpha_coverage: Option<f32>,
+    ) -> PyResult<Vec<Bound<'py, PyAny>>> {
+        let opts = mip_options(kernel, wrap_u, wrap_v, alpha_coverage)?;
+        let base = self.pyramid.base().clone();
+        let pyramid = build(py, &opts, || Ok(base))?;
+        pyramid
+            .levels()
+            .iter()
+            .map(|l| image_to_array(py, l))
+            .collect()
+    }
+
+    /// Samples at N coordinates: each of the six arrays is 1-D float32 of
+    /// length N or 1 (a length-1 array applies to every sample). Returns an
+    /// (N, 4) float32 array of linear, premultiplied RGBA.
+    #[pyo3(signature = (u, v, dudx, dvdx, dudy, dvdy, filter="trilinear", wrap_u="repeat", wrap_v="repeat", max_aniso=16.0, lod_bias=0.0, min_lod=0.0, max_lod=1000.0, border=(0.0, 0.0, 0.0, 0.0)))]
+    #[allow(clippy::too_many_arguments)]
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        u: PyReadonlyArray1<'py, f32>,
+        v: PyReadonlyArray1<'py, f32>,
+        dudx: PyReadonlyArray1<'py, f32>,
+        dvdx: PyReadonlyArray1<'py, f32>,
+        dudy: PyReadonlyArray1<'py, f32>,
+        dvdy: PyReadonlyArray1<'py, f32>,
+        filter: &str,
+        wrap_u: &str,
+        wrap_v: &str,
+        max_aniso: f32,
+        lod_bias: f32,
+        min_lod: f32,
+        max_lod: f32,
+        border: (f32, f32, f32, f32),
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let sampler = Sampler {
+            filter: filter_of(filter)?,
+            wrap_u: wrap_of(wrap_u)?,
+            wrap_v: wrap_of(wrap_v)?,
+            border: Vec4::new(border.0, border.1, border.2, border.3),
+            max_aniso,
+            lod_bias,
+            min_lod,
+            max_lod,
+        };
+        let (n, cols) = columns([&u, &v, &dudx, &dvdx, &dudy, &dvdy])?;
+        // SAFETY: uninitialised memory of n x 4 f32s; `sample_into` writes
+        // every one of them before the array is returned to Python.
+        let out = unsafe { PyArray2::<f32>::new(py, [n, 4], false) };
+        {
+            let mut w = out.readwrite();
+            let o = w
+                .as_slice_mut()
+                .map_err(|_| value_err("output array is not contiguous"))?;
+            let pyramid = &*self.pyramid;
+            py.detach(|| sample_into(pyramid, &sampler, &cols, o));
+        }
+        Ok(out)
+    }
+
+    fn __repr__(&self) -> String {
+        let b = self.pyramid.base();
+        format!(
+            "Texture({}x{}, {} channels, {}, {}, {} levels)",
+            b.width(),
+            b.height(),
+            b.channels(),
+            format_name(b.format()),
+            color_space_name(b.color_space()),
+            self.pyramid.level_count()
+        )
+    }
+}
