@@ -1,4 +1,5 @@
-"""Type stubs of the native module `parvo._parvo` (crates/parvo-py/src/lib.rs).
+"""Type stubs of the native module `parvo._parvo` (crates/parvo-py/src/; lib.rs
+lists its modules).
 
 Use the `parvo` package's API; these functions take already normalised
 arguments (dtypes, contiguous 1-D coordinate arrays, explicit wrap modes).

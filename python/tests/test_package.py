@@ -39,3 +39,12 @@ def test_package_is_typed_and_exports_its_api():
     for name in parvo.__all__:
         assert hasattr(parvo, name), name
     assert parvo.__version__ == "0.1.0"
+
+
+def test_public_classes_and_functions_belong_to_the_package():
+    # The package is split into private modules; its API still says `parvo.X`
+    # (reprs, pickles, documentation). ResolvedScene is the native class.
+    for name in parvo.__all__:
+        obj = getattr(parvo, name)
+        if name != "ResolvedScene" and callable(obj):
+            assert obj.__module__ == "parvo", name
