@@ -1,0 +1,131 @@
+//! Transparency: the A-buffer. The fragments of transparent and cut-out
+//! triangles are shaded a batch at a time, then composited per sample front
+//! to back over the opaque colour, in an order fixed by depth and triangle
+//! (not by the order the triangles come in).
+
+use super::frame::Frame;
+use super::scratch::Scratch;
+use super::shade::shade_batch;
+use crate::raster::{Fragment, Rect};
+use crate::shading::SPAN;
+use glam::{Vec3, Vec4};
+
+/// Shades the fragments of transparent and cut-out triangles, then
+/// composites them over the opaque colour, front to back per sample:
+/// `c = Σ_i T_i α_i c_i + T_n c_opaque`, `T_i = Π_{j<i} (1 − α_j)`.
+/// Fragments are ordered by depth (then triangle), so the result does not
+/// depend on the order the triangles come in.
+pub(super) fn shade_fragments(frame: &Frame, rect: Rect, sx: f64, sy: f64, s: &mut Scratch) {
+    let tw = rect.width();
+    // Shade in (material, triangle, sample) order, a batch at a time.
+    s.frags
+        .sort_unstable_by_key(|f| (frame.materials[f.tri as usize], f.tri, f.at));
+    let nf = s.frags.len();
+    s.frag_rgba.resize(nf, Vec4::ZERO);
+    let mut i = 0;
+    while i < nf {
+        let mat = frame.materials[s.frags[i].tri as usize];
+        let mut j = i;
+        {
+            let b = &mut *s.batch;
+            while j < nf && j - i < SPAN && frame.materials[s.frags[j].tri as usize] == mat {
+                let f = s.frags[j];
+                let k = j - i;
+                b.ids[k] = f.tri;
+                b.x[k] = (rect.x0 + f.at % tw) as f64 + sx;
+                b.y[k] = (rect.y0 + f.at / tw) as f64 + sy;
+                j += 1;
+            }
+            b.len = j - i;
+        }
+        shade_batch(frame, mat, s);
+        s.frag_rgba[i..j].copy_from_slice(&s.batch.out[..j - i]);
+        i = j;
+    }
+    composite(&s.frags, &s.frag_rgba, &mut s.order, &mut s.color);
+}
+
+/// Composites each sample's fragments `frags` (shaded colour and coverage
+/// `rgba`, parallel to `frags`) front to back over the colours `color`,
+/// indexed by [`Fragment::at`]; `order` is scratch space.
+fn composite(frags: &[Fragment], rgba: &[Vec4], order: &mut Vec<u32>, color: &mut [Vec3]) {
+    let nf = frags.len();
+    order.clear();
+    order.extend(0..nf as u32);
+    order.sort_unstable_by_key(|&k| {
+        let f = &frags[k as usize];
+        (f.at, f.z.to_bits(), f.tri)
+    });
+    let mut g = 0;
+    while g < nf {
+        let at = frags[order[g] as usize].at;
+        let mut c = Vec3::ZERO;
+        let mut transmit = 1.0f32;
+        while g < nf && frags[order[g] as usize].at == at {
+            let rgba = rgba[order[g] as usize];
+            let a = rgba.w.clamp(0.0, 1.0);
+            c += (transmit * a) * rgba.truncate();
+            transmit *= 1.0 - a;
+            g += 1;
+        }
+        let o = &mut color[at as usize];
+        *o = c + transmit * *o;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn frag(at: u32, z: f32, tri: u32) -> Fragment {
+        Fragment { at, z, tri }
+    }
+
+    /// Composites `list` (fragment, straight colour and coverage) over
+    /// three samples of opaque blue.
+    fn run(list: &[(Fragment, Vec4)]) -> Vec<Vec3> {
+        let frags: Vec<Fragment> = list.iter().map(|f| f.0).collect();
+        let rgba: Vec<Vec4> = list.iter().map(|f| f.1).collect();
+        let mut color = vec![Vec3::Z; 3];
+        composite(&frags, &rgba, &mut Vec::new(), &mut color);
+        color
+    }
+
+    #[test]
+    fn fragments_composite_front_to_back_in_any_input_order() {
+        let list = [
+            // Sample 0: red at half coverage in front of green at half.
+            (frag(0, 0.5, 2), Vec4::new(0.0, 1.0, 0.0, 0.5)),
+            (frag(0, 0.25, 5), Vec4::new(1.0, 0.0, 0.0, 0.5)),
+            // Sample 1: equal depths, the lower triangle id in front; both
+            // opaque (coverage above 1 counts as 1).
+            (frag(1, 0.5, 7), Vec4::new(0.0, 0.0, 0.0, 1.0)),
+            (frag(1, 0.5, 3), Vec4::new(1.0, 1.0, 1.0, 1.5)),
+        ];
+        // Sample 0: 0.5 red + 0.5 · 0.5 green + 0.25 blue.
+        let want = [
+            Vec3::new(0.5, 0.25, 0.25),
+            Vec3::ONE,
+            // Sample 2 has no fragments.
+            Vec3::Z,
+        ];
+        // Every order of the input gives the same bits.
+        let mut perm = [0usize, 1, 2, 3];
+        for _ in 0..24 {
+            let shuffled: Vec<_> = perm.iter().map(|&i| list[i]).collect();
+            assert_eq!(run(&shuffled), want, "input order {perm:?}");
+            next_permutation(&mut perm);
+        }
+    }
+
+    /// The next permutation in lexicographic order (wrapping to the first).
+    fn next_permutation(p: &mut [usize]) {
+        let Some(i) = (0..p.len() - 1).rev().find(|&i| p[i] < p[i + 1]) else {
+            p.reverse();
+            return;
+        };
+        let j = (i + 1..p.len()).rev().find(|&j| p[j] > p[i]).unwrap();
+        p.swap(i, j);
+        p[i + 1..].reverse();
+    }
+}

@@ -1,0 +1,84 @@
+//! The per-frame record that the stages share: every set-up triangle's
+//! planes (`1/w` and `attr/w`, see [`crate::raster::Plane`]), the light-sum
+//! and tangent-frame planes, the material plans, the lights and the bins.
+//! Written once by the setup, then read by all tiles.
+
+use super::debug::DebugView;
+use super::plan::MaterialPlan;
+use crate::light::PreparedLight;
+use crate::raster::{Bins, Plane, RasterTri};
+use crate::scene::Scene;
+use glam::Vec3;
+
+/// Attribute slots of the interpolation planes.
+pub(super) const A_U: usize = 0;
+pub(super) const A_V: usize = 1;
+pub(super) const A_P: usize = 2;
+pub(super) const A_N: usize = 5;
+pub(super) const N_ATTR: usize = 8;
+
+/// The light sums ([`crate::LightSums`]: ambient, diffuse and specular
+/// coefficients) per vertex (Gouraud) or per face (flat), in
+/// [`Frame::lit`] (not kept for Phong shading).
+pub(super) const L_AMB: usize = 0;
+pub(super) const L_DIFF: usize = 3;
+pub(super) const L_SPEC: usize = 6;
+pub(super) const N_LIT: usize = 9;
+
+/// Tangent-frame slots, for triangles whose material perturbs normals:
+/// Blinn's `dP/du`, `dP/dv` (bump) and the MikkTSpace `t`, `b` (normal maps).
+pub(super) const F_PU: usize = 0;
+pub(super) const F_PV: usize = 3;
+pub(super) const F_T: usize = 6;
+pub(super) const F_B: usize = 9;
+pub(super) const N_FRAME: usize = 12;
+pub(super) const NO_FRAME: u32 = u32::MAX;
+
+/// One set-up scene triangle: its material and the planes of `1/w` and
+/// `attr/w` for every attribute slot.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct TriSetup {
+    pub(super) material: u32,
+    /// Index into [`Frame::frames`], or [`NO_FRAME`].
+    pub(super) frame: u32,
+    pub(super) q: Plane,
+    pub(super) attr: [Plane; N_ATTR],
+}
+
+/// Everything the tiles share.
+pub(super) struct Frame<'a> {
+    pub(super) scene: &'a Scene,
+    pub(super) width: u32,
+    pub(super) height: u32,
+    pub(super) spp: u32,
+    pub(super) offsets: Vec<[i64; 2]>,
+    pub(super) footprint: f32,
+    pub(super) plans: Vec<MaterialPlan>,
+    pub(super) lights: Vec<PreparedLight>,
+    pub(super) eye: Vec3,
+    pub(super) a_glob: Vec3,
+    pub(super) debug: DebugView,
+    pub(super) setups: Vec<TriSetup>,
+    /// Per set-up triangle, its light-sum planes (flat and Gouraud only).
+    pub(super) lit: Vec<[Plane; N_LIT]>,
+    pub(super) frames: Vec<[Plane; N_FRAME]>,
+    /// Material of each set-up triangle (compact, for finding runs).
+    pub(super) materials: Vec<u32>,
+    pub(super) depth_planes: Vec<Plane>,
+    /// Opaque triangles, rasterized into the depth buffer.
+    pub(super) raster: Vec<RasterTri>,
+    pub(super) bins: Bins,
+    /// Transparent and cut-out triangles, rasterized into fragment lists.
+    pub(super) raster_t: Vec<RasterTri>,
+    pub(super) bins_t: Bins,
+}
+
+/// A 3-vector attribute of planes `planes[i..i + 3]` at (x, y), times `w`.
+#[inline(always)]
+pub(super) fn plane_vec(planes: &[Plane], i: usize, x: f64, y: f64, w: f32) -> Vec3 {
+    Vec3::new(
+        planes[i].at(x, y) as f32,
+        planes[i + 1].at(x, y) as f32,
+        planes[i + 2].at(x, y) as f32,
+    ) * w
+}

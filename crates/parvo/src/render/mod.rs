@@ -1,0 +1,184 @@
+//! The renderer: vertex stage, triangle setup and binning, then tiles in
+//! parallel (visibility pass, then one shading pass per visible pixel), with
+//! stratified supersampling and a box pixel filter.
+//!
+//! # Texture derivatives
+//!
+//! Every triangle carries the screen-space plane equations of `u/w`, `v/w`
+//! and `1/w` (see [`crate::raster`]). At a sample, `u = (u/w) / (1/w)` and,
+//! differentiating the quotient,
+//! `du/dx = (d(u/w)/dx − u · d(1/w)/dx) / (1/w)`, likewise for y, v and the
+//! world position. These derivatives are exact at every pixel — no 2x2
+//! pixel quads, no differences across triangle edges or across pixels that
+//! belong to other triangles — and cost a few multiplies. With `spp = N`
+//! samples per pixel each sample's footprint is one sub-pixel: the
+//! derivatives are scaled by `1/sqrt(N)`.
+//!
+//! # The stages
+//!
+//! One file a stage, in pipeline order:
+//! [`checks`] (what the renderer refuses), [`plan`] (what the shader needs
+//! of each material), [`setup`] (vertex stage, clipping, triangle setup,
+//! binning) into the shared [`frame`] record, then [`tile`] (the tile loop
+//! and visibility pass) calling [`shade`] (a batch of samples: [`interp`],
+//! [`layers`], [`bump`], [`projector`]), [`composite`] (the A-buffer's
+//! transparency) and [`target`] (box filter and encoding); [`samples`] places
+//! the samples of a pixel, [`debug`] colours the false-colour views and
+//! [`scratch`] holds the per-thread buffers.
+
+// The span loops index several parallel lane arrays with one counter, the
+// form that vectorises; iterator zips of five arrays would only obscure it.
+#![allow(clippy::needless_range_loop)]
+
+mod bump;
+mod checks;
+mod composite;
+mod debug;
+mod frame;
+mod interp;
+mod layers;
+mod plan;
+mod projector;
+mod samples;
+mod scratch;
+mod setup;
+mod shade;
+mod target;
+mod tile;
+
+pub use checks::allowed_modes;
+pub use debug::DebugView;
+pub use samples::sample_offsets;
+
+use crate::color::ColorSpace;
+use crate::error::Result;
+use crate::image::Image;
+use crate::light::PreparedLight;
+use crate::output::{Encoding, PixelFormat, RenderLimits};
+use crate::scene::Scene;
+use crate::texture::Texture;
+use checks::{check_references, check_shading_rules};
+use frame::Frame;
+use plan::MaterialPlan;
+use std::time::Instant;
+
+/// Per-render options that are not part of the scene.
+#[derive(Clone, Copy, Default)]
+pub struct RenderOptions<'a> {
+    /// A false-colour view instead of the shaded image.
+    pub debug: DebugView,
+    /// Output sample type.
+    pub format: PixelFormat,
+    /// Limits checked before allocating.
+    pub limits: RenderLimits,
+    /// Called after each finished tile with (tiles done, tiles in all).
+    pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+}
+
+/// Where the time of one render went (milliseconds).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RenderStats {
+    /// Vertex stage, triangle setup, clipping and binning.
+    pub setup_ms: f64,
+    /// Visibility passes (wall time share of the tile phase).
+    pub raster_ms: f64,
+    /// Shading passes (wall time share of the tile phase).
+    pub shade_ms: f64,
+    /// From a loaded scene to the finished image.
+    pub render_ms: f64,
+    /// Scene triangles after setup (degenerate ones skipped).
+    pub triangles: usize,
+    /// Tiles.
+    pub tiles: usize,
+}
+
+/// A rendered image and its statistics.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    /// RGB image: 8-bit (sRGB or linear codes) or linear float.
+    pub image: Image,
+    /// Timings.
+    pub stats: RenderStats,
+}
+
+/// Renders `scene`.
+pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
+    let t0 = Instant::now();
+    let img = scene.image;
+    options.limits.check(&img)?;
+    check_references(scene)?;
+    check_shading_rules(scene)?;
+    let (width, height) = (img.width, img.height);
+    // The sampler's copies of the textures (made at load for loaded scenes).
+    for t in &scene.textures {
+        if let Texture::Image { pyramid, .. } = t {
+            pyramid.prepare_sampling();
+        }
+    }
+
+    // Camera and lights
+    let view = scene.camera.view();
+    let proj = scene.camera.projection(width as f64 / height as f64);
+    let clip_from_world = proj * view;
+    let eye = scene.camera.eye.as_vec3();
+    let lights: Vec<PreparedLight> = scene.lights.iter().map(|l| l.prepare()).collect();
+    let projectors = lights.iter().any(|l| l.projector.is_some());
+    let plans: Vec<MaterialPlan> = scene
+        .materials
+        .iter()
+        .map(|m| MaterialPlan::new(m, &scene.textures, projectors))
+        .collect();
+
+    // Vertex stage, triangle setup and binning
+    let tris = setup::setup(scene, &plans, &lights, clip_from_world, eye)?;
+    let setup_ms = ms(t0);
+
+    let materials = tris.setups.iter().map(|t| t.material).collect();
+    let frame = Frame {
+        scene,
+        materials,
+        width,
+        height,
+        spp: img.spp,
+        offsets: sample_offsets(img.spp),
+        footprint: 1.0 / (img.spp as f32).sqrt(),
+        plans,
+        lights,
+        eye,
+        a_glob: scene.a_glob,
+        debug: options.debug,
+        setups: tris.setups,
+        lit: tris.lit,
+        frames: tris.frames,
+        depth_planes: tris.depth_planes,
+        raster: tris.raster,
+        bins: tris.bins,
+        raster_t: tris.raster_t,
+        bins_t: tris.bins_t,
+    };
+
+    // Tiles in parallel
+    let t1 = Instant::now();
+    let tiles = tile::render_tiles(&frame, options.format, options.progress);
+    let tile_ms = ms(t1);
+    let (raster_ns, shade_ns) = (tiles.raster_ns, tiles.shade_ns);
+    let space = match (options.format, img.encoding) {
+        (PixelFormat::U8, Encoding::Srgb) => ColorSpace::Srgb,
+        _ => ColorSpace::Linear,
+    };
+    let image = Image::new(width, height, 3, space, tiles.data)?;
+    let total_ns = (raster_ns + shade_ns).max(1) as f64;
+    let stats = RenderStats {
+        setup_ms,
+        raster_ms: tile_ms * raster_ns as f64 / total_ns,
+        shade_ms: tile_ms * shade_ns as f64 / total_ns,
+        render_ms: ms(t0),
+        triangles: frame.setups.len(),
+        tiles: tiles.count,
+    };
+    Ok(Rendered { image, stats })
+}
+
+fn ms(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1000.0
+}

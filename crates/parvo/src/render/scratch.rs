@@ -1,0 +1,88 @@
+//! Per-thread buffers of the tile loop, reused across tiles: the batch of
+//! samples being shaded, the visibility and fragment buffers, the texel and
+//! lighting lanes; and the runs of equal triangle ids in them.
+
+use crate::raster::Fragment;
+use crate::sampler::TexCoord2D;
+use crate::shading::{SpanLighting, SPAN};
+use crate::texture::TextureEvalContext;
+use glam::{Vec3, Vec4};
+
+/// One batch of up to [`SPAN`] samples of one material, anywhere in the tile.
+pub(super) struct Batch {
+    pub(super) len: usize,
+    pub(super) ids: [u32; SPAN],
+    pub(super) x: [f64; SPAN],
+    pub(super) y: [f64; SPAN],
+    /// Linear colour and coverage (alpha) per sample.
+    pub(super) out: [Vec4; SPAN],
+}
+
+impl Default for Batch {
+    fn default() -> Self {
+        Batch {
+            len: 0,
+            ids: [0; SPAN],
+            x: [0.0; SPAN],
+            y: [0.0; SPAN],
+            out: [Vec4::ZERO; SPAN],
+        }
+    }
+}
+
+/// Per-thread buffers, reused across tiles.
+#[derive(Default)]
+pub(super) struct Scratch {
+    pub(super) depth: Vec<f32>,
+    pub(super) ids: Vec<u32>,
+    pub(super) accum: Vec<Vec3>,
+    /// This sample position's colour per pixel of the tile.
+    pub(super) color: Vec<Vec3>,
+    pub(super) frags: Vec<Fragment>,
+    pub(super) frag_rgba: Vec<Vec4>,
+    pub(super) order: Vec<u32>,
+    pub(super) batch: Box<Batch>,
+    pub(super) coords: Vec<TexCoord2D>,
+    pub(super) ctxs: Vec<TextureEvalContext>,
+    pub(super) tex: Vec<Vec<Vec4>>,
+    pub(super) w: Vec<f32>,
+    pub(super) light: Box<SpanLighting>,
+}
+
+/// The end of the run of `v` in `ids` from `from`: the first index at or
+/// after `from` whose id is not `v`, or `ids.len()`. Eight ids at a time
+/// (a branch-free comparison that vectorises), then one at a time.
+#[inline(always)]
+pub(super) fn run_end(ids: &[u32], from: usize, v: u32) -> usize {
+    let mut i = from;
+    while let Some(c) = ids.get(i..i + 8) {
+        if c.iter().fold(0, |m, &id| m | (id ^ v)) != 0 {
+            break;
+        }
+        i += 8;
+    }
+    while i < ids.len() && ids[i] == v {
+        i += 1;
+    }
+    i
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_end_finds_the_first_other_id() {
+        // Runs longer and shorter than the eight-id step, and a run that
+        // reaches the end.
+        let mut ids = vec![7u32; 21];
+        ids[13] = 2;
+        ids[14] = 2;
+        assert_eq!(run_end(&ids, 0, 7), 13);
+        assert_eq!(run_end(&ids, 1, 7), 13);
+        assert_eq!(run_end(&ids, 13, 2), 15);
+        assert_eq!(run_end(&ids, 15, 7), 21);
+        assert_eq!(run_end(&ids, 3, 2), 3, "no run at `from`");
+        assert_eq!(run_end(&ids, 21, 7), 21, "from the end");
+    }
+}

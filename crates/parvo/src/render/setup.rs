@@ -1,0 +1,348 @@
+//! The vertex stage and triangle setup: displacement, tangent frames,
+//! clipping and snapping, then per triangle the screen-space planes of `1/w`
+//! and `attr/w` (and of the light sums for flat and Gouraud shading), and
+//! the binning into tiles.
+
+use super::frame::{
+    TriSetup, A_N, A_P, A_U, A_V, F_B, F_PU, F_PV, F_T, L_AMB, L_DIFF, L_SPEC, NO_FRAME, N_ATTR,
+    N_FRAME, N_LIT,
+};
+use super::plan::MaterialPlan;
+use super::projector::projector_tint;
+use crate::displace::{displace, View};
+use crate::error::{Error, Result};
+use crate::geometry::Mesh;
+use crate::light::PreparedLight;
+use crate::raster::{self, Bins, Homogeneous, Plane, RasterTri};
+use crate::scene::Scene;
+use crate::shading::{light_sums_tinted, LightSums, ShadingMode};
+use crate::tangent::{mikktspace, uv_derivatives};
+use crate::texture::Texture;
+use glam::{DMat4, DVec4, Vec3, Vec4};
+use rayon::prelude::*;
+
+const SETUP_CHUNK: usize = 1024;
+
+/// The set-up triangles of a frame, binned into tiles.
+pub(super) struct Triangles {
+    pub(super) setups: Vec<TriSetup>,
+    pub(super) lit: Vec<[Plane; N_LIT]>,
+    pub(super) frames: Vec<[Plane; N_FRAME]>,
+    pub(super) depth_planes: Vec<Plane>,
+    /// Opaque triangles.
+    pub(super) raster: Vec<RasterTri>,
+    pub(super) bins: Bins,
+    /// Transparent and cut-out triangles.
+    pub(super) raster_t: Vec<RasterTri>,
+    pub(super) bins_t: Bins,
+}
+
+/// The vertex stage and triangle setup of `scene` seen through
+/// `clip_from_world` from `eye`: displacement, tangent frames, then the
+/// triangles' planes in parallel chunks (concatenated in order), split into
+/// opaque and transparent ones and binned.
+pub(super) fn setup(
+    scene: &Scene,
+    plans: &[MaterialPlan],
+    lights: &[PreparedLight],
+    clip_from_world: DMat4,
+    eye: Vec3,
+) -> Result<Triangles> {
+    let (width, height) = (scene.image.width, scene.image.height);
+
+    // Displacement: tessellate and move the geometry first
+    let dview = View {
+        clip_from_world,
+        width,
+        height,
+    };
+    let displaced: Vec<Option<Mesh>> = scene
+        .objects
+        .par_iter()
+        .map(|o| {
+            let plan = &plans[o.material];
+            if !plan.displace {
+                return Ok(None);
+            }
+            displace(&o.mesh, &plan.m, &scene.textures, &dview)
+                .map(Some)
+                .map_err(|e| match e {
+                    Error::Limits(m) => Error::Limits(format!("object `{}`: {m}", o.name)),
+                    e => e,
+                })
+        })
+        .collect::<Result<_>>()?;
+    let meshes: Vec<&Mesh> = scene
+        .objects
+        .iter()
+        .zip(&displaced)
+        .map(|(o, d)| d.as_ref().unwrap_or(&o.mesh))
+        .collect();
+
+    // Tangent frames for the objects whose material perturbs normals
+    let shading = scene.shading;
+    let obj_frames: Vec<ObjectFrames> = scene
+        .objects
+        .par_iter()
+        .zip(meshes.par_iter())
+        .map(|(o, mesh)| {
+            let plan = &plans[o.material];
+            let phong = shading == ShadingMode::Phong;
+            ObjectFrames {
+                bump: (phong && plan.has_bump).then(|| uv_derivatives(mesh)),
+                mikk: (phong && plan.has_normal_map).then(|| mikktspace(mesh)),
+            }
+        })
+        .collect();
+
+    // Triangle setup, in parallel chunks, concatenated in order
+    let ctx = SetupCtx {
+        clip_from_world,
+        width,
+        height,
+        cull: scene.cull_backfaces,
+        mode: shading,
+        lights,
+        textures: &scene.textures,
+        plans,
+        eye,
+        a_glob: scene.a_glob,
+    };
+    let work: Vec<(usize, usize, usize)> = meshes
+        .iter()
+        .enumerate()
+        .flat_map(|(o, mesh)| {
+            let n = mesh.indices.len();
+            (0..n.div_ceil(SETUP_CHUNK))
+                .map(move |c| (o, c * SETUP_CHUNK, ((c + 1) * SETUP_CHUNK).min(n)))
+        })
+        .collect();
+    let chunks: Vec<SetupChunk> = work
+        .par_iter()
+        .map(|&(o, a, b)| {
+            let obj = &scene.objects[o];
+            setup_chunk(&ctx, meshes[o], obj.material, &obj_frames[o], a, b)
+        })
+        .collect();
+    // Exact capacities: growing these by doubling copied every triangle's
+    // setup several times into fresh pages (a third of the setup time of a
+    // million-triangle mesh went to those copies and their page faults).
+    let total = |f: fn(&SetupChunk) -> usize| chunks.iter().map(f).sum::<usize>();
+    let mut setups = Vec::with_capacity(total(|c| c.setups.len()));
+    let mut lit = Vec::with_capacity(total(|c| c.lit.len()));
+    let mut frames = Vec::with_capacity(total(|c| c.frames.len()));
+    let mut depth_planes = Vec::with_capacity(total(|c| c.depth.len()));
+    let mut rasters = Vec::with_capacity(total(|c| c.rasters.len()));
+    for c in chunks {
+        let base = setups.len() as u32;
+        let fbase = frames.len() as u32;
+        setups.extend(c.setups.into_iter().map(|mut s| {
+            if s.frame != NO_FRAME {
+                s.frame += fbase;
+            }
+            s
+        }));
+        lit.extend(c.lit);
+        frames.extend(c.frames);
+        depth_planes.extend(c.depth);
+        rasters.extend(c.rasters.into_iter().map(|mut t| {
+            t.tri += base;
+            t
+        }));
+    }
+    let transparent = |t: &RasterTri| plans[setups[t.tri as usize].material as usize].transparent;
+    let n_t = rasters.iter().filter(|t| transparent(t)).count();
+    let mut raster_t = Vec::with_capacity(n_t);
+    let mut raster = Vec::with_capacity(rasters.len() - n_t);
+    for t in rasters {
+        if transparent(&t) {
+            raster_t.push(t);
+        } else {
+            raster.push(t);
+        }
+    }
+    let bins = Bins::new(&raster, width, height);
+    let bins_t = Bins::new(&raster_t, width, height);
+    Ok(Triangles {
+        setups,
+        lit,
+        frames,
+        depth_planes,
+        raster,
+        bins,
+        raster_t,
+        bins_t,
+    })
+}
+
+/// Per-corner tangent frames of one object (only what its material needs).
+struct ObjectFrames {
+    bump: Option<Vec<[[Vec3; 2]; 3]>>,
+    mikk: Option<Vec<[Vec4; 3]>>,
+}
+
+struct SetupCtx<'a> {
+    clip_from_world: DMat4,
+    width: u32,
+    height: u32,
+    cull: bool,
+    mode: ShadingMode,
+    lights: &'a [PreparedLight],
+    textures: &'a [Texture],
+    plans: &'a [MaterialPlan],
+    eye: Vec3,
+    a_glob: Vec3,
+}
+
+impl SetupCtx<'_> {
+    /// Per-vertex (or per-face) light sums, projector lights looked up at
+    /// the finest level (no footprint is known per vertex).
+    fn lit(&self, plan: &MaterialPlan, p: Vec3, n: Vec3) -> LightSums {
+        light_sums_tinted(
+            self.lights,
+            self.a_glob,
+            p,
+            n,
+            self.eye,
+            plan.shininess,
+            |li| match &self.lights[li].projector {
+                Some(pr) => projector_tint(self.textures, pr, p, Vec3::ZERO, Vec3::ZERO),
+                None => Vec3::ONE,
+            },
+        )
+    }
+}
+
+struct SetupChunk {
+    setups: Vec<TriSetup>,
+    lit: Vec<[Plane; N_LIT]>,
+    frames: Vec<[Plane; N_FRAME]>,
+    depth: Vec<Plane>,
+    rasters: Vec<RasterTri>,
+}
+
+fn setup_chunk(
+    ctx: &SetupCtx,
+    mesh: &Mesh,
+    material: usize,
+    obj_frames: &ObjectFrames,
+    a: usize,
+    b: usize,
+) -> SetupChunk {
+    let plan = &ctx.plans[material];
+    let mut out = SetupChunk {
+        setups: Vec::with_capacity(b - a),
+        lit: Vec::new(),
+        frames: Vec::new(),
+        depth: Vec::with_capacity(b - a),
+        rasters: Vec::with_capacity(b - a),
+    };
+    let per_vertex_light = matches!(
+        ctx.mode,
+        ShadingMode::Gouraud | ShadingMode::GouraudSeparate
+    );
+    let double_sided = plan.m.double_sided;
+    for (t, idx) in mesh.indices[a..b].iter().enumerate() {
+        let t = a + t;
+        let vi = idx.map(|i| i as usize);
+        let p = vi.map(|i| mesh.positions[i]);
+        let clip =
+            p.map(|p| ctx.clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0));
+        // Degenerate in world space: skip.
+        let face = (p[1] - p[0]).cross(p[2] - p[0]);
+        if face.length_squared() == 0.0 {
+            continue;
+        }
+        let Some(hom) = Homogeneous::new(&clip, ctx.width, ctx.height) else {
+            continue;
+        };
+        let Some(poly) = raster::clip::clip_triangle(&clip) else {
+            continue;
+        };
+        let id = out.setups.len() as u32;
+        let before = out.rasters.len();
+        raster::snap_polygon(&poly, ctx.width, ctx.height, ctx.cull, id, &mut out.rasters);
+        if out.rasters.len() == before {
+            continue;
+        }
+        let back = face.dot(ctx.eye - p[0]) < 0.0;
+        let flip = if back && double_sided { -1.0 } else { 1.0 };
+        let n = vi.map(|i| mesh.normals[i] * flip);
+        let uv = vi.map(|i| mesh.uvs[i]);
+        let f = |g: &dyn Fn(usize) -> f32| hom.plane([g(0) as f64, g(1) as f64, g(2) as f64]);
+        let mut attr = [Plane::default(); N_ATTR];
+        attr[A_U] = f(&|k| uv[k].x);
+        attr[A_V] = f(&|k| uv[k].y);
+        for c in 0..3 {
+            attr[A_P + c] = f(&|k| p[k][c]);
+            attr[A_N + c] = f(&|k| n[k][c]);
+        }
+        let q = hom.q();
+        let mut lp = [Plane::default(); N_LIT];
+        match ctx.mode {
+            ShadingMode::Phong => {}
+            _ if per_vertex_light => {
+                let lit = [0, 1, 2].map(|k| ctx.lit(plan, p[k], n[k].normalize_or_zero()));
+                for c in 0..3 {
+                    lp[L_AMB + c] = f(&|k| lit[k].amb[c]);
+                    lp[L_DIFF + c] = f(&|k| lit[k].diff[c]);
+                    lp[L_SPEC + c] = f(&|k| lit[k].spec[c]);
+                }
+            }
+            _ => {
+                // Flat: the face normal, lit at the centroid.
+                let face_n = face.normalize_or_zero() * flip;
+                let centroid = (p[0] + p[1] + p[2]) / 3.0;
+                let lit = ctx.lit(plan, centroid, face_n);
+                for c in 0..3 {
+                    lp[L_AMB + c] = q.scaled(lit.amb[c] as f64);
+                    lp[L_DIFF + c] = q.scaled(lit.diff[c] as f64);
+                    lp[L_SPEC + c] = q.scaled(lit.spec[c] as f64);
+                    attr[A_N + c] = q.scaled(face_n[c] as f64);
+                }
+            }
+        }
+        // Tangent frames
+        let mut frame = NO_FRAME;
+        if obj_frames.bump.is_some() || obj_frames.mikk.is_some() {
+            let mut fr = [Plane::default(); N_FRAME];
+            if let Some(d) = &obj_frames.bump {
+                let d = &d[t];
+                for c in 0..3 {
+                    fr[F_PU + c] = f(&|k| d[k][0][c]);
+                    fr[F_PV + c] = f(&|k| d[k][1][c]);
+                }
+            }
+            if let Some(m) = &obj_frames.mikk {
+                let m = &m[t];
+                let tb = [0, 1, 2].map(|k| {
+                    let tv = m[k].truncate();
+                    (tv, m[k].w * n[k].cross(tv))
+                });
+                for c in 0..3 {
+                    fr[F_T + c] = f(&|k| tb[k].0[c]);
+                    fr[F_B + c] = f(&|k| tb[k].1[c]);
+                }
+            }
+            frame = out.frames.len() as u32;
+            out.frames.push(fr);
+        }
+        // Window depth z_ndc/2 + 1/2 is linear in screen space.
+        let zn = hom.plane([clip[0].z, clip[1].z, clip[2].z]);
+        out.depth.push(Plane {
+            a: 0.5 * zn.a,
+            b: 0.5 * zn.b,
+            c: 0.5 * zn.c + 0.5,
+        });
+        if ctx.mode != ShadingMode::Phong {
+            out.lit.push(lp);
+        }
+        out.setups.push(TriSetup {
+            material: material as u32,
+            frame,
+            q,
+            attr,
+        });
+    }
+    out
+}

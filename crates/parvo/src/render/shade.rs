@@ -1,0 +1,333 @@
+//! Shading: a batch of up to [`SPAN`] samples of one material at a time —
+//! perspective-correct interpolation (see [`super::interp`]), the texture
+//! lookups of the material plan, normal perturbation, coverage, and the
+//! extended Blinn-Phong total per shading mode: per sample (Phong), or from
+//! the light sums interpolated from the vertices (Gouraud) or the face
+//! (flat).
+
+use super::bump::perturb_normals;
+use super::debug::{footprint_color, normal_color, uv_color, DebugView};
+use super::frame::{plane_vec, Frame, A_N, A_P, A_U, A_V, L_AMB, L_DIFF, L_SPEC};
+use super::interp;
+use super::layers::{color_product, layer_color, layer_scalar, lookup_layer, modulated, total};
+use super::projector::projector_tint;
+use super::scratch::{run_end, Batch, Scratch};
+use crate::sampler::TexCoord2D;
+use crate::shading::{light_sums_span, ShadingMode, SPAN};
+use crate::texture::TextureEvalContext;
+use glam::Vec3;
+
+/// `k as f64` for every lane `k`.
+const LANE_F64: [f64; SPAN] = {
+    let mut t = [0.0; SPAN];
+    let mut k = 0;
+    while k < SPAN {
+        t[k] = k as f64;
+        k += 1;
+    }
+    t
+};
+
+/// Where [`shade_run`] puts its colours.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(super) enum RunDest {
+    /// Written to `s.accum` (the first sample position, without fragments).
+    Write,
+    /// Added to `s.accum` (later sample positions, without fragments).
+    Add,
+    /// Written to `s.color` (to be composited with fragments).
+    Color,
+}
+
+/// Shades a run of `len` consecutive opaque samples on one row that share a
+/// material (their triangles are `s.ids[at..at + len]`), starting at film
+/// position (`x0`, `y`), into `s.accum[at..]` or `s.color[at..]` (`dest`).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn shade_run(
+    frame: &Frame,
+    material: u32,
+    at: usize,
+    x0: f64,
+    y: f64,
+    len: usize,
+    dest: RunDest,
+    s: &mut Scratch,
+) {
+    let len = len.min(SPAN);
+    let b = &mut *s.batch;
+    b.len = len;
+    b.ids[..len].copy_from_slice(&s.ids[at..at + len]);
+    // `k as f64` from a table: the conversion from usize does not vectorise.
+    for k in 0..len {
+        b.x[k] = x0 + LANE_F64[k];
+    }
+    b.y[..len].fill(y);
+    shade_batch(frame, material, s);
+    let out = &s.batch.out[..len];
+    match dest {
+        RunDest::Write => {
+            for (a, o) in s.accum[at..at + len].iter_mut().zip(out) {
+                *a = o.truncate();
+            }
+        }
+        RunDest::Add => {
+            for (a, o) in s.accum[at..at + len].iter_mut().zip(out) {
+                *a += o.truncate();
+            }
+        }
+        RunDest::Color => {
+            for (c, o) in s.color[at..at + len].iter_mut().zip(out) {
+                *c = o.truncate();
+            }
+        }
+    }
+}
+
+/// Shades the samples of `s.batch` (one material), writing `s.batch.out`.
+#[inline(never)]
+pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
+    let plan = &frame.plans[material as usize];
+    let m = &plan.m;
+    let fp = frame.footprint;
+    let debug = frame.debug;
+    let textures = &frame.scene.textures;
+    let Scratch {
+        batch,
+        coords,
+        ctxs,
+        tex,
+        w: ws,
+        light: sl,
+        ..
+    } = s;
+    let b = &mut **batch;
+    let len = b.len.min(SPAN);
+
+    // Interpolation: 1/w, uv and its derivatives, per sub-run of one triangle
+    let needs_uv = plan.needs_uv(debug);
+    let mut k0 = 0;
+    while k0 < len {
+        let id = b.ids[k0];
+        let k1 = run_end(&b.ids[..len], k0 + 1, id);
+        let tri = &frame.setups[id as usize];
+        let planes = interp::UvPlanes {
+            q: &tri.q,
+            uv: needs_uv.then_some((&tri.attr[A_U], &tri.attr[A_V])),
+        };
+        let r = k0..k1;
+        interp::interpolate(
+            planes,
+            fp,
+            &b.x[r.clone()],
+            &b.y[r.clone()],
+            &mut ws[r.clone()],
+            &mut coords[r],
+        );
+        k0 = k1;
+    }
+    if plan.needs_context {
+        fill_contexts(frame, b, len, fp, ws, coords, ctxs);
+    }
+
+    // Texture lookups, one batch per layer
+    for &li in &plan.sampled {
+        let layer = &m.layers[li];
+        lookup_layer(
+            &textures[layer.texture],
+            layer,
+            &coords[..len],
+            &ctxs[..len],
+            &mut tex[li][..len],
+        );
+    }
+
+    let phong = frame.scene.shading == ShadingMode::Phong;
+    let lit = !m.unlit && plan.replace.is_none();
+
+    // Position and normal for per-pixel lighting: per triangle sub-run, a
+    // value at its first sample (f64) and an f32 step.
+    if phong && (lit || debug == DebugView::Normals) {
+        let mut k0 = 0;
+        while k0 < len {
+            let id = b.ids[k0];
+            let mut k1 = k0 + 1;
+            while k1 < len && b.ids[k1] == id && b.y[k1] == b.y[k0] && b.x[k1] == b.x[k1 - 1] + 1.0
+            {
+                k1 += 1;
+            }
+            let tri = &frame.setups[id as usize];
+            let (xk, y) = (b.x[k0], b.y[k0]);
+            for c in 0..3 {
+                let (pp, pn) = (&tri.attr[A_P + c], &tri.attr[A_N + c]);
+                let (p0, pa) = (pp.at(xk, y) as f32, pp.a as f32);
+                let (n0, na) = (pn.at(xk, y) as f32, pn.a as f32);
+                let (lp, ln) = (&mut sl.p[c], &mut sl.n[c]);
+                for k in k0..k1 {
+                    let j = (k - k0) as f32;
+                    lp[k] = (p0 + pa * j) * ws[k];
+                    ln[k] = n0 + na * j;
+                }
+            }
+            k0 = k1;
+        }
+        if !plan.perturb.is_empty() {
+            perturb_normals(frame, plan, b, len, ws, coords, ctxs, tex, sl);
+        }
+    }
+
+    // Coverage
+    let mut alpha = [1.0f32; SPAN];
+    if plan.transparent {
+        for k in 0..len {
+            let mut a = m.opacity;
+            for &li in &plan.alpha {
+                a *= layer_scalar(plan, tex, li, k);
+            }
+            alpha[k] = match plan.cutoff {
+                Some(c) => (a >= c) as u32 as f32,
+                None => a,
+            };
+        }
+    }
+
+    // The maps' products are plain functions, inlined: as closures they were
+    // called out of line per sample and returned through memory.
+    let only_diffuse =
+        plan.specular.is_empty() && plan.emission.is_empty() && plan.occlusion.is_empty();
+
+    let out = &mut b.out;
+    if let Some(r) = plan.replace {
+        // Replace: lighting is not evaluated at all.
+        if plan.modulate.is_empty() && plan.plain[r] {
+            // The texel's colour as it is (`layer_color` of a plain layer).
+            for (o, (t, &a)) in out[..len].iter_mut().zip(tex[r][..len].iter().zip(&alpha)) {
+                *o = t.truncate().extend(a);
+            }
+        } else if plan.modulate.is_empty() {
+            for k in 0..len {
+                out[k] = layer_color(plan, tex, r, k).extend(alpha[k]);
+            }
+        } else {
+            for k in 0..len {
+                out[k] = modulated(plan, tex, k, layer_color(plan, tex, r, k)).extend(alpha[k]);
+            }
+        }
+    } else if m.unlit {
+        for k in 0..len {
+            let td = color_product(plan, tex, &plan.diffuse, k);
+            out[k] = modulated(plan, tex, k, m.m_diff * td).extend(alpha[k]);
+        }
+    } else if phong {
+        // Shininess maps and projector lights, then the lights.
+        let per_lane_shi = !plan.shininess_maps.is_empty();
+        if per_lane_shi {
+            for k in 0..len {
+                let mut e = m.m_shi;
+                for &li in &plan.shininess_maps {
+                    e *= layer_scalar(plan, tex, li, k);
+                }
+                sl.shi[k] = e.max(0.0);
+            }
+        }
+        for (li, l) in frame.lights.iter().enumerate() {
+            if let Some(pr) = &l.projector {
+                for k in 0..len {
+                    let c = &ctxs[k];
+                    let t = projector_tint(textures, pr, c.p, c.dpdx, c.dpdy);
+                    for ch in 0..3 {
+                        sl.tint[li][ch][k] = t[ch];
+                    }
+                }
+            }
+        }
+        light_sums_span(
+            &frame.lights,
+            frame.a_glob,
+            frame.eye,
+            (!per_lane_shi).then_some(plan.shininess),
+            sl,
+            len,
+        );
+        for k in 0..len {
+            let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
+            let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
+            let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
+            let c = total(plan, tex, k, only_diffuse, amb, diff, spec);
+            out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
+        }
+    } else {
+        // Flat and Gouraud: the light sums interpolated from the vertices.
+        let separate = frame.scene.shading != ShadingMode::Gouraud;
+        for k in 0..len {
+            let lp = &frame.lit[b.ids[k] as usize];
+            let (x, y, w) = (b.x[k], b.y[k], ws[k]);
+            let amb = plane_vec(lp, L_AMB, x, y, w);
+            let diff = plane_vec(lp, L_DIFF, x, y, w);
+            let spec = plane_vec(lp, L_SPEC, x, y, w);
+            let c = if separate {
+                total(plan, tex, k, only_diffuse, amb, diff, spec)
+            } else {
+                m.m_emi + m.m_amb * amb + m.m_diff * diff + m.m_spec * spec
+            };
+            out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
+        }
+    }
+
+    if debug != DebugView::Off {
+        let debug_layer = plan.debug_layer.map(|li| &m.layers[li]);
+        for k in 0..len {
+            let c = match debug {
+                DebugView::Off => unreachable!("handled above"),
+                DebugView::Uv => uv_color(coords[k]),
+                DebugView::Normals => normal_color(if phong {
+                    Vec3::new(sl.n[0][k], sl.n[1][k], sl.n[2][k])
+                } else {
+                    let tri = &frame.setups[b.ids[k] as usize];
+                    plane_vec(&tri.attr, A_N, b.x[k], b.y[k], ws[k])
+                }),
+                DebugView::MipLevel | DebugView::Anisotropy => {
+                    footprint_color(textures, debug_layer, debug, coords[k])
+                }
+            };
+            out[k] = c.extend(out[k].w);
+        }
+    }
+}
+
+/// Full evaluation contexts (world position, its derivatives, normal) for
+/// procedural textures and projectors, from the same plane equations.
+fn fill_contexts(
+    frame: &Frame,
+    b: &Batch,
+    len: usize,
+    fp: f32,
+    ws: &[f32],
+    coords: &[TexCoord2D],
+    ctxs: &mut [TextureEvalContext],
+) {
+    for k in 0..len {
+        let tri = &frame.setups[b.ids[k] as usize];
+        let (x, y) = (b.x[k], b.y[k]);
+        let (qa, qb) = (tri.q.a as f32, tri.q.b as f32);
+        let w = ws[k];
+        let mut p = Vec3::ZERO;
+        let mut dpdx = Vec3::ZERO;
+        let mut dpdy = Vec3::ZERO;
+        let mut n = Vec3::ZERO;
+        for c in 0..3 {
+            let pl = &tri.attr[A_P + c];
+            let v = pl.at(x, y) as f32 * w;
+            p[c] = v;
+            dpdx[c] = (pl.a as f32 - v * qa) * w * fp;
+            dpdy[c] = (pl.b as f32 - v * qb) * w * fp;
+            n[c] = tri.attr[A_N + c].at(x, y) as f32;
+        }
+        ctxs[k] = TextureEvalContext {
+            p,
+            dpdx,
+            dpdy,
+            n: n.normalize_or_zero(),
+            uv: coords[k],
+        };
+    }
+}

@@ -1,0 +1,276 @@
+//! The tile loop: tiles in parallel, each one sample position after the
+//! other — the visibility pass (opaque triangles into a depth buffer of
+//! triangle ids, transparent ones into fragment lists), then the shading of
+//! the runs of one material per row, the compositing of the fragments, and
+//! the accumulation of the sample positions for the box filter.
+
+use super::composite::shade_fragments;
+use super::frame::Frame;
+use super::scratch::{run_end, Scratch};
+use super::shade::{shade_run, RunDest};
+use super::target::{write_rows, SharedPtr, Target};
+use crate::image::TexelData;
+use crate::output::PixelFormat;
+use crate::raster::{self, Rect, NO_TRIANGLE, SUBPIXEL, TILE_SIZE};
+use crate::sampler::TexCoord2D;
+use crate::shading::SPAN;
+use crate::texture::TextureEvalContext;
+use glam::{Vec3, Vec4};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// The finished image's samples and the time the tiles took.
+pub(super) struct Tiles {
+    /// The image's RGB samples, in the requested format.
+    pub(super) data: TexelData,
+    /// Tiles.
+    pub(super) count: usize,
+    /// Nanoseconds of the visibility passes, summed over the threads.
+    pub(super) raster_ns: u64,
+    /// Nanoseconds of the shading passes, summed over the threads.
+    pub(super) shade_ns: u64,
+}
+
+/// Renders all tiles of `frame` in parallel into a `format` image, calling
+/// `progress` after each finished tile with (tiles done, tiles in all).
+pub(super) fn render_tiles(
+    frame: &Frame,
+    format: PixelFormat,
+    progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+) -> Tiles {
+    let tiles = (frame.bins.tiles_x * frame.bins.tiles_y) as usize;
+    let done = AtomicUsize::new(0);
+    let (w, h) = (frame.width as usize, frame.height as usize);
+    let mut out8 = Vec::new();
+    let mut out32 = Vec::new();
+    let target = match format {
+        PixelFormat::U8 => {
+            out8 = vec![0u8; w * h * 3];
+            Target::U8(SharedPtr(out8.as_mut_ptr()))
+        }
+        PixelFormat::F32 => {
+            out32 = vec![0f32; w * h * 3];
+            Target::F32(SharedPtr(out32.as_mut_ptr()))
+        }
+    };
+    let raster_ns = AtomicU64::new(0);
+    let shade_ns = AtomicU64::new(0);
+    (0..tiles)
+        .into_par_iter()
+        .for_each_init(Scratch::default, |scratch, t| {
+            let (r, sh) = render_tile(frame, t, scratch, &target);
+            raster_ns.fetch_add(r, Ordering::Relaxed);
+            shade_ns.fetch_add(sh, Ordering::Relaxed);
+            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Some(p) = progress {
+                p(d, tiles);
+            }
+        });
+    let data = match format {
+        PixelFormat::U8 => TexelData::U8(out8),
+        PixelFormat::F32 => TexelData::F32(out32),
+    };
+    Tiles {
+        data,
+        count: tiles,
+        raster_ns: raster_ns.into_inner(),
+        shade_ns: shade_ns.into_inner(),
+    }
+}
+
+// A row of a tile is one run at the most, and `shade_run` shades up to
+// `SPAN` samples.
+const _: () = assert!(TILE_SIZE as usize <= SPAN);
+
+/// The pixels of tile `t` (row-major, `tiles_x` a row) of a `width x height`
+/// image: [`TILE_SIZE`] squares, cut at the right and bottom borders.
+fn tile_rect(tiles_x: u32, width: u32, height: u32, t: usize) -> Rect {
+    let tx = t as u32 % tiles_x;
+    let ty = t as u32 / tiles_x;
+    Rect {
+        x0: tx * TILE_SIZE,
+        y0: ty * TILE_SIZE,
+        x1: ((tx + 1) * TILE_SIZE).min(width),
+        y1: ((ty + 1) * TILE_SIZE).min(height),
+    }
+}
+
+/// Renders tile `t` into `target`: per sample position, the visibility
+/// pass (depth buffer and fragment lists), then the shading of the runs of
+/// each row and the compositing of the fragments; then the box filter.
+/// Returns the nanoseconds of the visibility and of the shading passes.
+fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u64, u64) {
+    let rect = tile_rect(frame.bins.tiles_x, frame.width, frame.height, t);
+    let (tw, th) = (rect.width() as usize, rect.height() as usize);
+    let n = tw * th;
+    s.depth.resize(n, 1.0);
+    s.ids.resize(n, NO_TRIANGLE);
+    // Not cleared: the first sample position writes every sample (below).
+    s.accum.resize(n, Vec3::ZERO);
+    s.color.resize(n, Vec3::ZERO);
+    let max_layers = frame
+        .plans
+        .iter()
+        .map(|p| p.m.layers.len())
+        .max()
+        .unwrap_or(0);
+    if s.tex.len() < max_layers {
+        s.tex.resize(max_layers, Vec::new());
+    }
+    for layer in &mut s.tex {
+        layer.resize(SPAN, Vec4::ZERO);
+    }
+    s.coords.resize(SPAN, TexCoord2D::default());
+    s.ctxs.resize(SPAN, TextureEvalContext::default());
+    s.w.resize(SPAN, 0.0);
+    if s.light.tint.len() < frame.lights.len() {
+        s.light.tint.resize(frame.lights.len(), [[1.0; SPAN]; 3]);
+    }
+    let bin = &frame.bins.bins[t];
+    let bin_t = &frame.bins_t.bins[t];
+    let background = frame.scene.image.background;
+    let (mut raster_ns, mut shade_ns) = (0u128, 0u128);
+
+    for (pass, off) in frame.offsets.iter().enumerate() {
+        // The first sample position writes the accumulator instead of adding
+        // to it: every row is covered by background and material runs, so
+        // every sample is written (no clearing needed). `0 + x == x` except
+        // for x = -0, which the encoders give the same code, and which the
+        // float output turns into +0 (see `write_rows`).
+        let first = pass == 0;
+        let ta = Instant::now();
+        s.depth[..n].fill(1.0);
+        s.ids[..n].fill(NO_TRIANGLE);
+        if !bin.is_empty() {
+            raster::rasterize_tile(
+                rect,
+                &frame.raster,
+                bin,
+                &frame.depth_planes,
+                *off,
+                &mut s.depth[..n],
+                &mut s.ids[..n],
+            );
+        }
+        s.frags.clear();
+        if !bin_t.is_empty() {
+            raster::rasterize_fragments(
+                rect,
+                &frame.raster_t,
+                bin_t,
+                &frame.depth_planes,
+                *off,
+                &s.depth[..n],
+                &mut s.frags,
+            );
+        }
+        let tb = Instant::now();
+        // Without fragments, colours go straight into the accumulator.
+        let direct = s.frags.is_empty();
+        let (sx, sy) = (
+            off[0] as f64 / SUBPIXEL as f64,
+            off[1] as f64 / SUBPIXEL as f64,
+        );
+        for row in 0..th {
+            let y = (rect.y0 as usize + row) as f64 + sy;
+            let mut x = 0usize;
+            while x < tw {
+                let ids = &s.ids[row * tw..(row + 1) * tw];
+                let id = ids[x];
+                let mut end;
+                if id == NO_TRIANGLE {
+                    end = run_end(ids, x + 1, NO_TRIANGLE);
+                    if direct && first {
+                        s.accum[row * tw + x..row * tw + end].fill(background);
+                    } else if direct {
+                        for a in &mut s.accum[row * tw + x..row * tw + end] {
+                            *a += background;
+                        }
+                    } else {
+                        s.color[row * tw + x..row * tw + end].fill(background);
+                    }
+                } else {
+                    // A run of samples with one material (any triangles).
+                    let mat = frame.materials[id as usize];
+                    // The material is looked up only where the triangle changes.
+                    end = run_end(ids, x + 1, id);
+                    while end < tw {
+                        let next = ids[end];
+                        if next == NO_TRIANGLE || frame.materials[next as usize] != mat {
+                            break;
+                        }
+                        end = run_end(ids, end + 1, next);
+                    }
+                    let x0 = (rect.x0 as usize + x) as f64 + sx;
+                    let dest = match (direct, first) {
+                        (true, true) => RunDest::Write,
+                        (true, false) => RunDest::Add,
+                        (false, _) => RunDest::Color,
+                    };
+                    shade_run(frame, mat, row * tw + x, x0, y, end - x, dest, s);
+                }
+                x = end;
+            }
+        }
+        if !direct {
+            if !s.frags.is_empty() {
+                shade_fragments(frame, rect, sx, sy, s);
+            }
+            if first {
+                s.accum[..n].copy_from_slice(&s.color[..n]);
+            } else {
+                for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
+                    *a += *c;
+                }
+            }
+        }
+        raster_ns += (tb - ta).as_nanos();
+        shade_ns += tb.elapsed().as_nanos();
+    }
+
+    // Box filter and encode
+    let ta = Instant::now();
+    // SAFETY: `target` is the `width x height x 3` image, and this tile owns
+    // the rows of `rect` (tiles are disjoint).
+    unsafe {
+        write_rows(
+            target,
+            frame.width,
+            frame.scene.image.encoding,
+            frame.spp,
+            rect,
+            &s.accum[..n],
+        )
+    };
+    (
+        raster_ns as u64,
+        (shade_ns + ta.elapsed().as_nanos()) as u64,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tiles_are_cut_at_the_image_borders() {
+        // 130 x 70 pixels: 3 x 2 tiles, the last column 2 pixels wide, the
+        // last row 6 pixels high.
+        let r = |t| {
+            let r = tile_rect(3, 130, 70, t);
+            [r.x0, r.y0, r.x1, r.y1]
+        };
+        assert_eq!(r(0), [0, 0, 64, 64]);
+        assert_eq!(r(1), [64, 0, 128, 64]);
+        assert_eq!(r(2), [128, 0, 130, 64]);
+        assert_eq!(r(3), [0, 64, 64, 70]);
+        assert_eq!(r(5), [128, 64, 130, 70]);
+        // An image of whole tiles is not cut.
+        let last = tile_rect(2, 128, 64, 1);
+        assert_eq!([last.x0, last.y0, last.x1, last.y1], [64, 0, 128, 64]);
+        // A 1 x 1 image is one 1 x 1 tile.
+        let one = tile_rect(1, 1, 1, 0);
+        assert_eq!((one.width(), one.height()), (1, 1));
+    }
+}
