@@ -115,11 +115,17 @@ impl MeshData {
     }
 }
 
+/// The normal of triangle (a, b, c), counter-clockwise, twice its area long.
+#[inline]
+pub(crate) fn face_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    (b - a).cross(c - a)
+}
+
 fn smooth_normals(positions: &[DVec3], indices: &[[u32; 3]]) -> Vec<DVec3> {
     let mut n = vec![DVec3::ZERO; positions.len()];
     for t in indices {
         let [a, b, c] = t.map(|i| positions[i as usize]);
-        let f = (b - a).cross(c - a);
+        let f = face_normal(a, b, c);
         for &i in t {
             n[i as usize] += f;
         }
@@ -404,7 +410,7 @@ mod tests {
             m.validate().unwrap();
             for t in &m.indices {
                 let [a, b, c] = t.map(|i| m.positions[i as usize]);
-                let f = (b - a).cross(c - a);
+                let f = face_normal(a, b, c);
                 if f.length() < 1e-12 {
                     continue;
                 }

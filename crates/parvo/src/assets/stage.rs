@@ -1,13 +1,10 @@
 //! A model on a stage: a camera framed on its bounding box from a named or
-//! given direction, and a three-light studio rig.
+//! given direction, and a three-light studio rig. (The staged scene,
+//! `Asset::stage`, is built by the scene module.)
 
-use super::Asset;
 use crate::camera::Camera;
 use crate::light::{Light, LightKind};
-use crate::output::ImageSettings;
-use crate::scene::{Object, Scene};
-use crate::shading::ShadingMode;
-use glam::{DMat4, DVec3, Vec3};
+use glam::{DVec3, Vec3};
 
 /// Where the camera sits around the model: `azimuth` about +y from the
 /// front (+z, the glTF front; 90° = the right side, +x), `elevation` above
@@ -22,25 +19,21 @@ pub struct Orbit {
 
 impl Orbit {
     /// From the front (+z).
-    pub const FRONT: Orbit = Orbit {
-        azimuth_deg: 0.0,
-        elevation_deg: 0.0,
-    };
+    pub const FRONT: Orbit = Orbit::at(0.0, 0.0);
     /// From the right side (+x).
-    pub const SIDE: Orbit = Orbit {
-        azimuth_deg: 90.0,
-        elevation_deg: 0.0,
-    };
+    pub const SIDE: Orbit = Orbit::at(90.0, 0.0);
     /// From above (+y), the front at the bottom of the image.
-    pub const TOP: Orbit = Orbit {
-        azimuth_deg: 0.0,
-        elevation_deg: 90.0,
-    };
+    pub const TOP: Orbit = Orbit::at(0.0, 90.0);
     /// The isometric view: azimuth 45°, elevation atan(1/√2) ≈ 35.26°.
-    pub const ISO: Orbit = Orbit {
-        azimuth_deg: 45.0,
-        elevation_deg: 35.264_389_682_754_654,
-    };
+    pub const ISO: Orbit = Orbit::at(45.0, 35.264_389_682_754_654);
+
+    /// The orbit at `azimuth_deg`, `elevation_deg`.
+    const fn at(azimuth_deg: f64, elevation_deg: f64) -> Orbit {
+        Orbit {
+            azimuth_deg,
+            elevation_deg,
+        }
+    }
 
     /// `front`, `side`, `top`, `iso`, or `AZIMUTH,ELEVATION` in degrees
     /// (elevation within ±90).
@@ -54,10 +47,7 @@ impl Orbit {
                 let (a, e) = other.split_once(',')?;
                 let a: f64 = a.trim().parse().ok()?;
                 let e: f64 = e.trim().parse().ok()?;
-                (a.is_finite() && (-90.0..=90.0).contains(&e)).then_some(Orbit {
-                    azimuth_deg: a,
-                    elevation_deg: e,
-                })
+                (a.is_finite() && (-90.0..=90.0).contains(&e)).then_some(Orbit::at(a, e))
             }
         }
     }
@@ -182,61 +172,6 @@ pub fn light_rig(camera: &Camera) -> Vec<Light> {
         ..Light::default()
     })
     .collect()
-}
-
-impl Asset {
-    /// A scene showing the whole asset from `options.orbit`: the camera of
-    /// [`orbit_cameras`], the rig of [`light_rig`], Phong shading, global
-    /// ambient 0.2, no back-face culling. The asset's own lights are not
-    /// used (add them from [`Asset::lights`] if wanted).
-    pub fn stage(&self, options: &StageOptions) -> Scene {
-        let bounds = self.bounds().unwrap_or([DVec3::splat(-1.0), DVec3::ONE]);
-        let aspect = options.width.max(1) as f64 / options.height.max(1) as f64;
-        let camera = orbit_cameras(
-            bounds,
-            &[options.orbit],
-            options.fov_y_deg,
-            aspect,
-            options.margin,
-        )[0];
-        self.scene_with_camera(camera, options)
-    }
-
-    /// Like [`Asset::stage`], with a given camera (one frame of a turntable,
-    /// or a camera of the file); the rig follows the camera.
-    pub fn scene_with_camera(&self, camera: Camera, options: &StageOptions) -> Scene {
-        let objects = self
-            .place(&DMat4::IDENTITY)
-            .into_iter()
-            .map(|(name, mesh, material)| Object {
-                name,
-                mesh,
-                material,
-            })
-            .collect();
-        Scene {
-            path: self.path.clone(),
-            camera,
-            image: ImageSettings {
-                width: options.width,
-                height: options.height,
-                background: options.background,
-                spp: options.spp,
-                ..ImageSettings::default()
-            },
-            a_glob: Vec3::splat(0.2),
-            shading: ShadingMode::Phong,
-            cull_backfaces: false,
-            textures: self.textures.clone(),
-            texture_names: self.texture_names.clone(),
-            materials: self.materials.clone(),
-            material_names: self.material_names.clone(),
-            objects,
-            lights: light_rig(&camera),
-            input_files: self.input_files.clone(),
-            warnings: self.warnings.clone(),
-        }
-    }
 }
 
 #[cfg(test)]

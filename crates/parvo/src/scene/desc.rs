@@ -1,7 +1,10 @@
 //! The TOML scene file as serde types (`deny_unknown_fields` everywhere),
-//! with the defaults documented in `docs/scene-format.md`.
+//! with the defaults documented in `docs/scene-format.md`, and the
+//! conversions of its vectors and names that several sections share.
 
 use crate::procedural::Procedural;
+use crate::sampler::{Filter, Wrap};
+use glam::{DVec3, Vec2, Vec3};
 use serde::{Deserialize, Deserializer};
 use std::collections::BTreeMap;
 use toml::Spanned;
@@ -32,6 +35,42 @@ pub fn v3(a: f64, b: f64, c: f64) -> V3 {
 
 fn f<const N: usize>(v: f64) -> [F; N] {
     [F(v); N]
+}
+
+/// A vector of the file in f64.
+pub fn dv3(v: &V3) -> DVec3 {
+    DVec3::new(v[0].0, v[1].0, v[2].0)
+}
+
+/// A vector of the file in f32 (rounded once from f64).
+pub fn fv3(v: &V3) -> Vec3 {
+    dv3(v).as_vec3()
+}
+
+/// A 2-vector of the file in f32.
+pub fn fv2(v: &V2) -> Vec2 {
+    Vec2::new(v[0].0 as f32, v[1].0 as f32)
+}
+
+/// The sampler filter of a filter name.
+pub fn filter_of(f: FilterName) -> Filter {
+    match f {
+        FilterName::Nearest => Filter::Nearest,
+        FilterName::Bilinear => Filter::Bilinear,
+        FilterName::Trilinear => Filter::Trilinear,
+        FilterName::Fpa => Filter::Fpa,
+        FilterName::Ewa => Filter::Ewa,
+    }
+}
+
+/// The wrap mode of a wrap name.
+pub fn wrap_of(w: WrapName) -> Wrap {
+    match w {
+        WrapName::Repeat => Wrap::Repeat,
+        WrapName::Mirror => Wrap::MirroredRepeat,
+        WrapName::Clamp => Wrap::ClampToEdge,
+        WrapName::Border => Wrap::ClampToBorder,
+    }
 }
 
 #[derive(Deserialize, Debug, Default)]

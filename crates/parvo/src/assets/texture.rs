@@ -1,0 +1,53 @@
+//! Textures of the loaders: a decoded image made a mip-mapped texture with
+//! its sampler, and the load options of colour and data images.
+
+use crate::color::ColorSpace;
+use crate::error::Result;
+use crate::image::Image;
+use crate::io::LoadOptions;
+use crate::mipmap::{MipOptions, MipPyramid};
+use crate::sampler::{Filter, Sampler, Wrap};
+use crate::texture::Texture;
+use std::sync::Arc;
+
+/// How a texture image is decoded: linear for data (`linear`: heights,
+/// normals, masks), sRGB for colour, at most `max_bytes` decoded.
+pub(super) fn texture_load_options(linear: bool, max_bytes: u64) -> LoadOptions {
+    LoadOptions {
+        color_space: Some(if linear {
+            ColorSpace::Linear
+        } else {
+            ColorSpace::Srgb
+        }),
+        max_bytes,
+    }
+}
+
+/// A decoded image as a texture: its pyramid (built with `wrap`, and with
+/// alpha-coverage preservation for cut-outs) and a sampler.
+pub(super) fn image_texture(
+    image: Image,
+    wrap: [Wrap; 2],
+    filter: Filter,
+    alpha_coverage: Option<f32>,
+) -> Result<Texture> {
+    let alpha_coverage = alpha_coverage.filter(|_| image.has_alpha());
+    let pyramid = MipPyramid::build(
+        image,
+        &MipOptions {
+            wrap,
+            alpha_coverage,
+            ..MipOptions::default()
+        },
+    )?;
+    pyramid.prepare_sampling();
+    Ok(Texture::Image {
+        pyramid: Arc::new(pyramid),
+        sampler: Sampler {
+            filter,
+            wrap_u: wrap[0],
+            wrap_v: wrap[1],
+            ..Sampler::default()
+        },
+    })
+}
