@@ -27,11 +27,10 @@ const LAYERS: &[(&str, &[&str])] = &[
         &[
             "image",
             "io",
-            "filtering",
+            "sampling",
             "mipmap",
             "sampler",
             "noise",
-            "procedural",
             "texture",
             "compare",
         ],
