@@ -2,8 +2,8 @@
 //! with the defaults documented in `docs/scene-format.md`, and the
 //! conversions of its vectors and names that several sections share.
 
-use crate::procedural::Procedural;
-use crate::sampler::{Filter, Wrap};
+use crate::sampling::{Filter, Wrap};
+use crate::texture::procedural::Procedural;
 use glam::{DVec3, Vec2, Vec3};
 use serde::{Deserialize, Deserializer};
 use std::collections::BTreeMap;
