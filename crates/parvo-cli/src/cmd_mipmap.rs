@@ -3,8 +3,10 @@
 //!
 //! Builds the pyramid with the library and writes DIR/level-00.png,
 //! level-01.png, ... (`.exr` for float input), one line per level, and/or
-//! the whole pyramid on one image ([`MipPyramid::contact_sheet`]: level 0 on
+//! the whole pyramid on one image ([`sheet::contact_sheet`]: level 0 on
 //! the left, the smaller levels stacked to its right).
+
+mod sheet;
 
 use crate::{CliError, CliResult};
 use parvo::{
@@ -131,7 +133,7 @@ pub fn run(args: Args) -> CliResult {
         }
     }
     if let Some(path) = &args.sheet {
-        let sheet = pyramid.contact_sheet()?;
+        let sheet = sheet::contact_sheet(&pyramid)?;
         sheet.save(path)?;
         let _ = writeln!(
             stdout,

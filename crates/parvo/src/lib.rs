@@ -18,6 +18,7 @@ mod mipmap;
 pub mod noise;
 mod procedural;
 mod sampler;
+mod sampling;
 mod texture;
 // The renderer.
 mod displace;

@@ -1,5 +1,5 @@
 //! AVX2 path for 8-bit RGB and RGBA textures, on their 16-bit linear copy
-//! ([`crate::mipmap::Linear16`]): nearest, bilinear, trilinear and
+//! ([`Linear16`](super::formats::Linear16)): nearest, bilinear, trilinear and
 //! footprint assembly, eight lookups (or bilinear taps) at a time.
 //!
 //! Trilinear runs eight lookups per step: the level of detail of each lane,
@@ -20,7 +20,8 @@
 //! Chosen at run time by [`crate::cpu`] (AVX2 detected once); the caller can
 //! turn it off with [`crate::set_simd`] (the CLI does for `PARVO_SIMD=0`).
 
-use super::{fast_log2, Filter, Sampler, TexCoord2D, Wrap};
+use super::lod::fast_log2;
+use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::arch::x86_64::*;
 
@@ -107,18 +108,63 @@ fn field(lanes: &[TexCoord2D; 8], f: fn(&TexCoord2D) -> f32) -> __m256 {
     unsafe { _mm256_loadu_ps(a.as_ptr()) }
 }
 
+/// `Footprint::new` for eight lookups, with the squared lengths of the
+/// Jacobian's columns, |a|^2 and |b|^2.
+struct Footprint8 {
+    ax: __m256,
+    ay: __m256,
+    bx: __m256,
+    by: __m256,
+    la2: __m256,
+    lb2: __m256,
+}
+
+/// The derivatives (du/dx, dv/dx, du/dy, dv/dy) of eight coordinates.
+#[inline(always)]
+fn derivatives(lanes: &[TexCoord2D; 8]) -> [__m256; 4] {
+    [
+        field(lanes, |c| c.dudx),
+        field(lanes, |c| c.dvdx),
+        field(lanes, |c| c.dudy),
+        field(lanes, |c| c.dvdy),
+    ]
+}
+
+/// The footprints of `derivatives` in texels of a `fw x fh` level 0.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes {
+fn footprint8(fw: f32, fh: f32, derivatives: [__m256; 4]) -> Footprint8 {
+    let [dudx, dvdx, dudy, dvdy] = derivatives;
     let (w8, h8) = (_mm256_set1_ps(fw), _mm256_set1_ps(fh));
-    let (dudx, dvdx) = (field(lanes, |c| c.dudx), field(lanes, |c| c.dvdx));
-    let (dudy, dvdy) = (field(lanes, |c| c.dudy), field(lanes, |c| c.dvdy));
     let ax = _mm256_mul_ps(finite_or_zero(dudx), w8);
     let ay = _mm256_mul_ps(finite_or_zero(dvdx), h8);
     let bx = _mm256_mul_ps(finite_or_zero(dudy), w8);
     let by = _mm256_mul_ps(finite_or_zero(dvdy), h8);
     let la2 = _mm256_add_ps(_mm256_mul_ps(ax, ax), _mm256_mul_ps(ay, ay));
     let lb2 = _mm256_add_ps(_mm256_mul_ps(bx, bx), _mm256_mul_ps(by, by));
+    Footprint8 {
+        ax,
+        ay,
+        bx,
+        by,
+        la2,
+        lb2,
+    }
+}
+
+#[inline]
+#[target_feature(enable = "avx2")]
+fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes {
+    let d = derivatives(lanes);
+    let [dudx, dvdx, dudy, dvdy] = d;
+    let Footprint8 {
+        ax,
+        ay,
+        bx,
+        by,
+        la2,
+        lb2,
+    } = footprint8(fw, fh, d);
     let a_major = _mm256_cmp_ps::<_CMP_GE_OQ>(la2, lb2);
     let major2 = _mm256_blendv_ps(lb2, la2, a_major);
     let mu = _mm256_blendv_ps(dudy, dudx, a_major);
@@ -232,15 +278,30 @@ fn nearest8(
     let (x, vx) = wrap8(s.wrap_u, i, l.w, l.pow2_w);
     let (y, vy) = wrap8(s.wrap_v, j, l.h, l.pow2_h);
     let idx = _mm256_add_epi32(l.off, _mm256_add_epi32(_mm256_mullo_epi32(y, l.w), x));
-    let mut c = fetch8(t, idx);
+    let c = fetch8(t, idx);
     if s.wrap_u == Wrap::ClampToBorder || s.wrap_v == Wrap::ClampToBorder {
-        let bc = _mm256_setr_ps(
-            border.x, border.y, border.z, border.w, border.x, border.y, border.z, border.w,
-        );
-        let inside = pairs(_mm256_castsi256_ps(_mm256_and_si256(vx, vy)));
-        for (ch, m) in c.iter_mut().zip(inside) {
-            *ch = _mm256_blendv_ps(bc, *ch, m);
-        }
+        return with_border(c, border_pair(border), _mm256_and_si256(vx, vy));
+    }
+    c
+}
+
+/// The border colour in both halves of a register (two `Vec4`s, see [`pairs`]).
+#[inline]
+#[target_feature(enable = "avx2")]
+fn border_pair(border: Vec4) -> __m256 {
+    _mm256_setr_ps(
+        border.x, border.y, border.z, border.w, border.x, border.y, border.z, border.w,
+    )
+}
+
+/// Eight texels `c` (pairs), with the border colour `bc` ([`border_pair`])
+/// in the lanes that are not `inside`.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn with_border(mut c: [__m256; 4], bc: __m256, inside: __m256i) -> [__m256; 4] {
+    let inside = pairs(_mm256_castsi256_ps(inside));
+    for (ch, m) in c.iter_mut().zip(inside) {
+        *ch = _mm256_blendv_ps(bc, *ch, m);
     }
     c
 }
@@ -301,7 +362,8 @@ fn fpa8(
         let inv = _mm256_div_ps(_mm256_set1_ps(1.0), count);
         let (count_p, inv_p) = (pairs(count), pairs(inv));
         // Steps every lane takes, and steps some lane takes.
-        let (all, some) = (hmin(count) as usize, hmax(count) as usize);
+        let all = across(count, |a, b| _mm_min_ps(a, b)) as usize;
+        let some = across(count, |a, b| _mm_max_ps(a, b)) as usize;
         let mut sum = [_mm256_setzero_ps(); 4];
         let mut first = sum;
         for p in 0..some {
@@ -353,6 +415,14 @@ fn fpa8(
     let d1 = _mm256_sub_epi32(d0, _mm256_castps_si256(blend));
     let n1 = _mm256_ceil_ps(_mm256_mul_ps(f.n, _mm256_set1_ps(0.5)));
     let c1 = line(d1, n1);
+    mix_levels(c0, c1, frac, blend)
+}
+
+/// The blend of two levels' results, pairs `c0` and `c1` (see [`pairs`]):
+/// `c0 + (c1 - c0) frac` in the lanes of `blend`, `c0` in the others.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn mix_levels(c0: [__m256; 4], c1: [__m256; 4], frac: __m256, blend: __m256) -> [__m256; 4] {
     let (frac, blend) = (pairs(frac), pairs(blend));
     let mut c = c0;
     for k in 0..4 {
@@ -362,23 +432,15 @@ fn fpa8(
     c
 }
 
-/// The smallest lane of `x`.
+/// `op` (a lane-wise min or max) folded over the eight lanes of `x`: the
+/// smallest or the largest lane.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn hmin(x: __m256) -> f32 {
-    let m = _mm_min_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps::<1>(x));
-    let m = _mm_min_ps(m, _mm_movehl_ps(m, m));
-    let m = _mm_min_ss(m, _mm_shuffle_ps::<1>(m, m));
-    _mm_cvtss_f32(m)
-}
-
-/// The largest lane of `x`.
-#[inline]
-#[target_feature(enable = "avx2")]
-fn hmax(x: __m256) -> f32 {
-    let m = _mm_max_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps::<1>(x));
-    let m = _mm_max_ps(m, _mm_movehl_ps(m, m));
-    let m = _mm_max_ss(m, _mm_shuffle_ps::<1>(m, m));
+fn across(x: __m256, op: impl Fn(__m128, __m128) -> __m128) -> f32 {
+    let m = op(_mm256_castps256_ps128(x), _mm256_extractf128_ps::<1>(x));
+    let m = op(m, _mm_movehl_ps(m, m));
+    // Lane 0 of the lane-wise op is what the scalar one (minss, maxss) gives.
+    let m = op(m, _mm_shuffle_ps::<1>(m, m));
     _mm_cvtss_f32(m)
 }
 
@@ -713,18 +775,14 @@ fn corners(
     cols: [__m256i; 4],
     inside: [__m256i; 4],
 ) -> [[__m256; 4]; 4] {
-    let bc = _mm256_setr_ps(
-        border.x, border.y, border.z, border.w, border.x, border.y, border.z, border.w,
-    );
+    let bc = border_pair(border);
     std::array::from_fn(|k| {
-        let mut c = fetch8(t, _mm256_add_epi32(rows[k], cols[k]));
+        let c = fetch8(t, _mm256_add_epi32(rows[k], cols[k]));
         if bordered {
-            let inside = pairs(_mm256_castsi256_ps(inside[k]));
-            for (ch, m) in c.iter_mut().zip(inside) {
-                *ch = _mm256_blendv_ps(bc, *ch, m);
-            }
+            with_border(c, bc, inside[k])
+        } else {
+            c
         }
-        c
     })
 }
 
@@ -798,15 +856,9 @@ fn trilinear8(
     // Transpose the eight coordinates (6 floats each) into registers.
     let u = finite_or_zero(field(lanes, |c| c.u));
     let v = finite_or_zero(field(lanes, |c| c.v));
-    let (w8, h8) = (_mm256_set1_ps(fw), _mm256_set1_ps(fh));
-    let ax = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dudx)), w8);
-    let ay = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dvdx)), h8);
-    let bx = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dudy)), w8);
-    let by = _mm256_mul_ps(finite_or_zero(field(lanes, |c| c.dvdy)), h8);
-    let la = _mm256_add_ps(_mm256_mul_ps(ax, ax), _mm256_mul_ps(ay, ay));
-    let lb = _mm256_add_ps(_mm256_mul_ps(bx, bx), _mm256_mul_ps(by, by));
+    let fp = footprint8(fw, fh, derivatives(lanes));
     // f32::max of two non-NaN values.
-    let rho2 = _mm256_max_ps(la, lb);
+    let rho2 = _mm256_max_ps(fp.la2, fp.lb2);
     let lod = clamp_lod8(s, _mm256_mul_ps(_mm256_set1_ps(0.5), fast_log2_8(rho2)));
     // trilinear_at: magnification, the top level, or two levels.
     let (d0, frac, blend) = levels_of(t.n, lod);
@@ -818,11 +870,5 @@ fn trilinear8(
     let d1 = _mm256_sub_epi32(d0, _mm256_castps_si256(blend));
     // SAFETY: as above.
     let c1 = unsafe { bilinear8(t, &lanes_of(lv, d1), s, border, u, v) };
-    let (frac, blend) = (pairs(frac), pairs(blend));
-    let mut c = c0;
-    for k in 0..4 {
-        let mixed = _mm256_add_ps(c0[k], _mm256_mul_ps(_mm256_sub_ps(c1[k], c0[k]), frac[k]));
-        c[k] = _mm256_blendv_ps(c0[k], mixed, blend[k]);
-    }
-    c
+    mix_levels(c0, c1, frac, blend)
 }

@@ -1,0 +1,282 @@
+//! Texture sampling: wrap modes, level of detail, and the five filters
+//! (nearest, bilinear, trilinear, footprint assembly, EWA).
+//!
+//! Conventions are OpenGL's (SCENES.md): texel (i, j) of an `n x m` level has
+//! its centre at ((i + 0.5)/n, (j + 0.5)/m); row 0 is v = 0. All filtering
+//! happens in linear space on premultiplied alpha; results are premultiplied.
+//!
+//! The footprint of a pixel is the parallelogram spanned by the two columns
+//! of the Jacobian, a = (du/dx, dv/dx) and b = (du/dy, dv/dy), measured in
+//! texels of level 0.
+//!
+//! - `trilinear`: the lecture's square bounding region of the footprint,
+//!   side rho = max(|a|, |b|); level lambda = log2(rho) (+ bias, clamped),
+//!   bilinear on levels floor(lambda) and floor(lambda) + 1, blended by the
+//!   fraction. lambda <= 0 is magnification: bilinear on level 0.
+//! - `fpa` (footprint assembly, Schilling et al. 1996): the parallelogram is
+//!   covered by N = min(ceil(major / minor), max_aniso) square trilinear
+//!   probes spaced evenly along its major axis; each probe's level is chosen
+//!   from the probe's own square, log2(max(major / N, minor)), where minor is
+//!   the parallelogram's width across the major axis (area / major). The
+//!   probes are bilinear on level floor(lod) and, for the blend, on the
+//!   next level, where texels are twice as large and half as many probes
+//!   (ceil(N/2)) keep the same spacing in texels.
+//! - `ewa` (Heckbert 1989): a Gaussian over the elliptical footprint. Its
+//!   covariance is the target filter's: the pixel's box mapped through the
+//!   Jacobian (J diag(1/12, 1/12) J^T, so it matches a box pixel filter in
+//!   its second moment) plus the bilinear reconstruction (1/6 texel^2 per
+//!   axis); the axis ratio is capped at `max_aniso` by widening the minor
+//!   axis. It is evaluated on the texels of the two levels around the one
+//!   where the minor standard deviation is one texel, blended like
+//!   trilinear; on each level the variance the level's box prefilter already
+//!   applied ((1 - 4^-d)/12) is subtracted, with a floor of 1/4 texel^2 so
+//!   that the grid resolves the Gaussian. Weights are exp(-Q/2) - exp(-9/2),
+//!   cut off at three standard deviations (Q = 9) where they reach zero.
+//!   Footprints smaller than a texel (major variance < 1/4) are
+//!   magnification: bilinear.
+//!
+//! # Where is what
+//!
+//! - here: the public face ([`Sampler::sample`], the batch API) and the
+//!   dispatch to a texel format, once per call;
+//! - `formats`: texel formats and the 16-bit linear copy that 8-bit colour
+//!   textures are filtered from (`Linear16`);
+//! - `view`: a pyramid's levels as slices of one format;
+//! - `lod`: footprints, levels of detail, [`LookupInfo`];
+//! - `taps`: one texel after wrapping, nearest and bilinear;
+//! - `trilinear`, `fpa`, `ewa`: one filter each;
+//! - `simd`: the AVX2 path for 8-bit RGB(A) textures.
+//!
+//! The settings ([`Wrap`], [`Filter`], [`TexCoord2D`], [`Sampler`]) live in
+//! `crate::sampling`, which the pyramid imports too; they are re-exported here.
+
+mod ewa;
+mod formats;
+mod fpa;
+mod lod;
+#[cfg(target_arch = "x86_64")]
+mod simd;
+mod taps;
+mod trilinear;
+mod view;
+
+pub use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
+pub use lod::LookupInfo;
+
+use crate::mipmap::MipPyramid;
+use formats::{Format, Wide, U8};
+use glam::Vec4;
+use lod::Footprint;
+use view::Pyramid;
+
+impl Sampler {
+    /// Samples `texture` at `tc`: linear RGBA with premultiplied alpha.
+    pub fn sample(&self, texture: &MipPyramid, tc: TexCoord2D) -> Vec4 {
+        let mut out = [Vec4::ZERO];
+        self.sample_batch(texture, &[tc], &mut out);
+        out[0]
+    }
+
+    /// Samples many coordinates in one call: `out[i] = sample(texture, coords[i])`
+    /// for `i < min(coords.len(), out.len())`. The texel format is dispatched
+    /// once per call, so batches are much faster than single samples.
+    ///
+    /// On x86-64 CPUs with AVX2, 8-bit RGB and RGBA textures are filtered
+    /// (trilinear, fpa) eight taps at a time; the results are
+    /// bit-identical to the portable path's.
+    pub fn sample_batch(&self, texture: &MipPyramid, coords: &[TexCoord2D], out: &mut [Vec4]) {
+        self.sample_batch_with(texture, coords, out, true);
+    }
+
+    /// [`Sampler::sample_batch`], with the SIMD path allowed or not.
+    fn sample_batch_with(
+        &self,
+        texture: &MipPyramid,
+        coords: &[TexCoord2D],
+        out: &mut [Vec4],
+        simd: bool,
+    ) {
+        let s = self.sanitized();
+        dispatch(texture, |pyr| pyr.sample_batch(&s, coords, out, simd));
+    }
+
+    /// Like [`Sampler::sample`], also telling which level and how many probes were used.
+    pub fn sample_with_info(&self, texture: &MipPyramid, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        let mut res = (Vec4::ZERO, LookupInfo::default());
+        let s = self.sanitized();
+        dispatch(texture, |pyr| res = pyr.sample(&s, tc));
+        res
+    }
+
+    /// The level of detail trilinear filtering uses for `tc` on `texture`
+    /// (before clamping to the pyramid's levels; <= 0 means magnification).
+    pub fn trilinear_lod(&self, texture: &MipPyramid, tc: TexCoord2D) -> f32 {
+        let base = texture.base();
+        let fp = Footprint::new(base.width() as f32, base.height() as f32, &tc);
+        fp.square_lod(&self.sanitized())
+    }
+}
+
+/// Calls `f` with a [`Pyramid`] view of `texture` specialised to its texel format.
+fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
+    use crate::color::ColorSpace::{Linear, Srgb};
+    use crate::image::SampleFormat;
+    let base = texture.base();
+    let srgb = base.color_space() == Srgb;
+    macro_rules! go {
+        ($fmt:expr) => {
+            f(&Pyramid::new(texture, $fmt))
+        };
+    }
+    if let Some(l16) = texture.linear16() {
+        return f(&Pyramid::from_linear16(l16));
+    }
+    match (base.format(), base.channels(), base.color_space()) {
+        (SampleFormat::U8, 1, Srgb) => go!(U8::<1, true>::new()),
+        (SampleFormat::U8, 2, Srgb) => go!(U8::<2, true>::new()),
+        (SampleFormat::U8, 3, Srgb) => go!(U8::<3, true>::new()),
+        (SampleFormat::U8, 4, Srgb) => go!(U8::<4, true>::new()),
+        (SampleFormat::U8, 1, Linear) => go!(U8::<1, false>::new()),
+        (SampleFormat::U8, 2, Linear) => go!(U8::<2, false>::new()),
+        (SampleFormat::U8, 3, Linear) => go!(U8::<3, false>::new()),
+        (SampleFormat::U8, _, Linear) => go!(U8::<4, false>::new()),
+        (SampleFormat::U16, 1, _) if srgb => go!(Wide::<u16, 1, true>::NEW),
+        (SampleFormat::U16, 2, _) if srgb => go!(Wide::<u16, 2, true>::NEW),
+        (SampleFormat::U16, 3, _) if srgb => go!(Wide::<u16, 3, true>::NEW),
+        (SampleFormat::U16, _, _) if srgb => go!(Wide::<u16, 4, true>::NEW),
+        (SampleFormat::U16, 1, _) => go!(Wide::<u16, 1, false>::NEW),
+        (SampleFormat::U16, 2, _) => go!(Wide::<u16, 2, false>::NEW),
+        (SampleFormat::U16, 3, _) => go!(Wide::<u16, 3, false>::NEW),
+        (SampleFormat::U16, _, _) => go!(Wide::<u16, 4, false>::NEW),
+        (SampleFormat::F32, 1, _) if srgb => go!(Wide::<f32, 1, true>::NEW),
+        (SampleFormat::F32, 2, _) if srgb => go!(Wide::<f32, 2, true>::NEW),
+        (SampleFormat::F32, 3, _) if srgb => go!(Wide::<f32, 3, true>::NEW),
+        (SampleFormat::F32, _, _) if srgb => go!(Wide::<f32, 4, true>::NEW),
+        (SampleFormat::F32, 1, _) => go!(Wide::<f32, 1, false>::NEW),
+        (SampleFormat::F32, 2, _) => go!(Wide::<f32, 2, false>::NEW),
+        (SampleFormat::F32, 3, _) => go!(Wide::<f32, 3, false>::NEW),
+        (SampleFormat::F32, _, _) => go!(Wide::<f32, 4, false>::NEW),
+        (SampleFormat::U8, _, Srgb) => go!(U8::<4, true>::new()),
+    }
+}
+
+/// Object-safe face of [`Pyramid`], so that `dispatch` can hand out any specialisation.
+trait SampleOne {
+    fn sample(&self, sampler: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo);
+    fn sample_batch(&self, sampler: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4], simd: bool);
+}
+
+impl<F: Format> SampleOne for Pyramid<'_, F> {
+    fn sample_batch(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4], simd: bool) {
+        self.sample_batch_stored(s, coords, out, simd);
+        if F::SCALE != 1.0 {
+            let len = coords.len().min(out.len());
+            for o in &mut out[..len] {
+                *o *= 1.0 / F::SCALE;
+            }
+        }
+    }
+
+    fn sample(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        let (c, info) = if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
+            self.one::<true>(s, tc)
+        } else {
+            self.one::<false>(s, tc)
+        };
+        (c * (1.0 / F::SCALE), info)
+    }
+}
+
+impl<F: Format> Pyramid<'_, F> {
+    /// The sampler's border colour, premultiplied, in stored units.
+    fn border(s: &Sampler) -> Vec4 {
+        let b = s.border;
+        Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w) * F::SCALE
+    }
+
+    /// [`SampleOne::sample_batch`] in stored units.
+    fn sample_batch_stored(
+        &self,
+        s: &Sampler,
+        coords: &[TexCoord2D],
+        out: &mut [Vec4],
+        simd: bool,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if simd && self.sample_batch_simd(s, coords, out) {
+            return;
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = simd;
+        if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
+            self.batch::<true>(s, coords, out)
+        } else {
+            self.batch::<false>(s, coords, out)
+        }
+    }
+
+    /// The AVX2 path, if it handles this format and filter (see `simd`).
+    #[cfg(target_arch = "x86_64")]
+    fn sample_batch_simd(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) -> bool {
+        let Some(l16) = self.fmt.linear16() else {
+            return false;
+        };
+        let levels = &l16.levels()[..self.n];
+        simd::sample_lin16(l16.texels(), levels, s, Self::border(s), coords, out)
+    }
+
+    /// The portable batch path.
+    fn batch<const REP: bool>(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
+        // One loop per filter, so that each inlines its own path.
+        let border = Self::border(s);
+        let pairs = out.iter_mut().zip(coords.iter().map(sanitize));
+        match s.filter {
+            Filter::Nearest => pairs.for_each(|(o, tc)| *o = self.nearest(s, border, tc.u, tc.v)),
+            Filter::Bilinear => {
+                pairs.for_each(|(o, tc)| *o = self.bilinear::<REP>(0, s, border, tc.u, tc.v))
+            }
+            Filter::Trilinear => pairs.for_each(|(o, tc)| {
+                let lod = self.footprint(&tc).square_lod(s);
+                *o = self.trilinear_at::<REP>(lod, s, border, tc.u, tc.v)
+            }),
+            Filter::Fpa => pairs
+                .for_each(|(o, tc)| *o = self.fpa::<REP>(&self.footprint(&tc), s, border, &tc).0),
+            Filter::Ewa => pairs
+                .for_each(|(o, tc)| *o = self.ewa::<REP>(&self.footprint(&tc), s, border, &tc).0),
+        }
+    }
+
+    /// One lookup, with what it used.
+    #[inline]
+    fn one<const REP: bool>(&self, s: &Sampler, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        let tc = sanitize(&tc);
+        let border = Self::border(s);
+        let one = LookupInfo {
+            lod: 0.0,
+            probes: 1.0,
+        };
+        match s.filter {
+            Filter::Nearest => (self.nearest(s, border, tc.u, tc.v), one),
+            Filter::Bilinear => (self.bilinear::<REP>(0, s, border, tc.u, tc.v), one),
+            Filter::Trilinear => self.trilinear::<REP>(s, border, &tc),
+            Filter::Fpa => self.fpa::<REP>(&self.footprint(&tc), s, border, &tc),
+            Filter::Ewa => self.ewa::<REP>(&self.footprint(&tc), s, border, &tc),
+        }
+    }
+}
+
+/// Non-finite coordinates sample at 0 (their footprints are cleaned in `Footprint::new`).
+#[inline(always)]
+fn sanitize(tc: &TexCoord2D) -> TexCoord2D {
+    let mut tc = *tc;
+    if !tc.u.is_finite() {
+        tc.u = 0.0;
+    }
+    if !tc.v.is_finite() {
+        tc.v = 0.0;
+    }
+    tc
+}
+
+#[cfg(test)]
+mod tests;
