@@ -16,7 +16,6 @@ mod image;
 mod io;
 mod mipmap;
 pub mod noise;
-mod procedural;
 mod sampler;
 mod texture;
 // The renderer.
@@ -49,11 +48,11 @@ pub use error::{Error, Result};
 pub use image::{Image, SampleFormat, TexelData};
 pub use io::{ImageInfo, LoadOptions};
 pub use mipmap::{MipKernel, MipOptions, MipPyramid};
-pub use procedural::{
+pub use sampler::{Filter, Sampler, TexCoord2D, Wrap};
+pub use texture::procedural::{
     CellFeature, Cellular, Checker, Dots, LectureWood, Marble, Noise, Procedural, Ramp, Space,
     Stop, Stripes, Wood,
 };
-pub use sampler::{Filter, Sampler, TexCoord2D, Wrap};
 pub use texture::{Texture, TextureEvalContext};
 // The renderer.
 pub use camera::Camera;

@@ -337,6 +337,18 @@ pub fn value3_d(p: Vec3, seed: u32) -> (f32, Vec3) {
 
 // Cellular noise
 
+/// The two smallest squared distances `(F1², F2²)` so far, with `d2` added.
+#[inline(always)]
+fn nearest_two((f1, f2): (f32, f32), d2: f32) -> (f32, f32) {
+    if d2 < f1 {
+        (d2, f1)
+    } else if d2 < f2 {
+        (f1, d2)
+    } else {
+        (f1, f2)
+    }
+}
+
 /// Worley cellular noise in 2D, one jittered feature point per unit cell:
 /// `(F1, F2)`, the distances to the nearest and second-nearest feature points.
 /// `period` as in [`perlin2`].
@@ -344,7 +356,7 @@ pub fn worley2(p: Vec2, period: u32, seed: u32) -> (f32, f32) {
     let (ix, fx) = cell(p.x);
     let (iy, fy) = cell(p.y);
     let s = mix(seed);
-    let (mut f1, mut f2) = (f32::INFINITY, f32::INFINITY);
+    let mut f = (f32::INFINITY, f32::INFINITY);
     for dy in -1..=1 {
         for dx in -1..=1 {
             let cx = ix.wrapping_add(dx);
@@ -357,16 +369,10 @@ pub fn worley2(p: Vec2, period: u32, seed: u32) -> (f32, f32) {
             let jy = unit(mix(h));
             let ox = dx as f32 + jx - fx;
             let oy = dy as f32 + jy - fy;
-            let d2 = ox * ox + oy * oy;
-            if d2 < f1 {
-                f2 = f1;
-                f1 = d2;
-            } else if d2 < f2 {
-                f2 = d2;
-            }
+            f = nearest_two(f, ox * ox + oy * oy);
         }
     }
-    (f1.sqrt(), f2.sqrt())
+    (f.0.sqrt(), f.1.sqrt())
 }
 
 /// Worley cellular noise in 3D: `(F1, F2)` as in [`worley2`].
@@ -375,7 +381,7 @@ pub fn worley3(p: Vec3, seed: u32) -> (f32, f32) {
     let (iy, fy) = cell(p.y);
     let (iz, fz) = cell(p.z);
     let s = mix(seed);
-    let (mut f1, mut f2) = (f32::INFINITY, f32::INFINITY);
+    let mut f = (f32::INFINITY, f32::INFINITY);
     for dz in -1..=1 {
         for dy in -1..=1 {
             for dx in -1..=1 {
@@ -390,17 +396,11 @@ pub fn worley3(p: Vec3, seed: u32) -> (f32, f32) {
                     dy as f32 + unit(h2) - fy,
                     dz as f32 + unit(mix(h2)) - fz,
                 );
-                let d2 = o.length_squared();
-                if d2 < f1 {
-                    f2 = f1;
-                    f1 = d2;
-                } else if d2 < f2 {
-                    f2 = d2;
-                }
+                f = nearest_two(f, o.length_squared());
             }
         }
     }
-    (f1.sqrt(), f2.sqrt())
+    (f.0.sqrt(), f.1.sqrt())
 }
 
 /// Mean of `F1` of [`worley2`] (one point per cell), measured over 10^6
@@ -439,25 +439,31 @@ pub enum Fractal {
     Ridged,
 }
 
-/// Mean of `|n|` for each basis and dimension (2D, 3D), measured over 10^6
-/// samples: the value a faded turbulence octave is replaced by.
-const fn abs_mean(basis: Basis, dims3: bool) -> f32 {
+/// The row of a basis and dimension in the measured tables below: Perlin 2D,
+/// Perlin 3D, value 2D, value 3D.
+const fn basis_row(basis: Basis, dims3: bool) -> usize {
     match (basis, dims3) {
-        (Basis::Perlin, false) => 0.2492,
-        (Basis::Perlin, true) => 0.2124,
-        (Basis::Value, false) => 0.3770,
-        (Basis::Value, true) => 0.3303,
+        (Basis::Perlin, false) => 0,
+        (Basis::Perlin, true) => 1,
+        (Basis::Value, false) => 2,
+        (Basis::Value, true) => 3,
     }
 }
 
+/// Mean of `|n|` for each basis and dimension (rows of [`basis_row`]),
+/// measured over 10^6 samples: the value a faded turbulence octave is
+/// replaced by.
+const ABS_MEAN: [f32; 4] = [0.2492, 0.2124, 0.3770, 0.3303];
+
 /// Mean of `n^2` for each basis and dimension.
+const SQ_MEAN: [f32; 4] = [0.0933, 0.0678, 0.2028, 0.1605];
+
+const fn abs_mean(basis: Basis, dims3: bool) -> f32 {
+    ABS_MEAN[basis_row(basis, dims3)]
+}
+
 const fn sq_mean(basis: Basis, dims3: bool) -> f32 {
-    match (basis, dims3) {
-        (Basis::Perlin, false) => 0.0933,
-        (Basis::Perlin, true) => 0.0678,
-        (Basis::Value, false) => 0.2028,
-        (Basis::Value, true) => 0.1605,
-    }
+    SQ_MEAN[basis_row(basis, dims3)]
 }
 
 /// Measured `E|n|` of a basis (2D or 3D), exposed for tests and docs.
@@ -473,7 +479,7 @@ pub fn basis_sq_mean(basis: Basis, dims3: bool) -> f32 {
 /// Measured standard-deviation attenuation of one octave box-filtered over a
 /// square footprint of side `x` lattice cells, at `x = 0, 0.25, ..., 2`
 /// (`sqrt(Var[box mean] / Var[n])`, 30 000 footprints of 12 x 12 samples each).
-/// Rows: Perlin 2D, Perlin 3D (footprint in a plane), value 2D, value 3D.
+/// Rows of [`basis_row`] (Perlin 3D: footprint in a plane).
 const BOX_ATTENUATION: [[f32; 9]; 4] = [
     [
         1.0, 0.9553, 0.8447, 0.6997, 0.5552, 0.4349, 0.3457, 0.2820, 0.2357,
@@ -499,12 +505,7 @@ pub const FADE_END: f32 = 4.0;
 /// beyond [`FADE_END`]. 1 for a point sample (`x = 0`).
 #[inline]
 pub fn octave_weight(basis: Basis, dims3: bool, x: f32) -> f32 {
-    let row = &BOX_ATTENUATION[match (basis, dims3) {
-        (Basis::Perlin, false) => 0,
-        (Basis::Perlin, true) => 1,
-        (Basis::Value, false) => 2,
-        (Basis::Value, true) => 3,
-    }];
+    let row = &BOX_ATTENUATION[basis_row(basis, dims3)];
     if x.is_nan() || x <= 0.0 {
         1.0
     } else if x < 2.0 {

@@ -1,7 +1,7 @@
 //! The TOML scene file as serde types (`deny_unknown_fields` everywhere),
 //! with the defaults documented in `docs/scene-format.md`.
 
-use crate::procedural::Procedural;
+use crate::texture::procedural::Procedural;
 use serde::{Deserialize, Deserializer};
 use std::collections::BTreeMap;
 use toml::Spanned;
