@@ -63,6 +63,7 @@ impl Cellular {
         self.ramp.validate("cellular", "ramp")
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         let (scale, period) = tiling(self.tileable, self.space, self.scale);
         let fp = Footprint::new(ctx, self.space, scale, self.offset);

@@ -44,6 +44,7 @@ impl Checker {
         check_finite("checker", "color_b", &self.color_b)
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         // Box-filter the product of square waves s(x) s(y) (s(z)): the average of
         // a separable function over a box is the product of the 1D averages.

@@ -57,6 +57,7 @@ impl Dots {
         }
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         let fp = Footprint::new(ctx, self.space, self.scale, self.offset);
         let mut local = fp.p - fp.p.floor() - Vec3::splat(0.5);

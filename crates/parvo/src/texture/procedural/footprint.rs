@@ -82,6 +82,7 @@ impl Footprint {
 /// (`a >= b`). The exact filter is the trapezoid `box(a) * box(b)`; `f(x, a)`
 /// is the pattern box-filtered over width `a`, and the second box is
 /// integrated by the four-point midpoint rule at `x + b (k + 1/2) / 4 - b / 2`.
+#[inline]
 pub(super) fn parallelogram_filter<T, F>(x: f32, a: f32, b: f32, f: F) -> T
 where
     T: std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T>,

@@ -75,6 +75,7 @@ impl Marble {
         self.ramp.validate("marble", "ramp")
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         let tiled = self.tileable && self.space == Space::Uv;
         let (scale, frequency, noise_scale) = if tiled {

@@ -96,6 +96,7 @@ impl Noise {
         fractal_at(&self.fractal(), &fp, 1.0, Vec3::ONE, period).0
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         let v = self.value(ctx);
         let t = match self.fractal {

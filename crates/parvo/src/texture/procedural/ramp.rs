@@ -18,6 +18,7 @@ pub struct Stop {
 }
 
 impl Stop {
+    /// The stop at `at` with colour `color`.
     pub(super) const fn new(at: f32, color: [f32; 3]) -> Stop {
         Stop { at, color }
     }

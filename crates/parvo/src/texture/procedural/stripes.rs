@@ -53,6 +53,7 @@ impl Stripes {
         check_finite("stripes", "color_b", &self.color_b)
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         let fp = Footprint::new(ctx, self.space, self.scale, self.offset);
         let (sin, cos) = self.angle.to_radians().sin_cos();

@@ -73,6 +73,7 @@ impl LectureWood {
     }
 
     /// The fraction of the footprint that is light (exactly 1 or 0 for a point).
+    #[inline]
     fn light_fraction(&self, ctx: &TextureEvalContext) -> f32 {
         let fp = Footprint::new(ctx, self.space, self.scale, self.offset);
         let (radius, dr) = radial(fp.p);
@@ -96,6 +97,7 @@ impl LectureWood {
         }
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         let l = self.light_fraction(ctx);
         two_tone(self.dark, self.light, l)
@@ -193,6 +195,7 @@ impl Wood {
     }
 
     /// The ring coordinate `R` and its gradient with respect to the pattern coordinates.
+    #[inline]
     fn rings(&self, fp: &Footprint) -> (f32, Vec3) {
         let (r, dr) = radial(fp.p);
         let (t, dt) = if self.turbulence != 0.0 {
@@ -208,6 +211,7 @@ impl Wood {
         )
     }
 
+    #[inline]
     pub(super) fn eval(&self, ctx: &TextureEvalContext) -> Vec4 {
         let fp = Footprint::new(ctx, self.space, self.scale, self.offset);
         let (ring, grad) = self.rings(&fp);
