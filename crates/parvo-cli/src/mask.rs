@@ -4,7 +4,7 @@
 //! SCENES.md, built into the binary) and `scene:FILE`, each optionally cut to
 //! a depth band (`:far`, `:mid`, `:near`).
 
-use parvo::{Coverage, Mask, Scene};
+use parvo::{Mask, Scene};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -27,27 +27,9 @@ pub fn parse_mask(s: &str) -> Result<Mask, String> {
     }?;
     Ok(Mask::Covered {
         name: name.to_string(),
-        coverage: Arc::new(coverage(&scene)),
+        coverage: Arc::new(scene.coverage()),
         band,
     })
-}
-
-/// The scene's camera and its triangles in world space.
-fn coverage(scene: &Scene) -> Coverage {
-    let triangles = scene
-        .objects
-        .iter()
-        .flat_map(|o| {
-            o.mesh
-                .indices
-                .iter()
-                .map(|t| t.map(|i| o.mesh.positions[i as usize].as_dvec3()))
-        })
-        .collect();
-    Coverage {
-        camera: scene.camera,
-        triangles,
-    }
 }
 
 /// The built-in plane_grazing scene (its texture written to a private

@@ -1,7 +1,7 @@
 //! The plane_grazing mask and bands of SCENES.md, computed from the scene
 //! file's camera and plane, and mask parsing.
 
-use parvo::{Band, Coverage, Mask, Scene};
+use parvo::{Band, Mask, Scene};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -10,19 +10,9 @@ use std::sync::Arc;
 fn plane_grazing(band: Option<Band>) -> Mask {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench/plane_grazing.toml");
     let scene = Scene::load(&path).unwrap();
-    let o = &scene.objects[0];
-    let triangles = o
-        .mesh
-        .indices
-        .iter()
-        .map(|t| t.map(|i| o.mesh.positions[i as usize].as_dvec3()))
-        .collect();
     Mask::Covered {
         name: "plane_grazing".into(),
-        coverage: Arc::new(Coverage {
-            camera: scene.camera,
-            triangles,
-        }),
+        coverage: Arc::new(scene.coverage()),
         band,
     }
 }

@@ -2,6 +2,7 @@
 //! made to it after loading: sampler settings, alpha coverage of cut-outs.
 
 use crate::camera::Camera;
+use crate::compare::Coverage;
 use crate::error::Result;
 use crate::geometry::Mesh;
 use crate::light::Light;
@@ -62,6 +63,25 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The camera and every object's triangles in world space: what a
+    /// coverage mask ([`crate::Mask::Covered`]) is computed from.
+    pub fn coverage(&self) -> Coverage {
+        let triangles = self
+            .objects
+            .iter()
+            .flat_map(|o| {
+                o.mesh
+                    .indices
+                    .iter()
+                    .map(|t| t.map(|i| o.mesh.positions[i as usize].as_dvec3()))
+            })
+            .collect();
+        Coverage {
+            camera: self.camera,
+            triangles,
+        }
+    }
+
     /// Replaces every texture's filter, including per-layer overrides.
     pub fn set_filter(&mut self, filter: Filter) {
         self.for_each_sampler(|s| s.filter = filter);
