@@ -4,10 +4,11 @@
 //! camera is framed on its bounding box from `--view`, a three-light rig
 //! follows the camera, and `--turntable N` writes N frames around it.
 
-use crate::{CliError, CliResult};
+use crate::sniff::{self, Input};
+use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
-    orbit_cameras, Asset, AssetFormat, AssetOptions, Camera, DebugView, Filter, Orbit, PixelFormat,
+    orbit_cameras, Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat,
     RenderOptions, Scene, SceneLimits, StageOptions,
 };
 use std::io::IsTerminal;
@@ -21,69 +22,71 @@ pub struct Args {
     /// (.obj, .gltf, .glb; see docs/assets.md).
     #[arg(value_name = "SCENE|MODEL")]
     pub scene: PathBuf,
-    /// Output image (.png or .exr).
+    /// Output image (.png or .exr); its folder must exist.
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Image width (overrides the scene).
-    #[arg(long)]
+    /// Image width in pixels, 1 to 32768 [default: the scene's [image]
+    /// width, else 640; models: 640].
+    #[arg(long, value_name = "W", value_parser = arg_values::size, allow_negative_numbers = true)]
     pub width: Option<u32>,
-    /// Image height (overrides the scene).
-    #[arg(long)]
+    /// Image height in pixels, 1 to 32768 [default: the scene's [image]
+    /// height, else 360; models: 480].
+    #[arg(long, value_name = "H", value_parser = arg_values::size, allow_negative_numbers = true)]
     pub height: Option<u32>,
-    /// Samples per pixel, stratified, box filter (overrides the scene).
-    #[arg(long)]
+    /// Samples per pixel, 1 to 4096, stratified, box filter [default: the
+    /// scene's [image] spp, else 1; models: 1].
+    #[arg(long, value_name = "N", value_parser = arg_values::spp, allow_negative_numbers = true)]
     pub spp: Option<u32>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 1024 [default: all cores].
+    #[arg(long, value_name = "N", value_parser = arg_values::threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
-    /// Texture filter for every texture: nearest|bilinear|trilinear|fpa|ewa.
-    #[arg(long)]
+    /// Texture filter for every texture [default: each texture's own
+    /// `filter`, else trilinear; models: trilinear].
+    #[arg(long, value_name = "FILTER", value_parser = arg_values::filter_values())]
     pub filter: Option<String>,
-    /// Maximum anisotropy for fpa and ewa.
-    #[arg(long)]
+    /// Maximum anisotropy for fpa and ewa, 1 to 1024 [default: each
+    /// texture's own `max_aniso`, else 16].
+    #[arg(long, value_name = "RATIO", value_parser = arg_values::max_aniso, allow_negative_numbers = true)]
     pub max_aniso: Option<f32>,
     /// Print one JSON line of timings to stdout.
     #[arg(long)]
     pub stats: bool,
     /// Render N times and report the median render time.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, value_name = "N", default_value_t = 1, value_parser = arg_values::repeat, allow_negative_numbers = true)]
     pub repeat: u32,
     /// Models only: where the camera looks from: front|side|top|iso,
     /// AZIMUTH,ELEVATION in degrees (e.g. 30,20), or `camera` (the file's
-    /// first camera). Default: iso.
+    /// first camera) [default: iso].
     #[arg(long, value_name = "VIEW", allow_hyphen_values = true)]
     pub view: Option<String>,
     /// Models only: write N frames around the model (OUT_000.png, ...),
-    /// starting from --view.
-    #[arg(long, value_name = "N")]
+    /// starting from --view [default: one frame].
+    #[arg(long, value_name = "N", value_parser = arg_values::frames, allow_negative_numbers = true)]
     pub turntable: Option<u32>,
-    /// A false-colour view instead of the shaded image:
-    /// off|mip-level|anisotropy|uv|normals.
-    #[arg(long, value_name = "VIEW")]
-    pub debug: Option<String>,
-    /// Largest decoded texture, in MiB (default 4096): raises or lowers the
-    /// texture memory limit.
-    #[arg(long, value_name = "MIB")]
-    pub max_texture_mib: Option<u64>,
+    /// A false-colour view instead of the shaded image (docs/debugging.md).
+    #[arg(long, value_name = "VIEW", default_value = "off", value_parser = arg_values::debug_values())]
+    pub debug: String,
+    /// Largest decoded texture, in MiB: raises or lowers the texture memory
+    /// limit.
+    #[arg(long, value_name = "MIB", default_value_t = LoadOptions::DEFAULT_MAX_BYTES >> 20, value_parser = arg_values::mib)]
+    pub max_texture_mib: u64,
 }
 
 impl Args {
     /// The scene limits, with the texture limit from --max-texture-mib.
     fn scene_limits(&self) -> SceneLimits {
-        let mut l = SceneLimits::default();
-        if let Some(m) = self.max_texture_mib {
-            l.max_texture_bytes = m.saturating_mul(1 << 20);
+        SceneLimits {
+            max_texture_bytes: self.max_texture_mib.saturating_mul(1 << 20),
+            ..SceneLimits::default()
         }
-        l
     }
 
     /// The asset options, with the texture limit from --max-texture-mib.
     fn asset_options(&self) -> AssetOptions {
-        let mut o = AssetOptions::default();
-        if let Some(m) = self.max_texture_mib {
-            o.max_texture_bytes = m.saturating_mul(1 << 20);
+        AssetOptions {
+            max_texture_bytes: self.max_texture_mib.saturating_mul(1 << 20),
+            ..AssetOptions::default()
         }
-        o
     }
 }
 
@@ -92,37 +95,14 @@ pub const SHOWCASE: &str = include_str!("../../../scenes/showcase.toml");
 
 pub fn run(args: Args) -> CliResult {
     let t0 = Instant::now();
-    let filter = match &args.filter {
-        None => None,
-        Some(name) => Some(Filter::from_name(name).ok_or_else(|| {
-            CliError::Msg(format!(
-                "--filter {name}: expected one of nearest, bilinear, trilinear, fpa, ewa"
-            ))
-        })?),
-    };
-    if let Some(a) = args.max_aniso {
-        if !(1.0..=1024.0).contains(&a) {
-            return Err(CliError::Msg(format!(
-                "--max-aniso {a}: expected 1 to 1024"
-            )));
-        }
-    }
-    if args.repeat == 0 {
-        return Err(CliError::Msg("--repeat must be at least 1".into()));
-    }
-    let debug = match &args.debug {
-        None => DebugView::Off,
-        Some(name) => DebugView::from_name(name).ok_or_else(|| {
-            let names: Vec<&str> = DebugView::ALL.iter().map(|d| d.name()).collect();
-            CliError::Msg(format!(
-                "--debug {name}: expected one of {}",
-                names.join(", ")
-            ))
-        })?,
-    };
+    // The parsers accepted only known names.
+    let filter = args.filter.as_deref().and_then(Filter::from_name);
+    let debug = DebugView::from_name(&args.debug).unwrap_or(DebugView::Off);
     let format = output_format(&args.output)?;
+    let input = sniff::classify(&args.scene)?;
+    outpath::check_output(&args.output, [args.scene.as_path()])?;
     let pool = thread_pool(args.threads)?;
-    if AssetFormat::of(&args.scene).is_some() {
+    if input == Input::Model {
         return pool.install(|| run_model(&args, filter, debug, format, t0));
     }
     if args.view.is_some() || args.turntable.is_some() {
@@ -191,9 +171,6 @@ fn run_model(
         })?
     };
     let frames = args.turntable.unwrap_or(1);
-    if frames == 0 {
-        return Err(CliError::Msg("--turntable must be at least 1".into()));
-    }
     if use_camera && args.turntable.is_some() {
         return Err(CliError::Msg(
             "--turntable orbits the model: it cannot use --view camera".into(),
@@ -201,12 +178,13 @@ fn run_model(
     }
     let asset = Asset::load(&args.scene, &args.asset_options())?;
     print_warnings(&asset.warnings);
+    let defaults = StageOptions::default();
     let stage = StageOptions {
         orbit,
-        width: args.width.unwrap_or(640),
-        height: args.height.unwrap_or(480),
-        spp: args.spp.unwrap_or(1),
-        ..StageOptions::default()
+        width: args.width.unwrap_or(defaults.width),
+        height: args.height.unwrap_or(defaults.height),
+        spp: args.spp.unwrap_or(defaults.spp),
+        ..defaults
     };
     // Checked before the framing divides by the height.
     let probe = asset.scene_with_camera(Camera::default(), &stage);
@@ -274,7 +252,7 @@ fn frame_path(out: &Path, i: usize, frames: u32) -> PathBuf {
 }
 
 /// `parvo` without arguments: renders the embedded showcase scene to
-/// `showcase.png` in the current folder.
+/// `showcase.png` in the current folder and says where (the full path).
 pub fn run_default() -> CliResult {
     let t0 = Instant::now();
     let scene = Scene::from_toml(
@@ -284,6 +262,7 @@ pub fn run_default() -> CliResult {
         &SceneLimits::default(),
     )?;
     let out = PathBuf::from("showcase.png");
+    outpath::check_output(&out, [])?;
     render_and_save(
         &scene,
         PixelFormat::U8,
@@ -294,14 +273,18 @@ pub fn run_default() -> CliResult {
         ms(t0),
         t0,
     )?;
-    if std::io::stderr().is_terminal() {
-        eprintln!(
-            "parvo: rendered the showcase scene to {} ({}x{}); try `parvo render --help`",
-            out.display(),
-            scene.image.width,
-            scene.image.height
-        );
-    }
+    // Always said (on stderr): the file lands in the current folder,
+    // wherever that is.
+    let full = out
+        .canonicalize()
+        .or_else(|_| std::env::current_dir().map(|d| d.join(&out)))
+        .unwrap_or(out);
+    eprintln!(
+        "parvo: rendered the showcase scene to {} ({}x{}); try `parvo render --help`",
+        full.display(),
+        scene.image.width,
+        scene.image.height
+    );
     Ok(())
 }
 
@@ -324,32 +307,14 @@ fn output_format(out: &Path) -> Result<PixelFormat, CliError> {
 fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, CliError> {
     let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
-        if n == 0 {
-            return Err(CliError::Msg("--threads must be at least 1".into()));
-        }
         b = b.num_threads(n);
     }
     b.build()
         .map_err(|e| CliError::Msg(format!("cannot start worker threads: {e}")))
 }
 
-fn same_file(a: &Path, b: &Path) -> bool {
-    match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => a == b,
-    }
-}
-
 fn refuse_overwriting_inputs(out: &Path, scene: &Scene) -> CliResult {
-    for input in &scene.input_files {
-        if same_file(out, input) {
-            return Err(CliError::Msg(format!(
-                "{}: the output would overwrite an input of the scene",
-                out.display()
-            )));
-        }
-    }
-    Ok(())
+    outpath::check_not_input(out, scene.input_files.iter().map(PathBuf::as_path))
 }
 
 fn ms(t: Instant) -> f64 {

@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod arg_values;
 mod cmd_compare;
 mod cmd_info;
 mod cmd_mipmap;
@@ -10,10 +11,17 @@ mod cmd_normalmap;
 mod cmd_render;
 mod cmd_texture;
 mod mask;
+mod outpath;
+mod sniff;
 
 /// parvo: a fast, deterministic CPU renderer and texture toolkit.
 ///
-/// With no command, renders the default showcase scene to showcase.png.
+/// With no command, renders the default showcase scene to showcase.png in
+/// the current folder (and says where on stderr).
+///
+/// Exit codes: 0 success, 1 bad input (a file, a scene field, a limit, an
+/// output that cannot be written), 2 a usage error (an unknown option or a
+/// bad option value).
 #[derive(Parser, Debug)]
 #[command(name = "parvo", version, about, long_about = None)]
 struct Cli {

@@ -150,8 +150,8 @@ fn check_limit(path: &Path, info: &ImageInfo, max_bytes: u64) -> Result<()> {
     if bytes > max_bytes {
         return Err(Error::Limits(format!(
             "{}: a {}x{} image with {} channels of {} bytes needs {bytes} bytes, more than the \
-             limit of {max_bytes} bytes (raise LoadOptions::max_bytes; `parvo mipmap` and \
-             `parvo normalmap` take --max-bytes)",
+             limit of {max_bytes} bytes (raise it: `parvo render --max-texture-mib`, \
+             `parvo mipmap` and `parvo normalmap` --max-bytes, LoadOptions::max_bytes)",
             path.display(),
             info.width,
             info.height,

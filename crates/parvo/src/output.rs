@@ -75,7 +75,9 @@ impl Default for RenderLimits {
 
 impl RenderLimits {
     /// Checks `image` against the limits: `Error::Parameter` for a zero
-    /// size, `Error::Limits` for anything too large.
+    /// size, `Error::Limits` for anything too large. The messages name the
+    /// setting to change (the `parvo render` flag and the scene field); a
+    /// program can raise the limit itself.
     pub fn check(&self, image: &ImageSettings) -> Result<()> {
         let (w, h, spp) = (image.width, image.height, image.spp);
         if w == 0 || h == 0 || spp == 0 {
@@ -85,13 +87,14 @@ impl RenderLimits {
         }
         if w > self.max_side || h > self.max_side {
             return Err(Error::Limits(format!(
-                "image {w}x{h}: sides are limited to {} pixels (raise RenderLimits::max_side)",
+                "image {w}x{h}: sides are limited to {} pixels \
+                 (lower --width/--height or [image] width/height)",
                 self.max_side
             )));
         }
         if spp > self.max_spp {
             return Err(Error::Limits(format!(
-                "{spp} samples per pixel: limited to {} (raise RenderLimits::max_spp)",
+                "{spp} samples per pixel: limited to {} (lower --spp or [image] spp)",
                 self.max_spp
             )));
         }
@@ -99,7 +102,7 @@ impl RenderLimits {
         if bytes > self.max_bytes {
             return Err(Error::Limits(format!(
                 "image {w}x{h} needs about {} MiB of frame memory, more than the limit of {} MiB \
-                 (raise RenderLimits::max_bytes)",
+                 (lower --width/--height or [image] width/height)",
                 bytes >> 20,
                 self.max_bytes >> 20
             )));
