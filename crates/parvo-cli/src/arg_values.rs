@@ -70,7 +70,9 @@ fn filter_legend(f: Filter) -> &'static str {
     match f {
         Filter::Nearest => "the nearest texel of level 0 (blocky, aliases when minified)",
         Filter::Bilinear => "4 texels of level 0 (smooth up close, aliases when minified)",
-        Filter::Trilinear => "bilinear on the two nearest mip levels (the scenes' and models' default)",
+        Filter::Trilinear => {
+            "bilinear on the two nearest mip levels (the scenes' and models' default)"
+        }
         Filter::Fpa => "footprint assembly: up to --max-aniso trilinear probes along the footprint",
         Filter::Ewa => "elliptical weighted average: a Gaussian over the footprint ellipse",
     }

@@ -84,6 +84,7 @@ fn db_json(v: f64) -> serde_json::Value {
 pub fn run(args: Args) -> CliResult {
     if let Some(out) = &args.heatmap {
         refuse_to_overwrite(&[&args.a, &args.b], out)?;
+        crate::outpath::check_output(out, [])?;
     }
     let (wa, ha, da) = load_rgb8(&args.a)?;
     let (wb, hb, db_) = load_rgb8(&args.b)?;

@@ -63,6 +63,7 @@ pub fn run(args: Args) -> CliResult {
         )));
     }
     refuse_to_overwrite(&args.input, &args.output)?;
+    crate::outpath::check_output(&args.output, [])?;
     let load = LoadOptions {
         color_space: Some(ColorSpace::Linear),
         max_bytes: args.max_bytes,

@@ -43,6 +43,7 @@ pub fn run(args: Args) -> CliResult {
             "texture: --size {n} is outside 1 to {MAX_SIZE}"
         )));
     }
+    crate::outpath::check_output(&args.output, [])?;
     let mut sets = Vec::with_capacity(args.set.len());
     for s in &args.set {
         let Some((k, v)) = s.split_once('=') else {

@@ -280,7 +280,11 @@ mod tests {
             "",
             "[[[ not toml",
         ] {
-            assert_eq!(by_content(text.as_bytes(), text.len() as u64), None, "{text}");
+            assert_eq!(
+                by_content(text.as_bytes(), text.len() as u64),
+                None,
+                "{text}"
+            );
         }
     }
 }

@@ -57,14 +57,22 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
     binary_stl[80] = 1; // one triangle
     let cases: Vec<(PathBuf, &str)> = vec![
         (
-            write(&d, "part.stl", "solid part\n facet normal 0 0 1\n  outer loop\n"),
+            write(
+                &d,
+                "part.stl",
+                "solid part\n facet normal 0 0 1\n  outer loop\n",
+            ),
             "STL model",
         ),
         (write(&d, "binary.stl", &binary_stl), "binary STL model"),
         // By the extension alone: an empty STL.
         (write(&d, "empty.stl", ""), "STL model"),
         (
-            write(&d, "cloud.ply", "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n"),
+            write(
+                &d,
+                "cloud.ply",
+                "ply\nformat ascii 1.0\nelement vertex 0\nend_header\n",
+            ),
             "PLY model",
         ),
         (
@@ -82,13 +90,19 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
             write(&d, "sky.hdr", "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n"),
             "Radiance HDR image",
         ),
-        (write(&d, "look.exr", [0x76, 0x2F, 0x31, 0x01, 2, 0]), "OpenEXR image"),
+        (
+            write(&d, "look.exr", [0x76, 0x2F, 0x31, 0x01, 2, 0]),
+            "OpenEXR image",
+        ),
         (
             write(&d, "paint.mtl", "newmtl red\nKd 1 0 0\n"),
             "material library (.mtl)",
         ),
         // A material library under a scene's name is still one.
-        (write(&d, "mats.toml", "# exported\nnewmtl red\nKd 1 0 0\n"), ".mtl"),
+        (
+            write(&d, "mats.toml", "# exported\nnewmtl red\nKd 1 0 0\n"),
+            ".mtl",
+        ),
     ];
     for (file, what) in &cases {
         let e = fails_with(
@@ -114,18 +128,18 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
         (write(&d, "tri.model", b"glTF\x02\0\0\0\x0c\0\0\0"), ".glb"),
     ];
     for (file, ext) in &renamed {
-        fails_with(
-            &render(file, &out, &[]),
-            1,
-            &[s(file), "rename it to", ext],
-        );
+        fails_with(&render(file, &out, &[]), 1, &[s(file), "rename it to", ext]);
     }
     // The supported kinds still render.
     let scene = write(&d, "ok.toml", SCENE);
     let o = render(&scene, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let obj = write(&d, "tri.obj", OBJ);
-    let o = render(&obj, &d.join("tri.png"), &["--width", "16", "--height", "16"]);
+    let o = render(
+        &obj,
+        &d.join("tri.png"),
+        &["--width", "16", "--height", "16"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -143,7 +157,10 @@ fn the_output_folder_is_checked_before_anything_is_read() {
             1,
             &[
                 "parvo: error: ",
-                &format!("the output folder {} does not exist", d.join("renders").display()),
+                &format!(
+                    "the output folder {} does not exist",
+                    d.join("renders").display()
+                ),
             ],
         );
     }
@@ -205,7 +222,15 @@ fn the_output_folder_is_checked_before_anything_is_read() {
     names.sort();
     assert_eq!(
         names,
-        ["broken.toml", "dir.png", "locked", "notes.txt", "ok.toml", "t.png", "textured.toml"]
+        [
+            "broken.toml",
+            "dir.png",
+            "locked",
+            "notes.txt",
+            "ok.toml",
+            "t.png",
+            "textured.toml"
+        ]
     );
 }
 
@@ -213,7 +238,11 @@ fn the_output_folder_is_checked_before_anything_is_read() {
 fn limit_errors_name_the_flag_or_the_field() {
     let d = temp_dir("limits");
     let out = d.join("out.png");
-    let wide = write(&d, "wide.toml", SCENE.replace("width = 16", "width = 40000"));
+    let wide = write(
+        &d,
+        "wide.toml",
+        SCENE.replace("width = 16", "width = 40000"),
+    );
     let e = fails_with(
         &render(&wide, &out, &[]),
         1,
@@ -232,11 +261,19 @@ fn limit_errors_name_the_flag_or_the_field() {
         &["30000x30000", "frame memory", "lower --width/--height"],
     );
     assert!(!e.contains("RenderLimits"), "{e}");
-    let many = write(&d, "many.toml", SCENE.replace("height = 12", "height = 12\nspp = 5000"));
+    let many = write(
+        &d,
+        "many.toml",
+        SCENE.replace("height = 12", "height = 12\nspp = 5000"),
+    );
     let e = fails_with(
         &render(&many, &out, &[]),
         1,
-        &["5000 samples", "limited to 4096", "lower --spp or [image] spp"],
+        &[
+            "5000 samples",
+            "limited to 4096",
+            "lower --spp or [image] spp",
+        ],
     );
     assert!(!e.contains("RenderLimits"), "{e}");
     // A texture over --max-texture-mib (600 x 600 RGB is 1.03 MiB).
@@ -266,9 +303,15 @@ fn bad_option_values_are_usage_errors_that_say_what_is_expected() {
     let cases: &[(&[&str], &[&str])] = &[
         (
             &["--width", "-5"],
-            &["--width", "-5 is not a size: expected a whole number from 1 to 32768"],
+            &[
+                "--width",
+                "-5 is not a size: expected a whole number from 1 to 32768",
+            ],
         ),
-        (&["--height", "0"], &["--height", "0 is out of range", "1 to 32768"]),
+        (
+            &["--height", "0"],
+            &["--height", "0 is out of range", "1 to 32768"],
+        ),
         (&["--width", "100000"], &["--width", "out of range"]),
         (&["--width", "wide"], &["wide is not a size"]),
         (&["--spp", "0"], &["--spp", "1 to 4096"]),
@@ -276,9 +319,18 @@ fn bad_option_values_are_usage_errors_that_say_what_is_expected() {
         (&["--threads", "0"], &["--threads", "1 to 1024"]),
         (&["--max-aniso", "0.5"], &["--max-aniso", "1 to 1024"]),
         (&["--repeat", "-1"], &["--repeat", "not a count"]),
-        (&["--max-texture-mib", "0"], &["--max-texture-mib", "out of range"]),
-        (&["--filter", "cubic"], &["cubic", "nearest", "trilinear", "ewa"]),
-        (&["--debug", "sparkles"], &["sparkles", "mip-level", "normals"]),
+        (
+            &["--max-texture-mib", "0"],
+            &["--max-texture-mib", "out of range"],
+        ),
+        (
+            &["--filter", "cubic"],
+            &["cubic", "nearest", "trilinear", "ewa"],
+        ),
+        (
+            &["--debug", "sparkles"],
+            &["sparkles", "mip-level", "normals"],
+        ),
         (&["--widht", "5"], &["--widht"]),
     ];
     for (args, needles) in cases {
@@ -333,10 +385,9 @@ fn render_help_shows_every_default_and_a_legend_for_each_debug_view() {
 
 #[test]
 fn the_readme_documents_the_exit_codes_and_the_texture_limit() {
-    let readme = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"),
-    )
-    .unwrap();
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../README.md"))
+            .unwrap();
     for needle in ["code 1", "code 2", "--max-texture-mib"] {
         assert!(readme.contains(needle), "README lacks `{needle}`");
     }
@@ -355,7 +406,10 @@ fn no_arguments_says_where_the_showcase_went() {
     assert!(full.is_file());
     // Said even though stderr is not a terminal here.
     assert!(
-        e.contains(&format!("rendered the showcase scene to {}", full.display())),
+        e.contains(&format!(
+            "rendered the showcase scene to {}",
+            full.display()
+        )),
         "{e}"
     );
 }

@@ -140,7 +140,7 @@ fn errors_exit_with_code_1_and_a_message() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("overwrite"));
     assert_eq!(std::fs::read(&tex).unwrap(), before);
 
-    // Bad options.
+    // Bad option values: usage errors, exit code 2 (cli_messages.rs checks the words).
     for args in [
         vec!["--filter", "cubic"],
         vec!["--threads", "0"],
@@ -155,7 +155,7 @@ fn errors_exit_with_code_1_and_a_message() {
             .args(&args)
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
         assert!(!o.stderr.is_empty());
     }
     let o = parvo()

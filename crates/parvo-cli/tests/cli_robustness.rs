@@ -248,10 +248,6 @@ fn broken_scenes_are_refused_with_the_file_line_and_field() {
         &[&"render", &spp0, &"-o", &out],
         &["spp0.toml", "image", "at least 1"],
     );
-    fails(
-        &[&"render", &ok, &"-o", &out, &"--spp", &"0"],
-        &["samples per pixel", "at least 1"],
-    );
     let wide = case(
         "wide.toml",
         &good.replace("width = 32", "width = 4000000000"),
@@ -262,7 +258,7 @@ fn broken_scenes_are_refused_with_the_file_line_and_field() {
             "wide.toml: image: ",
             "4000000000x24",
             "limited to 32768",
-            "RenderLimits::max_side",
+            "lower --width/--height or [image] width/height",
         ],
     );
     fails(
@@ -276,11 +272,21 @@ fn broken_scenes_are_refused_with_the_file_line_and_field() {
             &"--height",
             &"30000",
         ],
-        &["30000x30000", "frame memory", "RenderLimits::max_bytes"],
+        &["30000x30000", "frame memory", "lower --width/--height"],
+    );
+    // Out-of-range option values are usage errors (exit code 2), see
+    // cli_messages.rs; the same values in a scene are bad input.
+    let many = case(
+        "many.toml",
+        &good.replace("height = 24", "height = 24\nspp = 100000"),
     );
     fails(
-        &[&"render", &ok, &"-o", &out, &"--spp", &"100000"],
-        &["100000 samples", "limited to 4096", "RenderLimits::max_spp"],
+        &[&"render", &many, &"-o", &out],
+        &[
+            "100000 samples",
+            "limited to 4096",
+            "lower --spp or [image] spp",
+        ],
     );
     let neg = case("neg.toml", &good.replace("width = 32", "width = -5"));
     fails(
@@ -377,7 +383,7 @@ fn broken_scenes_are_refused_with_the_file_line_and_field() {
             "huge.toml: textures.t",
             "huge.png",
             "limit",
-            "SceneLimits::max_texture_bytes",
+            "--max-texture-mib",
         ],
     );
     let missing = case("missing.toml", &scene_with_texture("nowhere.png", ""));
