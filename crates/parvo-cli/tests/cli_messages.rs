@@ -83,7 +83,7 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
         // The first bytes decide, whatever the name: a PNG called .toml.
         (write(&d, "picture.toml", png(4, 4)), "PNG image"),
         (
-            write(&d, "photo.jpg", [0xFF, 0xD8, 0xFF, 0xE0, 0, 16]),
+            write(&d, "photo.jpg", [0xFFu8, 0xD8, 0xFF, 0xE0, 0, 16]),
             "JPEG image",
         ),
         (
@@ -91,7 +91,7 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
             "Radiance HDR image",
         ),
         (
-            write(&d, "look.exr", [0x76, 0x2F, 0x31, 0x01, 2, 0]),
+            write(&d, "look.exr", [0x76u8, 0x2F, 0x31, 0x01, 2, 0]),
             "OpenEXR image",
         ),
         (
@@ -111,7 +111,7 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
             &[
                 "parvo: error: ",
                 s(file),
-                what,
+                *what,
                 "scene files (.toml",
                 ".obj",
                 ".gltf",
@@ -128,7 +128,7 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
         (write(&d, "tri.model", b"glTF\x02\0\0\0\x0c\0\0\0"), ".glb"),
     ];
     for (file, ext) in &renamed {
-        fails_with(&render(file, &out, &[]), 1, &[s(file), "rename it to", ext]);
+        fails_with(&render(file, &out, &[]), 1, &[s(file), "rename it to", *ext]);
     }
     // The supported kinds still render.
     let scene = write(&d, "ok.toml", SCENE);
