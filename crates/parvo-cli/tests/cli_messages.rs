@@ -128,7 +128,11 @@ fn unsupported_files_say_so_and_list_what_is_supported() {
         (write(&d, "tri.model", b"glTF\x02\0\0\0\x0c\0\0\0"), ".glb"),
     ];
     for (file, ext) in &renamed {
-        fails_with(&render(file, &out, &[]), 1, &[s(file), "rename it to", *ext]);
+        fails_with(
+            &render(file, &out, &[]),
+            1,
+            &[s(file), "rename it to", *ext],
+        );
     }
     // The supported kinds still render.
     let scene = write(&d, "ok.toml", SCENE);
