@@ -1,6 +1,12 @@
 //! `parvo render MODEL` without a scene: framing, views, turntables, debug
-//! views, warnings and errors, run as a process.
+//! views, warnings and errors, run as a process on models the tests write,
+//! and on the shared sample models where they exist.
 
+mod common;
+
+use common::fixtures;
+use common::shared::shared_assets;
+use common::temp_dir;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -8,14 +14,41 @@ fn parvo() -> Command {
     Command::new(env!("CARGO_BIN_EXE_parvo"))
 }
 
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets")
+/// One set of models the tests render.
+struct Models {
+    /// A textured GLB with a camera of its own (Duck.glb).
+    camera_glb: PathBuf,
+    /// A textured cube (BoxTextured.glb).
+    cube_glb: PathBuf,
+    /// A textured OBJ (fuze.obj).
+    textured_obj: PathBuf,
+    /// An OBJ without a camera (box.obj).
+    plain_obj: PathBuf,
+    /// An OBJ without faces (bad/empty.obj).
+    empty_obj: PathBuf,
 }
 
-fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("parvo-cli-assets-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// The models written by the test into a fresh folder, then the shared
+/// sample models where they exist (saying so where not).
+fn model_sets(test: &str) -> Vec<Models> {
+    let dir = temp_dir(&format!("{test}-models"));
+    let mut sets = vec![Models {
+        camera_glb: fixtures::textured_cube_gltf(&dir.join("camera.glb"), true),
+        cube_glb: fixtures::textured_cube_gltf(&dir.join("cube.glb"), false),
+        textured_obj: fixtures::textured_cube_obj(&dir.join("meshlab")),
+        plain_obj: fixtures::two_material_box_obj(&dir.join("blender")),
+        empty_obj: fixtures::bad_objs(&dir.join("bad")).join("empty.obj"),
+    }];
+    if let Some(a) = shared_assets("the same checks ran on models the test writes") {
+        sets.push(Models {
+            camera_glb: a.join("gltf/Duck.glb"),
+            cube_glb: a.join("gltf/BoxTextured.glb"),
+            textured_obj: a.join("obj/fuze.obj"),
+            plain_obj: a.join("obj/box.obj"),
+            empty_obj: a.join("bad/empty.obj"),
+        });
+    }
+    sets
 }
 
 fn run(model: &Path, out: &Path, extra: &[&str]) -> Output {
@@ -53,53 +86,66 @@ fn covered(px: &[u8]) -> usize {
 #[test]
 fn renders_a_model_without_a_scene() {
     let dir = temp_dir("plain");
-    for (model, name) in [("gltf/Duck.glb", "duck.png"), ("obj/fuze.obj", "fuze.png")] {
-        let out = dir.join(name);
-        let o = run(&assets().join(model), &out, &[]);
-        ok(&o);
-        let px = pixels(&out);
-        let c = covered(&px);
-        assert!(
-            c > 96 * 72 / 20 && c < 96 * 72 * 9 / 10,
-            "{model}: {c} covered"
-        );
-        // The default view frames the whole model: the border rows and
-        // columns are background.
-        for x in 0..96 {
-            assert_eq!(&px[x * 3..x * 3 + 3], [63, 63, 63], "{model}: top row");
+    for (k, m) in model_sets("plain").iter().enumerate() {
+        for model in [&m.camera_glb, &m.textured_obj] {
+            let out = dir.join(format!(
+                "{k}-{}.png",
+                model.file_stem().unwrap().to_string_lossy()
+            ));
+            let o = run(model, &out, &[]);
+            ok(&o);
+            let px = pixels(&out);
+            let c = covered(&px);
+            let model = model.display();
+            assert!(
+                c > 96 * 72 / 20 && c < 96 * 72 * 9 / 10,
+                "{model}: {c} covered"
+            );
+            // The default view frames the whole model: the border rows and
+            // columns are background.
+            for x in 0..96 {
+                assert_eq!(&px[x * 3..x * 3 + 3], [63, 63, 63], "{model}: top row");
+            }
         }
     }
 }
 
 #[test]
 fn views_look_from_different_sides() {
+    for m in model_sets("views") {
+        check_views(&m);
+    }
+}
+
+fn check_views(m: &Models) {
     let dir = temp_dir("views");
-    let duck = assets().join("gltf/Duck.glb");
+    let duck = &m.camera_glb;
     let mut images = Vec::new();
     for v in ["front", "side", "top", "iso", "30,20", "-30,-10"] {
         let out = dir.join(format!("v{}.png", images.len()));
-        let o = run(&duck, &out, &["--view", v]);
+        let o = run(duck, &out, &["--view", v]);
         ok(&o);
         let px = pixels(&out);
-        assert!(covered(&px) > 100, "--view {v}");
+        assert!(covered(&px) > 100, "{}: --view {v}", duck.display());
         images.push(px);
     }
     for i in 0..images.len() {
         for j in i + 1..images.len() {
-            assert_ne!(images[i], images[j], "views {i} and {j} render the same");
+            assert_ne!(
+                images[i],
+                images[j],
+                "{}: views {i} and {j} render the same",
+                duck.display()
+            );
         }
     }
     // The file's own camera.
-    ok(&run(&duck, &dir.join("cam.png"), &["--view", "camera"]));
-    let o = run(
-        &assets().join("obj/box.obj"),
-        &dir.join("nocam.png"),
-        &["--view", "camera"],
-    );
+    ok(&run(duck, &dir.join("cam.png"), &["--view", "camera"]));
+    let o = run(&m.plain_obj, &dir.join("nocam.png"), &["--view", "camera"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("no perspective camera"));
     for bad in ["diagonal", "10,100", "nan,0"] {
-        let o = run(&duck, &dir.join("bad.png"), &["--view", bad]);
+        let o = run(duck, &dir.join("bad.png"), &["--view", bad]);
         assert!(!o.status.success(), "--view {bad}");
         let e = String::from_utf8_lossy(&o.stderr);
         assert!(e.contains("--view") && e.contains("front"), "{e}");
@@ -108,13 +154,15 @@ fn views_look_from_different_sides() {
 
 #[test]
 fn a_turntable_writes_numbered_frames() {
+    for m in model_sets("turntable") {
+        check_turntable(&m);
+    }
+}
+
+fn check_turntable(m: &Models) {
     let dir = temp_dir("turntable");
     let out = dir.join("spin.png");
-    let o = run(
-        &assets().join("gltf/BoxTextured.glb"),
-        &out,
-        &["--turntable", "3", "--view", "0,20"],
-    );
+    let o = run(&m.cube_glb, &out, &["--turntable", "3", "--view", "0,20"]);
     ok(&o);
     assert!(!out.exists(), "frames are numbered, no spin.png");
     let frames: Vec<Vec<u8>> = (0..3)
@@ -127,26 +175,33 @@ fn a_turntable_writes_numbered_frames() {
     // elevation at one distance, covers about the same area.
     let c: Vec<usize> = frames.iter().map(|f| covered(f)).collect();
     let (lo, hi) = (c.iter().min().unwrap(), c.iter().max().unwrap());
-    assert!(*hi as f64 / *lo as f64 <= 1.3, "coverage {c:?}");
-    let o = run(&assets().join("gltf/Duck.glb"), &out, &["--turntable", "0"]);
+    assert!(
+        *hi as f64 / *lo as f64 <= 1.3,
+        "{}: coverage {c:?}",
+        m.cube_glb.display()
+    );
+    let o = run(&m.camera_glb, &out, &["--turntable", "0"]);
     assert!(!o.status.success());
 }
 
 #[test]
 fn debug_views_are_selected_by_name() {
-    let dir = temp_dir("debug");
-    let duck = assets().join("gltf/Duck.glb");
-    ok(&run(&duck, &dir.join("shaded.png"), &[]));
-    ok(&run(&duck, &dir.join("n.png"), &["--debug", "normals"]));
-    ok(&run(&duck, &dir.join("off.png"), &["--debug", "off"]));
-    assert_eq!(
-        pixels(&dir.join("shaded.png")),
-        pixels(&dir.join("off.png"))
-    );
-    let o = run(&duck, &dir.join("x.png"), &["--debug", "sparkles"]);
-    assert!(!o.status.success());
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("mip-level") && e.contains("normals"), "{e}");
+    for m in model_sets("debug") {
+        let dir = temp_dir("debug");
+        let duck = &m.camera_glb;
+        ok(&run(duck, &dir.join("shaded.png"), &[]));
+        ok(&run(duck, &dir.join("n.png"), &["--debug", "normals"]));
+        ok(&run(duck, &dir.join("off.png"), &["--debug", "off"]));
+        assert_eq!(
+            pixels(&dir.join("shaded.png")),
+            pixels(&dir.join("off.png"))
+        );
+        assert_ne!(pixels(&dir.join("shaded.png")), pixels(&dir.join("n.png")));
+        let o = run(duck, &dir.join("x.png"), &["--debug", "sparkles"]);
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains("mip-level") && e.contains("normals"), "{e}");
+    }
 }
 
 #[test]
@@ -170,10 +225,12 @@ fn warnings_and_errors_name_the_file() {
     assert!(e.contains("warning") && e.contains("no such.png"), "{e}");
     assert!(covered(&pixels(&out)) > 100);
     // A broken model: exit 1, the file named.
-    let o = run(&assets().join("bad/empty.obj"), &dir.join("e.png"), &[]);
-    assert_eq!(o.status.code(), Some(1));
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("empty.obj") && e.contains("no faces"), "{e}");
+    for m in model_sets("warnings") {
+        let o = run(&m.empty_obj, &dir.join("e.png"), &[]);
+        assert_eq!(o.status.code(), Some(1));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains("empty.obj") && e.contains("no faces"), "{e}");
+    }
     // --view belongs to models.
     let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench/phong_spheres.toml");
     let o = run(&scene, &dir.join("s.png"), &["--view", "top"]);

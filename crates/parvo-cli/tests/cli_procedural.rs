@@ -2,6 +2,8 @@
 //! wood, the grazing-plane filtering demonstrations) renders with the built
 //! `parvo` binary at a tiny size, and the image is not blank.
 
+mod common;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -16,12 +18,9 @@ const EXPECTED: [&str; 6] = [
     "wood.toml",
 ];
 
-/// Scenes that load an asset from outside the repository: rendered only
-/// where the asset exists.
-const EXTERNAL: [(&str, &str); 1] = [(
-    "mesh_capsule.toml",
-    "../../../shared/assets/obj/capsule.obj",
-)];
+/// Scenes that load a model of the shared assets (`../shared/assets`
+/// beside the repository): rendered only where they exist.
+const EXTERNAL: [&str; 1] = ["mesh_capsule.toml"];
 
 fn folder() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/procedural")
@@ -59,13 +58,14 @@ fn every_procedural_scene_renders_a_non_blank_image() {
     let dir = std::env::temp_dir().join(format!("parvo-cli-procedural-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut rendered = 0;
+    let shared = common::shared::shared_assets(&format!(
+        "{} not rendered, the other scenes are",
+        EXTERNAL.join(", ")
+    ));
     for scene in &files {
         let name = scene.file_name().unwrap().to_string_lossy().into_owned();
-        if let Some((_, asset)) = EXTERNAL.iter().find(|(s, _)| *s == name) {
-            if !folder().join(asset).exists() {
-                eprintln!("skipping {name}: {asset} is not present");
-                continue;
-            }
+        if shared.is_none() && EXTERNAL.contains(&name.as_str()) {
+            continue;
         }
         let out = dir.join(name.replace(".toml", ".png"));
         let o = Command::new(env!("CARGO_BIN_EXE_parvo"))

@@ -3,6 +3,8 @@
 //! atomically and never over an input. The broken files are written here,
 //! in a temporary folder; the shared bad OBJ files are read where they are.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -18,10 +20,6 @@ fn temp_dir(name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn shared_bad() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets/bad")
 }
 
 /// Runs `parvo args...`; returns (exit code, stderr).
@@ -551,9 +549,26 @@ fn broken_models_are_refused_with_the_file_and_the_element() {
 }
 
 #[test]
+fn bad_obj_files_of_the_kinds_found_in_the_wild_never_panic() {
+    check_bad_obj_files(
+        &common::fixtures::bad_objs(&temp_dir("bad-objs")),
+        "fixtures",
+    );
+}
+
+#[test]
 fn the_shared_bad_obj_files_never_panic() {
-    let dir = shared_bad();
-    let mut names: Vec<String> = std::fs::read_dir(&dir)
+    let covered_by =
+        "bad_obj_files_of_the_kinds_found_in_the_wild_never_panic covers the same kinds";
+    if let Some(assets) = common::shared::shared_assets(covered_by) {
+        check_bad_obj_files(&assets.join("bad"), "shared");
+    }
+}
+
+/// Every OBJ of `dir` (the five kinds of `fixtures::BAD_OBJS`) rendered:
+/// refused or rendered with warnings as each kind should be.
+fn check_bad_obj_files(dir: &Path, label: &str) {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.ends_with(".obj"))
@@ -569,7 +584,7 @@ fn the_shared_bad_obj_files_never_panic() {
             "polygonfaces.obj"
         ]
     );
-    let d = temp_dir("shared-bad");
+    let d = temp_dir(&format!("bad-obj-renders-{label}"));
     for name in &names {
         let input = dir.join(name);
         let out = d.join(name.replace(".obj", ".png"));

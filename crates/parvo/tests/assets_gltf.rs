@@ -1,18 +1,21 @@
-//! glTF 2.0 assets: the shared sample models (counts checked against the
+//! glTF 2.0 assets: models written by the tests (a textured GLB with its
+//! image in the binary chunk and a camera, the same as a `.gltf` with an
+//! embedded buffer, every alpha mode and a fully textured material), the
+//! shared sample models where they exist (counts checked against the
 //! `gltf` crate's own reading of the JSON), hand-written files with data
 //! URIs for each rule (hierarchy, strips and fans, materials, samplers,
 //! KHR_texture_transform, lights, cameras), and broken files.
 
+mod common;
+
+use common::fixtures::{self, base64, FixtureMesh, GltfBuilder};
+use common::shared::shared_assets;
 use parvo::glam::{DVec3, Vec2, Vec3, Vec4};
 use parvo::{
     render, AlphaMode, Asset, AssetOptions, Channel, ColorSpace, Error, Filter, Image, LightKind,
     RenderOptions, SampleFormat, StageOptions, Texture, TextureMode, Wrap,
 };
 use std::path::{Path, PathBuf};
-
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets")
-}
 
 fn temp_dir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("parvo-assets-gltf-{name}-{}", std::process::id()));
@@ -22,23 +25,6 @@ fn temp_dir(name: &str) -> PathBuf {
 
 fn load(p: &Path) -> Asset {
     Asset::load(p, &AssetOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-fn base64(bytes: &[u8]) -> String {
-    const A: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    let mut s = String::new();
-    for c in bytes.chunks(3) {
-        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
-        let n = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
-        for k in 0..4 {
-            if k <= c.len() {
-                s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
-            } else {
-                s.push('=');
-            }
-        }
-    }
-    s
 }
 
 fn f32s(v: &[f32]) -> Vec<u8> {
@@ -92,8 +78,11 @@ fn gltf_counts(path: &Path) -> (usize, usize, usize) {
 
 #[test]
 fn the_gltf_folder_holds_the_expected_files() {
-    let found: Vec<String> = std::fs::read_dir(assets().join("gltf"))
-        .expect("the shared assets are needed")
+    let Some(assets) = shared_assets("nothing to list") else {
+        return;
+    };
+    let found: Vec<String> = std::fs::read_dir(assets.join("gltf"))
+        .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     for w in ["Duck.glb", "BoxTextured.glb", "AlphaBlendModeTest.glb"] {
@@ -103,7 +92,10 @@ fn the_gltf_folder_holds_the_expected_files() {
 
 #[test]
 fn duck_loads_and_renders_textured() {
-    let p = assets().join("gltf/Duck.glb");
+    let Some(assets) = shared_assets("a_textured_glb_with_a_camera covers its rules") else {
+        return;
+    };
+    let p = assets.join("gltf/Duck.glb");
     let a = load(&p);
     let (v, t, m) = gltf_counts(&p);
     assert_eq!((a.vertex_count(), a.triangle_count()), (v, t));
@@ -120,7 +112,10 @@ fn duck_loads_and_renders_textured() {
 
 #[test]
 fn box_textured_loads_and_renders_textured() {
-    let p = assets().join("gltf/BoxTextured.glb");
+    let Some(assets) = shared_assets("a_textured_glb_with_a_camera covers its rules") else {
+        return;
+    };
+    let p = assets.join("gltf/BoxTextured.glb");
     let a = load(&p);
     let (v, t, m) = gltf_counts(&p);
     assert_eq!(
@@ -136,7 +131,12 @@ fn box_textured_loads_and_renders_textured() {
 
 #[test]
 fn alpha_blend_mode_test_maps_every_alpha_mode() {
-    let p = assets().join("gltf/AlphaBlendModeTest.glb");
+    let Some(assets) =
+        shared_assets("every_alpha_mode_and_a_fully_textured_material covers its rules")
+    else {
+        return;
+    };
+    let p = assets.join("gltf/AlphaBlendModeTest.glb");
     let a = load(&p);
     let (v, t, m) = gltf_counts(&p);
     assert_eq!(
@@ -156,6 +156,194 @@ fn alpha_blend_mode_test_maps_every_alpha_mode() {
     assert_eq!(mode("MatCutoffDefault"), AlphaMode::Mask { cutoff: 0.5 });
     assert_eq!(mode("MatCutoff75"), AlphaMode::Mask { cutoff: 0.75 });
     // The bed: base colour, baked specular and shininess, normal, occlusion.
+    let bed = &a.materials[a.material_names.iter().position(|n| n == "MatBed").unwrap()];
+    let modes: Vec<TextureMode> = bed.layers.iter().map(|l| l.mode).collect();
+    use TextureMode::*;
+    assert_eq!(modes, [Diffuse, Specular, Shininess, Normal, Occlusion]);
+    let (coverage, tex) = render_checks(&a);
+    assert!(coverage > 0.05 && coverage < 0.9, "coverage {coverage}");
+    assert!(tex > 3.0, "texture contribution {tex}");
+}
+
+#[test]
+fn a_textured_glb_with_a_camera() {
+    // Like Duck.glb: the texture's PNG in the binary chunk, one material,
+    // a perspective camera node.
+    let dir = temp_dir("glb");
+    let p = fixtures::textured_cube_gltf(&dir.join("cube.glb"), true);
+    let a = load(&p);
+    let (v, t, m) = gltf_counts(&p);
+    assert_eq!((a.vertex_count(), a.triangle_count()), (v, t));
+    assert_eq!((v, t, m), (24, 12, 1));
+    assert_eq!(a.materials.len(), 1);
+    assert_eq!(a.material_names, ["atlas"]);
+    assert_eq!(a.texture_names, ["atlas.png"]);
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    assert_eq!(a.materials[0].layers.len(), 1);
+    assert_eq!(a.materials[0].layers[0].mode, TextureMode::Diffuse);
+    let Texture::Image { pyramid, .. } = &a.textures[0] else {
+        panic!("image texture")
+    };
+    assert_eq!((pyramid.base().width(), pyramid.base().height()), (32, 16));
+    assert_eq!(pyramid.base().color_space(), ColorSpace::Srgb);
+    assert_eq!(a.cameras.len(), 1);
+    let c = a.cameras[0];
+    assert!((c.eye - DVec3::new(0.0, 0.0, 4.0)).length() < 1e-12);
+    assert!((c.fov_y_deg - 0.7f64.to_degrees()).abs() < 1e-5);
+    assert_eq!(a.bounds().unwrap(), [DVec3::splat(-0.5), DVec3::splat(0.5)]);
+    let (coverage, tex) = render_checks(&a);
+    assert!(coverage > 0.1 && coverage < 0.9, "coverage {coverage}");
+    assert!(tex > 5.0, "texture contribution {tex}");
+}
+
+#[test]
+fn a_gltf_with_an_embedded_buffer_is_the_same_model_as_the_glb() {
+    // Like BoxTextured.gltf: the buffer (geometry and image) as a base64
+    // data URI in the JSON file.
+    let dir = temp_dir("embedded");
+    let gltf = fixtures::textured_cube_gltf(&dir.join("cube.gltf"), false);
+    let glb = fixtures::textured_cube_gltf(&dir.join("cube.glb"), false);
+    let text = std::fs::read_to_string(&gltf).unwrap();
+    assert!(text.contains("data:application/octet-stream;base64,"));
+    let a = load(&gltf);
+    let (v, t, m) = gltf_counts(&gltf);
+    assert_eq!(
+        (a.vertex_count(), a.triangle_count(), a.materials.len()),
+        (v, t, m)
+    );
+    assert_eq!((v, t), (24, 12));
+    assert_eq!(a.texture_names, ["atlas.png"]);
+    assert!(a.cameras.is_empty());
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    assert_eq!(a.input_files, [gltf.clone()]);
+    let (coverage, tex) = render_checks(&a);
+    assert!(coverage > 0.1 && coverage < 0.9, "coverage {coverage}");
+    assert!(tex > 5.0, "texture contribution {tex}");
+    // The same document in a GLB renders the same picture.
+    let opts = StageOptions {
+        width: 48,
+        height: 48,
+        ..StageOptions::default()
+    };
+    let px = |a: &Asset| {
+        parvo::image_to_rgb8(
+            &render(&a.stage(&opts), &RenderOptions::default())
+                .unwrap()
+                .image,
+        )
+    };
+    assert_eq!(px(&a), px(&load(&glb)));
+}
+
+/// A quad of half size `h` in the plane z = 0 facing +z, uvs over the
+/// whole image.
+fn quad(h: f32) -> FixtureMesh {
+    FixtureMesh {
+        positions: vec![[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]],
+        normals: vec![[0.0, 0.0, 1.0]; 4],
+        uvs: vec![[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]],
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+    }
+}
+
+#[test]
+fn every_alpha_mode_and_a_fully_textured_material() {
+    // Like AlphaBlendModeTest.glb: five quads sharing one RGBA texture
+    // whose alpha ramps from 0 to 1, one per alpha mode, above a "bed"
+    // with base colour, metallic-roughness, normal and occlusion maps.
+    let dir = temp_dir("alpha-modes");
+    let mut g = GltfBuilder::default();
+    let small = g.primitive(&quad(0.4));
+    let bed = g.primitive(&quad(1.0));
+    let ramp = image::RgbaImage::from_fn(8, 8, |x, y| {
+        image::Rgba([
+            40 + 25 * x as u8,
+            200,
+            40 + 25 * y as u8,
+            (x * 255 / 7) as u8,
+        ])
+    });
+    let mr = image::RgbaImage::from_fn(4, 4, |x, _| {
+        image::Rgba([0, 64 * x as u8, 255 - 64 * x as u8, 255])
+    });
+    let normal = image::RgbaImage::from_pixel(4, 4, image::Rgba([128, 128, 255, 255]));
+    let occlusion = image::RgbaImage::from_fn(4, 4, |x, y| {
+        image::Rgba([150 + 30 * ((x + y) % 2) as u8; 4])
+    });
+    let images = [
+        g.png_image(&fixtures::png(&ramp), "ramp.png"),
+        g.png_image(&fixtures::png(&fixtures::atlas(4)), "atlas.png"),
+        g.png_image(&fixtures::png(&mr), "mr.png"),
+        g.png_image(&fixtures::png(&normal), "normal.png"),
+        g.png_image(&fixtures::png(&occlusion), "occlusion.png"),
+    ]
+    .join(",\n ");
+    let alpha = |name: &str, mode: &str| {
+        format!(
+            r#"{{"name": "{name}", {mode} "pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}, "metallicFactor": 0}}}}"#
+        )
+    };
+    let materials = [
+        alpha("MatOpaque", ""),
+        alpha("MatBlend", r#""alphaMode": "BLEND","#),
+        alpha("MatCutoff25", r#""alphaMode": "MASK", "alphaCutoff": 0.25,"#),
+        alpha("MatCutoffDefault", r#""alphaMode": "MASK","#),
+        alpha("MatCutoff75", r#""alphaMode": "MASK", "alphaCutoff": 0.75,"#),
+        r#"{"name": "MatBed", "pbrMetallicRoughness": {"baseColorTexture": {"index": 1}, "metallicRoughnessTexture": {"index": 2}},
+          "normalTexture": {"index": 3}, "occlusionTexture": {"index": 4}}"#
+            .to_string(),
+    ]
+    .join(",\n ");
+    let nodes: Vec<String> = (0..5)
+        .map(|k| {
+            format!(
+                r#"{{"mesh": {k}, "translation": [{}, 0.6, 0.1]}}"#,
+                k as f32 - 2.0
+            )
+        })
+        .chain([r#"{"mesh": 5, "scale": [2.5, 1, 1], "translation": [0, -0.5, 0]}"#.to_string()])
+        .collect();
+    let meshes: Vec<String> = (0..6)
+        .map(|k| {
+            format!(
+                r#"{{"primitives": [{{{}, "material": {k}}}]}}"#,
+                if k < 5 { &small } else { &bed }
+            )
+        })
+        .collect();
+    let members = format!(
+        r#""scenes": [{{"nodes": [0, 1, 2, 3, 4, 5]}}],
+"nodes": [{}],
+"meshes": [{}],
+"materials": [{materials}],
+"textures": [{{"source": 0}}, {{"source": 1}}, {{"source": 2}}, {{"source": 3}}, {{"source": 4}}],
+"images": [{images}]"#,
+        nodes.join(",\n "),
+        meshes.join(",\n ")
+    );
+    let p = g.write(&dir.join("alpha.gltf"), &members);
+    let a = load(&p);
+    let (v, t, m) = gltf_counts(&p);
+    assert_eq!(
+        (a.vertex_count(), a.triangle_count(), a.materials.len()),
+        (v, t, m)
+    );
+    assert_eq!((v, t, m), (24, 12, 6));
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    let mode = |name: &str| {
+        let k = a.material_names.iter().position(|n| n == name).unwrap();
+        a.materials[k].alpha_mode
+    };
+    assert_eq!(mode("MatOpaque"), AlphaMode::Opaque);
+    assert_eq!(mode("MatBlend"), AlphaMode::Blend);
+    assert_eq!(mode("MatCutoff25"), AlphaMode::Mask { cutoff: 0.25 });
+    assert_eq!(mode("MatCutoffDefault"), AlphaMode::Mask { cutoff: 0.5 });
+    assert_eq!(mode("MatCutoff75"), AlphaMode::Mask { cutoff: 0.75 });
+    // One texture per image, colour space and mask cutoff (a cutoff keeps
+    // its coverage through the mip levels): the ramp for opaque and blend,
+    // three masked ramps, the bed's base, normal and occlusion maps, and
+    // the two baked from its metallic-roughness map.
+    assert_eq!(a.textures.len(), 9, "{:?}", a.texture_names);
     let bed = &a.materials[a.material_names.iter().position(|n| n == "MatBed").unwrap()];
     let modes: Vec<TextureMode> = bed.layers.iter().map(|l| l.mode).collect();
     use TextureMode::*;
@@ -553,9 +741,9 @@ fn broken_gltf_files_are_errors_naming_the_element() {
         .to_string();
     assert!(msg.contains("json.gltf") && msg.contains("line 2"), "{msg}");
     // A truncated GLB.
-    let duck = std::fs::read(assets().join("gltf/Duck.glb")).unwrap();
+    let glb = std::fs::read(fixtures::textured_cube_gltf(&dir.join("whole.glb"), true)).unwrap();
     let p = dir.join("half.glb");
-    std::fs::write(&p, &duck[..duck.len() / 2]).unwrap();
+    std::fs::write(&p, &glb[..glb.len() / 2]).unwrap();
     let msg = Asset::load(&p, &AssetOptions::default())
         .unwrap_err()
         .to_string();

@@ -1,7 +1,14 @@
-//! OBJ/MTL assets: the shared sample models (counts checked against `tobj`
-//! and against the files' own statements), the broken files of
-//! `shared/assets/bad/`, and small hand-written files for each rule.
+//! OBJ/MTL assets: models of the kinds exporters write (a Meshlab-style
+//! textured mesh, a Blender two-material box) and broken files of the kinds
+//! found in the wild, written by the tests; the same checks on the shared
+//! sample models and `shared/assets/bad/` where they exist (counts checked
+//! against `tobj` and against the files' own statements); and small
+//! hand-written files for each rule.
 
+mod common;
+
+use common::fixtures;
+use common::shared::shared_assets;
 use parvo::glam::{DVec3, Vec2, Vec3};
 use parvo::{
     render, AlphaMode, Asset, AssetOptions, Channel, ColorSpace, Error, Image, RenderOptions,
@@ -9,13 +16,9 @@ use parvo::{
 };
 use std::path::{Path, PathBuf};
 
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets")
-}
-
-fn load(rel: &str) -> Asset {
-    Asset::load(&assets().join(rel), &AssetOptions::default())
-        .unwrap_or_else(|e| panic!("{rel}: {e}"))
+fn load(path: &Path) -> Asset {
+    Asset::load(path, &AssetOptions::default())
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -100,6 +103,9 @@ fn texture_contribution(asset: &Asset) -> f64 {
 
 #[test]
 fn the_obj_folders_hold_the_expected_files() {
+    let Some(assets) = shared_assets("nothing to list") else {
+        return;
+    };
     for (dir, want) in [
         (
             "obj",
@@ -125,8 +131,8 @@ fn the_obj_folders_hold_the_expected_files() {
             ][..],
         ),
     ] {
-        let found: Vec<String> = std::fs::read_dir(assets().join(dir))
-            .unwrap_or_else(|e| panic!("{dir}: {e} (the shared assets are needed)"))
+        let found: Vec<String> = std::fs::read_dir(assets.join(dir))
+            .unwrap_or_else(|e| panic!("{dir}: {e}"))
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         for w in want {
@@ -137,8 +143,11 @@ fn the_obj_folders_hold_the_expected_files() {
 
 #[test]
 fn fuze_meshlab_export_with_a_spaced_texture_name_and_tr_1() {
-    let path = assets().join("obj/fuze.obj");
-    let a = load("obj/fuze.obj");
+    let Some(assets) = shared_assets("a_meshlab_style_textured_mesh covers its rules") else {
+        return;
+    };
+    let path = assets.join("obj/fuze.obj");
+    let a = load(&path);
     let (v, f) = statement_counts(&std::fs::read_to_string(&path).unwrap());
     assert_eq!((v, f), (502, 1000));
     let (tris, verts) = tobj_counts(&path);
@@ -171,8 +180,11 @@ fn fuze_meshlab_export_with_a_spaced_texture_name_and_tr_1() {
 
 #[test]
 fn capsule_with_a_photo_texture_and_illum_1() {
-    let path = assets().join("obj/capsule.obj");
-    let a = load("obj/capsule.obj");
+    let Some(assets) = shared_assets("illum_1_drops_the_highlight covers its rules") else {
+        return;
+    };
+    let path = assets.join("obj/capsule.obj");
+    let a = load(&path);
     let (v, f) = statement_counts(&std::fs::read_to_string(&path).unwrap());
     let (tris, verts) = tobj_counts(&path);
     assert_eq!(v, 5252);
@@ -195,9 +207,22 @@ fn capsule_with_a_photo_texture_and_illum_1() {
 
 #[test]
 fn blender_box_with_two_materials_and_quads() {
-    let path = assets().join("obj/box.obj");
-    let a = load("obj/box.obj");
-    let (tris, verts) = tobj_counts(&path);
+    let Some(assets) = shared_assets("a_blender_style_box_with_two_materials covers it") else {
+        return;
+    };
+    check_blender_box(&assets.join("obj/box.obj"));
+}
+
+#[test]
+fn a_blender_style_box_with_two_materials() {
+    let dir = temp_dir("blender-box");
+    check_blender_box(&fixtures::two_material_box_obj(&dir));
+}
+
+/// The checks on a Blender box export: six quads, two materials.
+fn check_blender_box(path: &Path) {
+    let a = load(path);
+    let (tris, verts) = tobj_counts(path);
     // Six quads: 12 triangles; flat faces: 4 vertices each.
     assert_eq!(a.triangle_count(), 12);
     assert_eq!(a.triangle_count(), tris);
@@ -220,20 +245,99 @@ fn blender_box_with_two_materials_and_quads() {
 }
 
 #[test]
+fn a_meshlab_style_textured_mesh() {
+    // A cube written like Meshlab's fuze.obj: `NAME.obj.mtl` through `./`,
+    // a tab-delimited material name, `Tr 1`, `Ns 0`, a JPEG texture with a
+    // space in its name, normals 2π long.
+    let dir = temp_dir("meshlab");
+    let path = fixtures::textured_cube_obj(&dir);
+    let a = load(&path);
+    let (v, f) = statement_counts(&std::fs::read_to_string(&path).unwrap());
+    assert_eq!((v, f), (8, 12));
+    let (tris, verts) = tobj_counts(&path);
+    assert_eq!(a.triangle_count(), 12);
+    assert_eq!(a.triangle_count(), tris);
+    // Welded by (v, vt, vn): 4 corners a face.
+    assert_eq!(a.vertex_count(), verts);
+    assert_eq!(a.vertex_count(), 24);
+    assert_eq!(a.material_names, ["a-textured-material"]);
+    assert_eq!(a.texture_names, ["cube uv.jpg"]);
+    assert!(a.warnings.is_empty(), "{:?}", a.warnings);
+    assert!(a.input_files.contains(&dir.join("cube uv.jpg")));
+    let m = &a.materials[0];
+    // Tr 1 written by Meshlab means opaque; Ns 0 means no highlight.
+    assert_eq!(m.opacity, 1.0);
+    assert_eq!(m.alpha_mode, AlphaMode::Opaque);
+    assert_eq!(m.m_spec, Vec3::ZERO);
+    assert_eq!(m.m_amb, Vec3::splat(0.2));
+    assert_eq!(m.layers.len(), 1);
+    assert_eq!(m.layers[0].mode, TextureMode::Diffuse);
+    for n in &a.parts[0].mesh.normals {
+        assert!((n.length() - 1.0).abs() < 1e-9, "{n}");
+    }
+    assert_eq!(a.bounds().unwrap(), [DVec3::splat(-0.5), DVec3::splat(0.5)]);
+    let (coverage, sd, _) = render_stats(&a);
+    assert!(coverage > 0.05 && coverage < 0.9, "coverage {coverage}");
+    assert!(sd > 10.0, "luminance sd {sd}");
+    let t = texture_contribution(&a);
+    assert!(t > 5.0, "the texture changes the image by {t} codes");
+}
+
+#[test]
+fn illum_1_drops_the_highlight() {
+    // The capsule's material is `illum 1` (no specular term) beside Ks 0:
+    // here Ks 1 and Ns 50, so that only the `illum` removes the highlight.
+    let dir = temp_dir("illum1");
+    let path = fixtures::textured_cube_obj(&dir);
+    let mtl = std::fs::read_to_string(dir.join("cube.obj.mtl")).unwrap();
+    std::fs::write(
+        dir.join("cube.obj.mtl"),
+        mtl.replace("illum 2", "illum 1")
+            .replace("Ns 0.000000", "Ns 50"),
+    )
+    .unwrap();
+    let a = load(&path);
+    assert_eq!(a.materials[0].m_spec, Vec3::ZERO);
+    assert_eq!(a.texture_names, ["cube uv.jpg"]);
+    assert!(texture_contribution(&a) > 5.0);
+    // With illum 2 the same Ks 1, Ns 50 highlight is there.
+    std::fs::write(
+        dir.join("cube.obj.mtl"),
+        mtl.replace("Ns 0.000000", "Ns 50"),
+    )
+    .unwrap();
+    let a = load(&path);
+    assert_eq!(a.materials[0].m_spec, Vec3::ONE);
+}
+
+#[test]
 fn broken_files_give_errors_or_documented_handling() {
+    check_broken_files(&fixtures::bad_objs(&temp_dir("bad")));
+}
+
+#[test]
+fn the_shared_broken_files_give_errors_or_documented_handling() {
+    let Some(assets) =
+        shared_assets("broken_files_give_errors_or_documented_handling covers the same kinds")
+    else {
+        return;
+    };
+    check_broken_files(&assets.join("bad"));
+}
+
+/// The checks on a folder of broken OBJ files (see `fixtures::BAD_OBJS`).
+fn check_broken_files(bad: &Path) {
+    let load = |f: &str| load(&bad.join(f));
     // No geometry at all: an error naming the file.
-    for f in ["bad/empty.obj", "bad/face_in_group_name.obj"] {
-        let e = Asset::load(&assets().join(f), &AssetOptions::default()).unwrap_err();
+    for f in ["empty.obj", "face_in_group_name.obj"] {
+        let e = Asset::load(&bad.join(f), &AssetOptions::default()).unwrap_err();
         let msg = e.to_string();
         assert!(matches!(e, Error::Scene { .. }), "{f}: {e:?}");
-        assert!(
-            msg.contains(f.trim_start_matches("bad/")) && msg.contains("no faces"),
-            "{msg}"
-        );
+        assert!(msg.contains(f) && msg.contains("no faces"), "{msg}");
     }
     // A pentagon: triangulated into 3 triangles over its 5 corners; the
     // missing MTL library is a warning naming it.
-    let a = load("bad/polygonfaces.obj");
+    let a = load("polygonfaces.obj");
     assert_eq!((a.triangle_count(), a.vertex_count()), (3, 5));
     assert!(
         a.warnings.iter().any(|w| w.contains("surface.mtl")),
@@ -243,7 +347,7 @@ fn broken_files_give_errors_or_documented_handling() {
     assert_eq!(a.material_names, ["default"]);
     // A face with two corners is skipped with a warning naming its line;
     // the next face stays.
-    let a = load("bad/notenoughindices.obj");
+    let a = load("notenoughindices.obj");
     assert_eq!(a.triangle_count(), 1);
     assert!(
         a.warnings
@@ -253,7 +357,7 @@ fn broken_files_give_errors_or_documented_handling() {
         a.warnings
     );
     // Vertices in one group, the face in another with an unknown material.
-    let a = load("bad/obj_with_no_face_in_chunk.obj");
+    let a = load("obj_with_no_face_in_chunk.obj");
     assert_eq!(a.triangle_count(), 1);
     assert_eq!(a.parts[0].name, "group2");
     assert!(
@@ -262,9 +366,9 @@ fn broken_files_give_errors_or_documented_handling() {
         a.warnings
     );
     for f in [
-        "bad/polygonfaces.obj",
-        "bad/notenoughindices.obj",
-        "bad/obj_with_no_face_in_chunk.obj",
+        "polygonfaces.obj",
+        "notenoughindices.obj",
+        "obj_with_no_face_in_chunk.obj",
     ] {
         // (The iso view sees the last one's triangle edge-on.)
         let (coverage, _, _) = render_stats_from(&load(f), parvo::Orbit::FRONT);

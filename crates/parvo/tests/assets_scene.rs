@@ -1,13 +1,48 @@
 //! Scene files that include assets: `file = "model.glb"` with a transform,
 //! the asset's own materials and textures or one material for all, and the
-//! errors of the `file` field.
+//! errors of the `file` field; on models the tests write, and on the shared
+//! sample models where they exist.
 
+mod common;
+
+use common::fixtures;
+use common::shared::shared_assets;
 use parvo::glam::DVec3;
 use parvo::{render, Asset, AssetOptions, Error, RenderOptions, Scene, SceneLimits};
 use std::path::{Path, PathBuf};
 
-fn assets() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets")
+/// A folder of models laid out like `shared/assets`: a textured GLB,
+/// a two-material OBJ box, the broken OBJ files; their paths relative to it.
+struct Models {
+    base: PathBuf,
+    glb: &'static str,
+    obj: &'static str,
+    empty_obj: &'static str,
+}
+
+/// The fixture models, written into a fresh temporary folder.
+fn fixture_models(name: &str) -> Models {
+    let base =
+        std::env::temp_dir().join(format!("parvo-assets-scene-{name}-{}", std::process::id()));
+    fixtures::textured_cube_gltf(&base.join("gltf/cube.glb"), true);
+    fixtures::two_material_box_obj(&base.join("obj"));
+    fixtures::bad_objs(&base.join("bad"));
+    Models {
+        base,
+        glb: "gltf/cube.glb",
+        obj: "obj/box.obj",
+        empty_obj: "bad/empty.obj",
+    }
+}
+
+/// The shared sample models, or `None` (saying so) on a bare clone.
+fn shared_models() -> Option<Models> {
+    Some(Models {
+        base: shared_assets("the same checks run on models the test writes")?,
+        glb: "gltf/Duck.glb",
+        obj: "obj/box.obj",
+        empty_obj: "bad/empty.obj",
+    })
 }
 
 fn scene(text: &str, base: &Path) -> parvo::Result<Scene> {
@@ -25,11 +60,11 @@ height = 96
 diffuse = [1, 0, 0]
 [[objects]]
 name = "duck"
-file = "gltf/Duck.glb"
+file = "GLB"
 translate = [1, 0, 0]
 scale = 2
 [[objects]]
-file = "obj/box.obj"
+file = "OBJ"
 material = "red"
 translate = [-2, 0, 0]
 rotate = [0, 90, 0]
@@ -40,15 +75,31 @@ direction = [0, 1, 1]
 
 #[test]
 fn assets_are_placed_with_their_materials_and_textures() {
-    let s = scene(SCENE, &assets()).unwrap();
-    let duck = Asset::load(&assets().join("gltf/Duck.glb"), &AssetOptions::default()).unwrap();
-    let boxy = Asset::load(&assets().join("obj/box.obj"), &AssetOptions::default()).unwrap();
+    check_placement(&fixture_models("placed"));
+}
+
+#[test]
+fn the_shared_assets_are_placed_with_their_materials_and_textures() {
+    if let Some(m) = shared_models() {
+        check_placement(&m);
+    }
+}
+
+fn check_placement(m: &Models) {
+    let text = SCENE.replace("GLB", m.glb).replace("OBJ", m.obj);
+    let s = scene(&text, &m.base).unwrap();
+    let duck = Asset::load(&m.base.join(m.glb), &AssetOptions::default()).unwrap();
+    let boxy = Asset::load(&m.base.join(m.obj), &AssetOptions::default()).unwrap();
     assert_eq!(s.objects.len(), duck.parts.len() + boxy.parts.len());
     // The duck keeps its material and texture, appended after `red`.
     assert_eq!(s.material_names[0], "red");
     assert_eq!(s.materials.len(), 1 + duck.materials.len());
     assert_eq!(s.textures.len(), duck.textures.len());
-    assert_eq!(s.texture_names[0], "duck/Duck.glb/images[0]");
+    let glb_name = Path::new(m.glb).file_name().unwrap().to_string_lossy();
+    assert_eq!(
+        s.texture_names[0],
+        format!("duck/{glb_name}/{}", duck.texture_names[0])
+    );
     let d = &s.objects[0];
     assert!(d.name.starts_with("duck/"), "{}", d.name);
     assert_eq!(d.material, 1);
@@ -66,8 +117,8 @@ fn assets_are_placed_with_their_materials_and_textures() {
             assert!((p.x + 2.0).abs() <= 1.0 + 1e-6 && p.y.abs() <= 1.0 + 1e-6);
         }
     }
-    assert!(s.input_files.contains(&assets().join("gltf/Duck.glb")));
-    assert!(s.input_files.contains(&assets().join("obj/box.mtl")));
+    assert!(s.input_files.contains(&m.base.join(m.glb)));
+    assert!(s.input_files.contains(&m.base.join("obj/box.mtl")));
     // Renders, and not blank.
     let r = render(&s, &RenderOptions::default()).unwrap();
     let px = parvo::image_to_rgb8(&r.image);
@@ -80,7 +131,22 @@ fn assets_are_placed_with_their_materials_and_textures() {
 
 #[test]
 fn file_objects_report_their_errors_in_the_scene() {
-    let base = assets();
+    check_file_errors(&fixture_models("errors"));
+}
+
+#[test]
+fn file_objects_of_the_shared_assets_report_their_errors_in_the_scene() {
+    if let Some(m) = shared_models() {
+        check_file_errors(&m);
+    }
+}
+
+fn check_file_errors(m: &Models) {
+    let (obj, empty) = (m.obj, m.empty_obj);
+    let empty_file = format!("[[objects]]\nfile = \"{empty}\"\n");
+    let two_shapes =
+        format!("[materials.m]\n[[objects]]\nfile = \"{obj}\"\nsphere = {{}}\nmaterial = \"m\"\n");
+    let no_material = format!("[[objects]]\nfile = \"{obj}\"\nmaterial = \"nope\"\n");
     let cases = [
         (
             "[[objects]]\nsphere = {}\n",
@@ -92,24 +158,16 @@ fn file_objects_report_their_errors_in_the_scene() {
             "objects[0].file",
             "Nope.glb",
         ),
+        (empty_file.as_str(), "objects[0].file", "no faces"),
+        (two_shapes.as_str(), "objects[0]", "exactly one shape"),
         (
-            "[[objects]]\nfile = \"bad/empty.obj\"\n",
-            "objects[0].file",
-            "no faces",
-        ),
-        (
-            "[materials.m]\n[[objects]]\nfile = \"obj/box.obj\"\nsphere = {}\nmaterial = \"m\"\n",
-            "objects[0]",
-            "exactly one shape",
-        ),
-        (
-            "[[objects]]\nfile = \"obj/box.obj\"\nmaterial = \"nope\"\n",
+            no_material.as_str(),
             "objects[0].material",
             "no material named `nope`",
         ),
     ];
     for (text, place, what) in cases {
-        let e = scene(text, &base).unwrap_err();
+        let e = scene(text, &m.base).unwrap_err();
         let Error::Scene {
             path,
             location,

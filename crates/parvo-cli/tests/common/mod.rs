@@ -1,6 +1,13 @@
-//! Helpers shared by the CLI tests, which run the built `parvo` binary.
+//! Helpers shared by the CLI tests, which run the built `parvo` binary;
+//! the library tests' fixtures (model files the tests write) and lookup of
+//! the shared real-world assets, included from there.
 // Each test crate uses a different subset.
 #![allow(dead_code)]
+
+#[path = "../../../parvo/tests/common/fixtures.rs"]
+pub mod fixtures;
+#[path = "../../../parvo/tests/common/shared.rs"]
+pub mod shared;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

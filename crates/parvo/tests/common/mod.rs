@@ -1,6 +1,10 @@
-//! Scene builders shared by the analytic render tests.
+//! Scene builders shared by the analytic render tests; the fixtures (model
+//! files the tests write) and the lookup of the shared real-world assets.
 // Each test crate uses a different subset.
 #![allow(dead_code)]
+
+pub mod fixtures;
+pub mod shared;
 
 use parvo::glam::{DVec3, Vec2, Vec3};
 use parvo::{
