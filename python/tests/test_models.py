@@ -6,41 +6,44 @@ import numpy as np
 import pytest
 
 import parvo
-from conftest import ASSETS
+from conftest import shared_assets
 
-BOX_GLB = ASSETS / "gltf" / "BoxTextured.glb"
-BOX_OBJ = ASSETS / "obj" / "box.obj"
-
-
-def test_the_assets_are_there():
-    assert BOX_GLB.is_file() and BOX_OBJ.is_file(), f"test assets missing in {ASSETS}"
+# Every test taking `models` runs twice: on models it writes (a textured box
+# GLB, a two-material box OBJ, an OBJ without faces; see conftest.py) and on
+# the shared BoxTextured.glb, box.obj and bad/empty.obj (skipped on a bare clone).
 
 
-def test_model_paths_render_on_stage():
-    img = parvo.render(BOX_GLB, width=64, height=48)
+def test_the_shared_assets_are_there():
+    assets = shared_assets()
+    for f in ("gltf/BoxTextured.glb", "obj/box.obj", "bad/empty.obj"):
+        assert (assets / f).is_file(), f"{f} missing in {assets}"
+
+
+def test_model_paths_render_on_stage(models):
+    img = parvo.render(models.glb, width=64, height=48)
     assert img.shape == (48, 64, 3)
     assert img.max() > 0.2  # the box is lit
-    staged = parvo.Scene.from_model(BOX_GLB, width=64, height=48)
+    staged = parvo.Scene.from_model(models.glb, width=64, height=48)
     np.testing.assert_array_equal(parvo.render(staged), img)
-    side = parvo.render(parvo.Scene.from_model(BOX_OBJ, "side", 40, 30))
+    side = parvo.render(parvo.Scene.from_model(models.obj, "side", 40, 30))
     assert side.shape == (30, 40, 3) and side.max() > 0.1
 
 
-def test_model_on_stage_is_the_clis(tmp_path, cli):
+def test_model_on_stage_is_the_clis(models, tmp_path, cli):
     out = tmp_path / "box.png"
     subprocess.run(
-        [cli, "render", str(BOX_GLB), "-o", str(out), "--width", "64", "--height", "48",
+        [cli, "render", str(models.glb), "-o", str(out), "--width", "64", "--height", "48",
          "--view", "30,20"],
         check=True, capture_output=True,
     )
-    ours = parvo.render(parvo.Scene.from_model(BOX_GLB, "30,20", 64, 48), srgb8=True)
+    ours = parvo.render(parvo.Scene.from_model(models.glb, "30,20", 64, 48), srgb8=True)
     np.testing.assert_array_equal(parvo.read_image(out), ours)
 
 
-def test_array_mesh_after_a_model_is_placed_by_its_tag():
+def test_array_mesh_after_a_model_is_placed_by_its_tag(models):
     quad = np.array([[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]], float)
     # box.obj has two parts: the model object becomes two scene objects.
-    s = parvo.Scene.from_model(BOX_OBJ, width=48, height=36)
+    s = parvo.Scene.from_model(models.obj, width=48, height=36)
     s.add_material("floor", diffuse=[0.2, 0.6, 0.2])
     s.add_mesh("floor", quad, [[0, 1, 2], [0, 2, 3]], translate=[0, -0.5, 0], scale=2, name="floor")
     text = s.to_toml().replace(
@@ -54,17 +57,16 @@ def test_array_mesh_after_a_model_is_placed_by_its_tag():
     np.testing.assert_array_equal(parvo.render(s), parvo.render(text))
 
 
-def test_model_errors():
+def test_model_errors(models):
     with pytest.raises(ValueError, match="view `north`"):
-        parvo.Scene.from_model(BOX_GLB, "north")
+        parvo.Scene.from_model(models.glb, "north")
     with pytest.raises(ValueError, match="no perspective camera"):
-        parvo.Scene.from_model(BOX_OBJ, "camera")
+        parvo.Scene.from_model(models.obj, "camera")
     with pytest.raises((OSError, ValueError), match="missing.glb"):
         parvo.render("missing.glb")
-    bad = ASSETS / "bad" / "empty.obj"
-    assert bad.is_file()
+    assert models.empty_obj.is_file()
     with pytest.raises(ValueError, match="empty.obj"):
-        parvo.Scene.from_model(bad)
+        parvo.Scene.from_model(models.empty_obj)
 
 
 def test_loader_warnings_become_python_warnings(tmp_path):
