@@ -69,6 +69,8 @@ impl ImageInfo {
 struct Header<'a> {
     decoder: Box<dyn ImageDecoder + 'a>,
     info: ImageInfo,
+    /// A JPEG: its texels are decoded by [`decode_jpeg`], not by `image`.
+    jpeg: bool,
 }
 
 fn decoding(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -113,6 +115,7 @@ fn reader_header<'a, R: std::io::BufRead + std::io::Seek + 'a>(
     // Only the header is read here; the real limit is set below, once the
     // size is known and checked.
     reader.no_limits();
+    let jpeg = reader.format() == Some(image::ImageFormat::Jpeg);
     let decoder = reader.into_decoder().map_err(|e| read_error(path, e))?;
     let (width, height) = decoder.dimensions();
     if width == 0 || height == 0 {
@@ -142,6 +145,7 @@ fn reader_header<'a, R: std::io::BufRead + std::io::Seek + 'a>(
     Ok(Header {
         decoder: Box::new(decoder),
         info,
+        jpeg,
     })
 }
 
@@ -178,7 +182,14 @@ impl Image {
     /// [`Error::Decoding`] for unknown formats, empty, truncated or corrupt
     /// files. Every error names the file.
     pub fn open(path: &Path, options: &LoadOptions) -> Result<Image> {
-        decode_header(open_header(path, options)?, path, options)
+        let header = open_header(path, options)?;
+        if header.jpeg {
+            // The JPEG path decodes from memory (as `image` does too).
+            drop(header);
+            let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+            return Image::decode(&bytes, path, options);
+        }
+        decode_header(header, path, options, None)
     }
 
     /// Decodes an image held in memory (a glTF buffer view or data URI),
@@ -189,13 +200,29 @@ impl Image {
         let reader = image::ImageReader::new(Cursor::new(bytes))
             .with_guessed_format()
             .map_err(|e| Error::io(name, e))?;
-        decode_header(reader_header(reader, name, options)?, name, options)
+        let header = reader_header(reader, name, options)?;
+        let jpeg = header.jpeg.then_some(bytes);
+        decode_header(header, name, options, jpeg)
     }
 }
 
-fn decode_header(header: Header<'_>, path: &Path, options: &LoadOptions) -> Result<Image> {
-    let Header { mut decoder, info } = header;
+fn decode_header(
+    header: Header<'_>,
+    path: &Path,
+    options: &LoadOptions,
+    jpeg: Option<&[u8]>,
+) -> Result<Image> {
+    let Header {
+        mut decoder, info, ..
+    } = header;
     check_limit(path, &info, options.max_bytes)?;
+    if let Some(bytes) = jpeg {
+        drop(decoder);
+        let data = TexelData::U8(decode_jpeg(bytes, &info, path)?);
+        let space = options.color_space.unwrap_or(ColorSpace::Srgb);
+        return Image::new(info.width, info.height, info.channels, space, data)
+            .map_err(|e| decoding(path, e));
+    }
     // Decoders may need working memory beside the output (EXR, JPEG).
     let mut limits = image::Limits::no_limits();
     limits.max_alloc = Some(options.max_bytes.saturating_mul(2).saturating_add(64 << 20));
@@ -224,6 +251,106 @@ fn decode_header(header: Header<'_>, path: &Path, options: &LoadOptions) -> Resu
         _ => ColorSpace::Srgb,
     });
     Image::new(width, height, channels, space, data).map_err(|e| decoding(path, e))
+}
+
+/// Decodes a JPEG's texels with zune-jpeg (the decoder `image` uses) in
+/// strict mode, so that a scan which ends early (a truncated file) or holds
+/// an undecodable code (corrupt data) is an error instead of a picture whose
+/// lower part is grey. `info` is the header as `image` read it; the output
+/// has its channels (grey, grey + alpha, RGB or RGBA; CMYK and YCCK become
+/// RGB, as with `image`).
+///
+/// Strict mode also refuses some header quirks that real files have (fill
+/// bytes between two header segments). Such a file is decoded leniently,
+/// and then its scan data must be followed by the end-of-image marker
+/// ([`jpeg_has_end_marker`]): a truncated file has none. See
+/// docs/robustness.md.
+fn decode_jpeg(bytes: &[u8], info: &ImageInfo, path: &Path) -> Result<Vec<u8>> {
+    use zune_core::bytestream::ZCursor;
+    use zune_core::colorspace::ColorSpace as Out;
+    use zune_core::options::DecoderOptions;
+    use zune_jpeg::JpegDecoder;
+    let out = match info.channels {
+        1 => Out::Luma,
+        2 => Out::LumaA,
+        3 => Out::RGB,
+        _ => Out::RGBA,
+    };
+    let options = DecoderOptions::default()
+        .jpeg_set_out_colorspace(out)
+        .set_max_width(usize::MAX)
+        .set_max_height(usize::MAX);
+    let mut strict = JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(true));
+    let texels = if strict.decode_headers().is_ok() {
+        strict.decode().map_err(|e| jpeg_error(path, e))?
+    } else {
+        if !jpeg_has_end_marker(bytes) {
+            return Err(decoding(
+                path,
+                "truncated JPEG: the scan data is not followed by an end-of-image marker",
+            ));
+        }
+        JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(false))
+            .decode()
+            .map_err(|e| jpeg_error(path, e))?
+    };
+    let expected = info.width as usize * info.height as usize * info.channels as usize;
+    if texels.len() != expected {
+        return Err(decoding(path, "decoded size differs from the header"));
+    }
+    Ok(texels)
+}
+
+/// A zune-jpeg error in words, naming the file.
+fn jpeg_error(path: &Path, e: zune_jpeg::errors::DecodeErrors) -> Error {
+    use zune_jpeg::errors::DecodeErrors as E;
+    let what = match e {
+        E::Format(m) | E::HuffmanDecode(m) | E::MCUError(m) => m,
+        E::FormatStatic(m) => m.to_string(),
+        E::SosError(m) => format!("start of scan: {m}"),
+        E::SofError(m) => format!("start of frame: {m}"),
+        E::DqtError(m) => format!("quantisation table: {m}"),
+        E::ExhaustedData => "the data ends early".to_string(),
+        E::IoErrors(io) => format!("the data ends early ({io:?})"),
+        other => format!("{other:?}"),
+    };
+    decoding(path, format!("corrupt or truncated JPEG data: {what}"))
+}
+
+/// Whether a JPEG stream holds an end-of-image marker (`FF D9`) after its
+/// first start-of-scan: the header segments are walked by their lengths (so
+/// bytes inside an EXIF thumbnail do not count), then the rest is searched.
+/// Inside scan data a `FF` byte is always followed by `00` or a restart
+/// marker, so `FF D9` there is the real end.
+fn jpeg_has_end_marker(bytes: &[u8]) -> bool {
+    let mut at = 2; // after SOI
+    loop {
+        while bytes.get(at) == Some(&0xFF) && bytes.get(at + 1) == Some(&0xFF) {
+            at += 1; // fill bytes
+        }
+        let (Some(&0xFF), Some(&marker)) = (bytes.get(at), bytes.get(at + 1)) else {
+            // A stray byte between segments: look for the next marker.
+            match bytes.get(at + 1..).and_then(|b| b.iter().position(|&x| x == 0xFF)) {
+                Some(i) => {
+                    at += 1 + i;
+                    continue;
+                }
+                None => return false,
+            }
+        };
+        match marker {
+            0xD9 => return false, // end before any scan
+            0xDA => break,
+            0x01 | 0xD0..=0xD8 => at += 2,
+            _ => {
+                let (Some(&hi), Some(&lo)) = (bytes.get(at + 2), bytes.get(at + 3)) else {
+                    return false;
+                };
+                at += 2 + (usize::from(hi) << 8 | usize::from(lo));
+            }
+        }
+    }
+    bytes[at..].windows(2).any(|w| w == [0xFF, 0xD9])
 }
 
 impl Image {
