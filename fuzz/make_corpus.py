@@ -181,4 +181,86 @@ except ImportError:
     print("no Pillow: JPEG seeds skipped")
 hdr = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 2\n" + bytes([128, 64, 32, 129] * 4)
 put("image", "flat_2x2.hdr", hdr)
+
+# -- parse-only targets. scene_parse, obj_parse and gltf_parse take the seeds
+# of scene_toml, obj and gltf (run.sh passes both folders); these have their own.
+
+# mtl_parse: the MTL halves of the obj seeds (after the NUL), and options.
+for p in sorted((CORPUS / "obj").iterdir()):
+    data = p.read_bytes()
+    if b"\0" in data:
+        put("mtl_parse", p.stem + ".mtl", data.split(b"\0", 1)[1])
+put("mtl_parse", "options.mtl", """newmtl m
+Ka 0.1 0.1 0.1
+Kd 0.5 0.6 0.7
+Ks 1 1 1
+Ke 0.2 0 0
+Ns 100
+Ni 1.5
+Tr 0.25
+illum 2
+map_Ka t.png
+map_Kd -o 0.5 0.5 0 -s 2 2 1 -clamp on t.png
+map_Ks t.png
+map_Ns t.png
+map_d -imfchan m t.png
+bump -bm 2 t.png
+disp t.png
+norm t.png
+newmtl n
+d 1
+map_Kd t.png
+""")
+
+
+# image_decode: format byte (0 PNG, 1 JPEG, 2 EXR, 3 HDR), then the file
+# without its signature (the harness puts it back).
+MAGIC = [b"\x89PNG\r\n\x1a\n", b"\xff\xd8", b"\x76\x2f\x31\x01", b"#?RADIANCE\n"]
+
+
+def exr_2x2():
+    """An uncompressed scanline OpenEXR, 2 x 2, float B, G, R."""
+    def attr(name, kind, value):
+        return name + b"\0" + kind + b"\0" + struct.pack("<i", len(value)) + value
+
+    chlist = b"".join(c + b"\0" + struct.pack("<iB3xii", 2, 0, 1, 1) for c in [b"B", b"G", b"R"]) + b"\0"
+    box = struct.pack("<4i", 0, 0, 1, 1)
+    header = (MAGIC[2] + struct.pack("<I", 2)
+              + attr(b"channels", b"chlist", chlist)
+              + attr(b"compression", b"compression", b"\0")
+              + attr(b"dataWindow", b"box2i", box)
+              + attr(b"displayWindow", b"box2i", box)
+              + attr(b"lineOrder", b"lineOrder", b"\0")
+              + attr(b"pixelAspectRatio", b"float", struct.pack("<f", 1))
+              + attr(b"screenWindowCenter", b"v2f", struct.pack("<2f", 0, 0))
+              + attr(b"screenWindowWidth", b"float", struct.pack("<f", 1))
+              + b"\0")
+    rows = []
+    for y in range(2):
+        data = b"".join(struct.pack("<2f", 0.25 * c + y, 0.5 * c) for c in range(3))
+        rows.append(struct.pack("<ii", y, len(data)) + data)
+    first = len(header) + 16
+    offsets = struct.pack("<QQ", first, first + len(rows[0]))
+    return header + offsets + b"".join(rows)
+
+
+for p in sorted((CORPUS / "image").iterdir()):
+    data = p.read_bytes()
+    for k, m in enumerate(MAGIC):
+        if data.startswith(m):
+            put("image_decode", p.name, bytes([k]) + data[len(m):])
+put("image_decode", "rgb_2x2.exr", bytes([2]) + exr_2x2()[len(MAGIC[2]):])
+
+# texture_set: a kind, then key=value lines as `parvo texture --set` takes them.
+for name, text in [
+    ("checker", "checker\nscale=4\ncolor_a=[1,0,0]\ncolor_b=[0,0,1]"),
+    ("stripes", "stripes\nscale=8"),
+    ("dots", "dots\nscale=6"),
+    ("noise", "noise\noctaves=6\nfractal=ridged\nscale=3"),
+    ("cellular", "cellular\nscale=5"),
+    ("lecture_wood", "lecture_wood\nspace=uv\nscale=400"),
+    ("wood", "wood\nscale=2"),
+    ("marble", "marble\nspace=uv"),
+]:
+    put("texture_set", name + ".txt", text)
 print("corpus:", {t.name: len(list(t.iterdir())) for t in sorted(CORPUS.iterdir())})

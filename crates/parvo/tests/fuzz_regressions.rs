@@ -15,26 +15,35 @@ fn fuzz_dir() -> PathBuf {
 /// Runs `f` on every file of corpus/`target` and regressions/`target`;
 /// returns (seeds, crashers).
 fn replay(target: &str, f: fn(&[u8])) -> (usize, usize) {
+    replay_from(&[target], f)
+}
+
+/// Runs `f` on every file of corpus/`t` and regressions/`t` for each `t` of
+/// `targets` (a parse-only target also replays its render target's seeds
+/// and crashers); returns (seeds, crashers).
+fn replay_from(targets: &[&str], f: fn(&[u8])) -> (usize, usize) {
     let mut counts = [0usize; 2];
     let mut panicked = Vec::new();
-    for (k, kind) in ["corpus", "regressions"].iter().enumerate() {
-        let dir = fuzz_dir().join(kind).join(target);
-        let Ok(entries) = std::fs::read_dir(&dir) else {
-            continue;
-        };
-        let mut files: Vec<PathBuf> = entries.map(|e| e.unwrap().path()).collect();
-        files.sort();
-        for p in files.iter().filter(|p| p.is_file()) {
-            let data = std::fs::read(p).unwrap();
-            if std::panic::catch_unwind(|| f(&data)).is_err() {
-                panicked.push(p.display().to_string());
+    for target in targets {
+        for (k, kind) in ["corpus", "regressions"].iter().enumerate() {
+            let dir = fuzz_dir().join(kind).join(target);
+            let Ok(entries) = std::fs::read_dir(&dir) else {
+                continue;
+            };
+            let mut files: Vec<PathBuf> = entries.map(|e| e.unwrap().path()).collect();
+            files.sort();
+            for p in files.iter().filter(|p| p.is_file()) {
+                let data = std::fs::read(p).unwrap();
+                if std::panic::catch_unwind(|| f(&data)).is_err() {
+                    panicked.push(p.display().to_string());
+                }
+                counts[k] += 1;
             }
-            counts[k] += 1;
         }
     }
     assert!(
         panicked.is_empty(),
-        "{target}: these inputs panicked (messages above): {panicked:#?}"
+        "{targets:?}: these inputs panicked (messages above): {panicked:#?}"
     );
     (counts[0], counts[1])
 }
@@ -61,4 +70,59 @@ fn gltf_seeds_and_crashers() {
 fn image_seeds_and_crashers() {
     let (seeds, _) = replay("image", harness::image);
     assert!(seeds >= 6, "{seeds} image seeds");
+}
+
+// The parse-only targets.
+
+#[test]
+fn scene_parse_seeds_and_crashers() {
+    let (seeds, _) = replay_from(&["scene_parse", "scene_toml"], harness::scene_parse);
+    assert!(seeds >= 20, "{seeds} scene seeds");
+}
+
+#[test]
+fn obj_parse_seeds_and_crashers() {
+    let (seeds, _) = replay_from(&["obj_parse", "obj"], harness::obj_parse);
+    assert!(seeds >= 5, "{seeds} OBJ seeds");
+}
+
+#[test]
+fn mtl_parse_seeds_and_crashers() {
+    let (seeds, _) = replay("mtl_parse", harness::mtl_parse);
+    assert!(seeds >= 3, "{seeds} MTL seeds");
+}
+
+#[test]
+fn gltf_parse_seeds_and_crashers() {
+    let (seeds, _) = replay_from(&["gltf_parse", "gltf"], harness::gltf_parse);
+    assert!(seeds >= 3, "{seeds} glTF seeds");
+}
+
+#[test]
+fn image_decode_seeds_and_crashers() {
+    let (seeds, _) = replay("image_decode", harness::image_decode);
+    assert!(seeds >= 7, "{seeds} image seeds");
+}
+
+#[test]
+fn image_decode_seeds_decode() {
+    // The seeds are real images once the harness puts the signature back:
+    // each decodes, so the fuzzer starts inside every decoder.
+    let dir = fuzz_dir().join("corpus/image_decode");
+    let mut formats = [0usize; 4];
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let data = std::fs::read(e.unwrap().path()).unwrap();
+        let k = data[0] as usize % 4;
+        let mut bytes = harness::IMAGE_MAGIC[k].to_vec();
+        bytes.extend_from_slice(&data[1..]);
+        parvo::Image::decode(&bytes, Path::new("seed"), &parvo::LoadOptions::default()).unwrap();
+        formats[k] += 1;
+    }
+    assert!(formats.iter().all(|&n| n >= 1), "seeds per format: {formats:?}");
+}
+
+#[test]
+fn texture_set_seeds_and_crashers() {
+    let (seeds, _) = replay("texture_set", harness::texture_set);
+    assert!(seeds >= 8, "{seeds} --set seeds");
 }
