@@ -280,7 +280,8 @@ fn decode_jpeg(bytes: &[u8], info: &ImageInfo, path: &Path) -> Result<Vec<u8>> {
         .jpeg_set_out_colorspace(out)
         .set_max_width(usize::MAX)
         .set_max_height(usize::MAX);
-    let mut strict = JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(true));
+    let mut strict =
+        JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(true));
     let texels = if strict.decode_headers().is_ok() {
         strict.decode().map_err(|e| jpeg_error(path, e))?
     } else {
@@ -330,7 +331,10 @@ fn jpeg_has_end_marker(bytes: &[u8]) -> bool {
         }
         let (Some(&0xFF), Some(&marker)) = (bytes.get(at), bytes.get(at + 1)) else {
             // A stray byte between segments: look for the next marker.
-            match bytes.get(at + 1..).and_then(|b| b.iter().position(|&x| x == 0xFF)) {
+            match bytes
+                .get(at + 1..)
+                .and_then(|b| b.iter().position(|&x| x == 0xFF))
+            {
                 Some(i) => {
                     at += 1 + i;
                     continue;

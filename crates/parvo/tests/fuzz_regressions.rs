@@ -118,7 +118,10 @@ fn image_decode_seeds_decode() {
         parvo::Image::decode(&bytes, Path::new("seed"), &parvo::LoadOptions::default()).unwrap();
         formats[k] += 1;
     }
-    assert!(formats.iter().all(|&n| n >= 1), "seeds per format: {formats:?}");
+    assert!(
+        formats.iter().all(|&n| n >= 1),
+        "seeds per format: {formats:?}"
+    );
 }
 
 #[test]

@@ -267,7 +267,11 @@ fn a_truncated_jpeg_texture_is_a_warning_and_the_material_colour() {
     let dir = temp_dir("obj");
     let bytes = encode("jpg");
     std::fs::write(dir.join("cut.jpg"), &bytes[..bytes.len() / 2]).unwrap();
-    std::fs::write(dir.join("m.mtl"), "newmtl m\nKd 0.2 0.6 0.3\nmap_Kd cut.jpg\n").unwrap();
+    std::fs::write(
+        dir.join("m.mtl"),
+        "newmtl m\nKd 0.2 0.6 0.3\nmap_Kd cut.jpg\n",
+    )
+    .unwrap();
     std::fs::write(
         dir.join("m.obj"),
         "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3\n",
