@@ -10,7 +10,8 @@ use std::process::Output;
 
 /// A scene with one plane lit by one point light (renders in milliseconds).
 const SCENE: &str = "[image]\nwidth = 16\nheight = 12\n\n\
-    [[objects]]\nplane = { size = [2.0, 2.0] }\n\n\
+    [materials.m]\nm_diff = [0.8, 0.8, 0.8]\n\n\
+    [[objects]]\nplane = { size = [2.0, 2.0] }\nmaterial = \"m\"\n\n\
     [[lights]]\ntype = \"point\"\nposition = [0.0, 1.0, 4.0]\n";
 
 /// One triangle.
@@ -189,8 +190,9 @@ fn the_output_folder_is_checked_before_anything_is_read() {
         &d,
         "textured.toml",
         format!(
-            "{SCENE}\n[textures.t]\nfile = \"t.png\"\n[materials.m]\n\
-             layers = [{{ texture = \"t\", mode = \"modulate\" }}]\n"
+            "{}\n[textures.t]\nfile = \"t.png\"\n[materials.tm]\n\
+             layers = [{{ texture = \"t\", mode = \"modulate\" }}]\n",
+            SCENE.replace("material = \"m\"", "material = \"tm\"")
         ),
     );
     let before = std::fs::read(d.join("t.png")).unwrap();
@@ -286,8 +288,9 @@ fn limit_errors_name_the_flag_or_the_field() {
         &d,
         "textured.toml",
         format!(
-            "{SCENE}\n[textures.t]\nfile = \"big.png\"\n[materials.m]\n\
-             layers = [{{ texture = \"t\", mode = \"modulate\" }}]\n"
+            "{}\n[textures.t]\nfile = \"big.png\"\n[materials.tm]\n\
+             layers = [{{ texture = \"t\", mode = \"modulate\" }}]\n",
+            SCENE.replace("material = \"m\"", "material = \"tm\"")
         ),
     );
     fails_with(

@@ -260,10 +260,10 @@ fn decode_header(
 /// has its channels (grey, grey + alpha, RGB or RGBA; CMYK and YCCK become
 /// RGB, as with `image`).
 ///
-/// Strict mode also refuses some header quirks that real files have (fill
-/// bytes between two header segments). Such a file is decoded leniently,
-/// and then its scan data must be followed by the end-of-image marker
-/// ([`jpeg_has_end_marker`]): a truncated file has none. See
+/// The scan data must be followed by the end-of-image marker
+/// ([`jpeg_has_end_marker`]): a truncated file has none. Strict mode also
+/// refuses some header quirks that real files have (fill bytes between two
+/// header segments); such a file is decoded leniently. See
 /// docs/robustness.md.
 fn decode_jpeg(bytes: &[u8], info: &ImageInfo, path: &Path) -> Result<Vec<u8>> {
     use zune_core::bytestream::ZCursor;
@@ -280,17 +280,20 @@ fn decode_jpeg(bytes: &[u8], info: &ImageInfo, path: &Path) -> Result<Vec<u8>> {
         .jpeg_set_out_colorspace(out)
         .set_max_width(usize::MAX)
         .set_max_height(usize::MAX);
+    // A scan cut in its last few bytes can still decode in strict mode
+    // (the bit reader pads the final code with zeros), so the marker is
+    // required in both modes.
+    if !jpeg_has_end_marker(bytes) {
+        return Err(decoding(
+            path,
+            "truncated JPEG: the scan data is not followed by an end-of-image marker",
+        ));
+    }
     let mut strict =
         JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(true));
     let texels = if strict.decode_headers().is_ok() {
         strict.decode().map_err(|e| jpeg_error(path, e))?
     } else {
-        if !jpeg_has_end_marker(bytes) {
-            return Err(decoding(
-                path,
-                "truncated JPEG: the scan data is not followed by an end-of-image marker",
-            ));
-        }
         JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(false))
             .decode()
             .map_err(|e| jpeg_error(path, e))?
