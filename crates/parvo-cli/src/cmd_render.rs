@@ -70,6 +70,16 @@ pub struct Args {
     /// limit.
     #[arg(long, value_name = "MIB", default_value_t = LoadOptions::DEFAULT_MAX_BYTES >> 20, value_parser = arg_values::mib)]
     pub max_texture_mib: u64,
+    /// Do not draw back faces (clockwise on screen) of any material. glTF
+    /// materials with `doubleSided: false` are culled anyway; OBJ models
+    /// and scene materials are two-sided unless this is given.
+    #[arg(long)]
+    pub cull_backfaces: bool,
+    /// Treat every warning (a skipped primitive, a dropped attribute, a
+    /// missing texture, a blank frame) as an error: exit 1 without writing
+    /// the image.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 impl Args {
@@ -113,7 +123,8 @@ pub fn run(args: Args) -> CliResult {
     }
     pool.install(|| {
         let mut scene = Scene::load_with_limits(&args.scene, &args.scene_limits())?;
-        print_warnings(&scene.warnings);
+        check_warnings(&scene.warnings, args.strict)?;
+        scene.cull_backfaces |= args.cull_backfaces;
         refuse_overwriting_inputs(&args.output, &scene)?;
         if let Some(w) = args.width {
             scene.image.width = w;
@@ -141,14 +152,27 @@ pub fn run(args: Args) -> CliResult {
             args.stats,
             load_ms,
             t0,
+            Blank {
+                strict: args.strict,
+                hint: "the camera may look away from the scene, or see its objects edge-on",
+            },
         )
     })
 }
 
-fn print_warnings(warnings: &[String]) {
+/// Prints the loader's warnings; with `--strict` they are an error.
+fn check_warnings(warnings: &[String], strict: bool) -> CliResult {
+    if strict && !warnings.is_empty() {
+        return Err(CliError::Msg(format!(
+            "--strict: {} warning(s): {}",
+            warnings.len(),
+            warnings.join("; ")
+        )));
+    }
     for w in warnings {
         eprintln!("parvo: warning: {w}");
     }
+    Ok(())
 }
 
 /// `parvo render MODEL`: the model on stage, one frame or a turntable.
@@ -177,7 +201,7 @@ fn run_model(
         ));
     }
     let asset = Asset::load(&args.scene, &args.asset_options())?;
-    print_warnings(&asset.warnings);
+    check_warnings(&asset.warnings, args.strict)?;
     let defaults = StageOptions::default();
     let stage = StageOptions {
         orbit,
@@ -211,6 +235,7 @@ fn run_model(
     let load_ms = ms(t0);
     for (i, camera) in cameras.into_iter().enumerate() {
         let mut scene = asset.scene_with_camera(camera, &stage);
+        scene.cull_backfaces = args.cull_backfaces;
         if let Some(f) = filter {
             scene.set_filter(f);
         }
@@ -232,6 +257,10 @@ fn run_model(
             args.stats,
             load_ms,
             t0,
+            Blank {
+                strict: args.strict,
+                hint: "the model may be seen exactly edge-on (a flat model from --view front, side or top): try --view iso or AZIMUTH,ELEVATION",
+            },
         )?;
     }
     Ok(())
@@ -272,6 +301,10 @@ pub fn run_default() -> CliResult {
         false,
         ms(t0),
         t0,
+        Blank {
+            strict: false,
+            hint: "",
+        },
     )?;
     // Always said (on stderr): the file lands in the current folder,
     // wherever that is.
@@ -321,6 +354,14 @@ fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1000.0
 }
 
+/// What to do about a frame that shows (almost) nothing.
+struct Blank {
+    /// An error instead of a warning (`--strict`); the image is not written.
+    strict: bool,
+    /// The likely causes, for the message.
+    hint: &'static str,
+}
+
 #[allow(clippy::too_many_arguments)]
 fn render_and_save(
     scene: &Scene,
@@ -331,6 +372,7 @@ fn render_and_save(
     stats: bool,
     load_ms: f64,
     t0: Instant,
+    blank: Blank,
 ) -> CliResult {
     // A progress bar on a terminal, shown only once a render takes > 1 s.
     let interactive = std::io::stderr().is_terminal() && std::io::stdout().is_terminal();
@@ -367,6 +409,20 @@ fn render_and_save(
     }
     bar.finish_and_clear();
     let rendered = last.expect("repeat >= 1");
+    let (w, h) = (scene.image.width, scene.image.height);
+    if rendered.stats.looks_blank(w, h) {
+        let msg = format!(
+            "{}: the frame shows almost nothing ({:.4} % of the samples hit a surface){}{}",
+            out.display(),
+            rendered.stats.coverage * 100.0,
+            if blank.hint.is_empty() { "" } else { ": " },
+            blank.hint
+        );
+        if blank.strict {
+            return Err(CliError::Msg(format!("--strict: {msg}")));
+        }
+        eprintln!("parvo: warning: {msg}");
+    }
     let t_save = Instant::now();
     rendered.image.save(out)?;
     let save_ms = ms(t_save);
@@ -388,6 +444,7 @@ fn render_and_save(
             "shade_ms": round3(m.shade_ms),
             "render_ms": round3(m.render_ms),
             "render_ms_min": round3(runs[0].render_ms),
+            "coverage": m.coverage,
             "save_ms": round3(save_ms),
             "total_ms": round3(ms(t0)),
         });

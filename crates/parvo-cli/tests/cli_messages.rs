@@ -420,3 +420,106 @@ fn no_arguments_says_where_the_showcase_went() {
         "{e}"
     );
 }
+
+#[test]
+fn strict_turns_warnings_into_errors_without_writing_the_image() {
+    let d = temp_dir("strict");
+    // A texture coordinate index past the end: one warning, then it renders.
+    let obj = write(
+        &d,
+        "past.obj",
+        "v -1 -1 0\nv 1 -1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n",
+    );
+    let out = d.join("past.png");
+    let o = render(&obj, &out, &["--width", "16", "--height", "12"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("parvo: warning:") && e.contains("texture coordinate 2"),
+        "{e}"
+    );
+    assert!(out.is_file());
+    let strict = d.join("strict.png");
+    fails_with(
+        &render(
+            &obj,
+            &strict,
+            &["--width", "16", "--height", "12", "--strict"],
+        ),
+        1,
+        &[
+            "parvo: error: --strict: 1 warning(s)",
+            "past.obj: line 5",
+            "texture coordinate 2",
+        ],
+    );
+    assert!(!strict.exists(), "--strict wrote the image");
+}
+
+#[test]
+fn an_edge_on_model_warns_that_the_frame_is_blank() {
+    let d = temp_dir("blank");
+    // A flat square in the xz plane, seen from the front: exactly edge-on.
+    let obj = write(
+        &d,
+        "flat.obj",
+        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nf 1 2 3 4\n",
+    );
+    let out = d.join("edge.png");
+    let args = ["--width", "32", "--height", "24", "--view", "0,0"];
+    let o = render(&obj, &out, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("parvo: warning:") && e.contains("almost nothing") && e.contains("edge-on"),
+        "{e}"
+    );
+    assert!(out.is_file(), "the blank frame is still written");
+    // From above it shows, and says nothing.
+    let o = render(
+        &obj,
+        &d.join("top.png"),
+        &["--width", "32", "--height", "24", "--view", "top"],
+    );
+    assert!(
+        o.status.success() && !stderr(&o).contains("warning"),
+        "{}",
+        stderr(&o)
+    );
+    // With --strict the blank frame is an error, and nothing is written.
+    let strict = d.join("strict.png");
+    let mut with_strict = args.to_vec();
+    with_strict.push("--strict");
+    fails_with(
+        &render(&obj, &strict, &with_strict),
+        1,
+        &["--strict:", "almost nothing"],
+    );
+    assert!(!strict.exists());
+}
+
+#[test]
+fn cull_backfaces_makes_an_obj_single_sided() {
+    let d = temp_dir("cull");
+    // One square facing +z, seen from behind (azimuth 180).
+    let obj = write(
+        &d,
+        "sq.obj",
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nf 1 2 3 4\n",
+    );
+    let args = ["--width", "32", "--height", "24", "--view", "180,0"];
+    let o = render(&obj, &d.join("two.png"), &args);
+    assert!(
+        o.status.success() && !stderr(&o).contains("almost nothing"),
+        "{}",
+        stderr(&o)
+    );
+    let mut culled = args.to_vec();
+    culled.push("--cull-backfaces");
+    let o = render(&obj, &d.join("one.png"), &culled);
+    assert!(
+        o.status.success() && stderr(&o).contains("almost nothing"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -541,8 +541,8 @@ fn broken_models_are_refused_with_the_file_and_the_element() {
         &[&"render", &before, &"-o", &out],
         &["before.obj", "line 4"],
     );
-    let uv = case("uv.obj", format!("{tri}vt 0 0\nf 1/1 2/5 3/1\n").as_bytes());
-    fails(&[&"render", &uv, &"-o", &out], &["uv.obj", "line 5"]);
+    // A texture coordinate past the end is a warning (the uvs are dropped;
+    // tests/cli_messages.rs), not a refusal.
     let nan = case("nan.obj", b"v 0 0 0\nv 1 nan 0\nv 0 1 0\nf 1 2 3\n");
     fails(&[&"render", &nan, &"-o", &out], &["nan.obj", "line 2"]);
     // The same OBJ through a scene's `file` object: the scene and the model are named.
@@ -620,10 +620,14 @@ fn check_bad_obj_files(dir: &Path, label: &str) {
             _ => {
                 assert_eq!(code, 0, "{name}: {stderr}");
                 assert!(out.is_file(), "{name}");
+                // (The iso view sees the triangle of
+                // obj_with_no_face_in_chunk.obj edge-on: a blank-frame
+                // warning naming its image.)
+                let stem = name.trim_end_matches(".obj");
                 assert!(
                     stderr
                         .lines()
-                        .all(|l| l.starts_with("parvo: warning: ") && l.contains(name.as_str())),
+                        .all(|l| l.starts_with("parvo: warning: ") && l.contains(stem)),
                     "{stderr}"
                 );
                 if name == "notenoughindices.obj" {

@@ -127,5 +127,6 @@ pub(crate) fn render_stats<'py>(
     d.set_item("render_ms", r.stats.render_ms)?;
     d.set_item("triangles", r.stats.triangles)?;
     d.set_item("tiles", r.stats.tiles)?;
+    d.set_item("coverage", r.stats.coverage)?;
     Ok(d)
 }

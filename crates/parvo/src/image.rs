@@ -205,6 +205,33 @@ impl Image {
         self.channels == 2 || self.channels == 4
     }
 
+    /// The image without its alpha channel (grey + alpha becomes grey, RGBA
+    /// becomes RGB; the colour samples are kept as stored); an image
+    /// without alpha is returned as it is.
+    pub fn without_alpha(&self) -> Image {
+        if !self.has_alpha() {
+            return self.clone();
+        }
+        let c = self.channels as usize;
+        fn drop_last<T: Copy>(v: &[T], c: usize) -> Vec<T> {
+            v.chunks_exact(c)
+                .flat_map(|t| t[..c - 1].iter().copied())
+                .collect()
+        }
+        let data = match &self.data {
+            TexelData::U8(v) => TexelData::U8(drop_last(v, c)),
+            TexelData::U16(v) => TexelData::U16(drop_last(v, c)),
+            TexelData::F32(v) => TexelData::F32(drop_last(v, c)),
+        };
+        Image {
+            width: self.width,
+            height: self.height,
+            channels: self.channels - 1,
+            color_space: self.color_space,
+            data,
+        }
+    }
+
     /// Bytes of sample storage.
     pub fn byte_size(&self) -> usize {
         self.data.len() * self.format().bytes()

@@ -1,8 +1,14 @@
 //! Materials of the extended Blinn-Phong model and their texture layers
 //! (the lecture's "Möglichkeiten der Beeinflussung der Beleuchtungsrechnung").
 
+use crate::error::Result;
+use crate::image::{Image, TexelData};
+use crate::mipmap::{MipOptions, MipPyramid};
 use crate::sampler::{Sampler, TexCoord2D};
+use crate::texture::Texture;
 use glam::{Vec2, Vec3};
+use std::collections::HashMap;
+use std::sync::Arc;
 
 /// What a texture layer drives (the lecture's "Möglichkeiten der
 /// Beeinflussung der Beleuchtungsrechnung", numbered as there). Mode 7,
@@ -314,6 +320,10 @@ pub struct Material {
     pub alpha_mode: AlphaMode,
     /// Lit from both sides: back faces use the flipped normal.
     pub double_sided: bool,
+    /// Back faces (clockwise on screen) are not drawn: glTF's
+    /// `doubleSided: false`. The scene's own
+    /// [`cull_backfaces`](crate::Scene::cull_backfaces) culls every material.
+    pub cull_backfaces: bool,
     /// No lighting: the colour is the (texture-modulated) `m_diff`, or the
     /// texture itself in `replace` mode.
     pub unlit: bool,
@@ -334,6 +344,7 @@ impl Default for Material {
             opacity: 1.0,
             alpha_mode: AlphaMode::Blend,
             double_sided: false,
+            cull_backfaces: false,
             unlit: false,
             layers: Vec::new(),
             tessellation: Tessellation::default(),
@@ -346,4 +357,106 @@ impl Material {
     pub fn has_layer(&self, mode: TextureMode) -> bool {
         self.layers.iter().any(|l| l.mode == mode)
     }
+}
+/// Whether layer `l` of material `m` reads its texture's alpha: an `alpha`
+/// layer (unless the material is opaque, which ignores opacity), or any
+/// layer told to read channel `a`.
+fn reads_alpha(m: &Material, l: &TextureLayer) -> bool {
+    l.channel.resolve(l.mode, true) == Channel::A
+        && !(l.mode == TextureMode::Alpha && m.alpha_mode == AlphaMode::Opaque)
+}
+
+/// Whether layer `l` of `m` samples its texture with alpha: it reads the
+/// alpha, or it is a colour layer of a transparent or cut-out material
+/// whose alpha comes from the same texture (then its colour is filtered
+/// premultiplied, so that the colour of invisible texels does not bleed
+/// into the visible edge).
+fn keeps_alpha(m: &Material, l: &TextureLayer) -> bool {
+    reads_alpha(m, l)
+        || (!l.mode.is_scalar()
+            && m.layers.iter().any(|o| {
+                o.texture == l.texture && o.mode == TextureMode::Alpha && reads_alpha(m, o)
+            }))
+}
+
+/// Whether every alpha sample of `image` is 1 (or it has no alpha).
+fn alpha_is_one(image: &Image) -> bool {
+    if !image.has_alpha() {
+        return true;
+    }
+    let c = image.channels() as usize;
+    match image.data() {
+        TexelData::U8(v) => v.iter().skip(c - 1).step_by(c).all(|&a| a == u8::MAX),
+        TexelData::U16(v) => v.iter().skip(c - 1).step_by(c).all(|&a| a == u16::MAX),
+        TexelData::F32(v) => v.iter().skip(c - 1).step_by(c).all(|&a| a >= 1.0),
+    }
+}
+
+/// Gives every layer that does not use its texture's alpha a copy of that
+/// texture without the alpha channel.
+///
+/// Textures are filtered and sampled with premultiplied alpha, so a texel
+/// of alpha 0 has lost its colour: a colour layer divides it back
+/// ("straightens" it) and gets black. Files often leave alpha at 0 where it
+/// is unused (an opaque glTF material, an OBJ `map_Kd` without `map_d`, a
+/// scene layer that is not an `alpha` layer), and there the colour must
+/// come out as if alpha were 1. Such layers are pointed at a new texture
+/// made from the same level-0 image with the alpha channel dropped (same
+/// sampler, pyramid rebuilt with its wrap modes), named `"NAME (no
+/// alpha)"`. Textures whose alpha is 1 everywhere are left alone (the
+/// division changes nothing), as are the layers that need the alpha (see
+/// `keeps_alpha`). `names` runs parallel to `textures`.
+pub(crate) fn ignore_unused_alpha(
+    materials: &mut [Material],
+    textures: &mut Vec<Texture>,
+    names: &mut Vec<String>,
+) -> Result<()> {
+    let mut variant: HashMap<usize, usize> = HashMap::new();
+    for m in materials.iter_mut() {
+        let moves: Vec<usize> = (0..m.layers.len())
+            .filter(|&i| {
+                let l = &m.layers[i];
+                textures.get(l.texture).is_some_and(Texture::has_alpha) && !keeps_alpha(m, l)
+            })
+            .collect();
+        for i in moves {
+            let t = m.layers[i].texture;
+            let new = match variant.get(&t) {
+                Some(&k) => k,
+                None => {
+                    let Texture::Image { pyramid, sampler } = &textures[t] else {
+                        continue;
+                    };
+                    if alpha_is_one(pyramid.base()) {
+                        continue;
+                    }
+                    let options = MipOptions {
+                        wrap: [sampler.wrap_u, sampler.wrap_v],
+                        ..MipOptions::default()
+                    };
+                    let levels = if pyramid.level_count() == 1 {
+                        MipPyramid::single(pyramid.base().without_alpha())
+                    } else {
+                        MipPyramid::build(pyramid.base().without_alpha(), &options)?
+                    };
+                    levels.prepare_sampling();
+                    let opaque = Texture::Image {
+                        pyramid: Arc::new(levels),
+                        sampler: *sampler,
+                    };
+                    let name = format!(
+                        "{} (no alpha)",
+                        names.get(t).map_or("texture", String::as_str)
+                    );
+                    textures.push(opaque);
+                    names.resize(textures.len() - 1, String::new());
+                    names.push(name);
+                    variant.insert(t, textures.len() - 1);
+                    textures.len() - 1
+                }
+            };
+            m.layers[i].texture = new;
+        }
+    }
+    Ok(())
 }

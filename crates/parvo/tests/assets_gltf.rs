@@ -144,8 +144,9 @@ fn alpha_blend_mode_test_maps_every_alpha_mode() {
         (v, t, m)
     );
     assert_eq!((v, t, m), (137, 61, 6));
-    // 8 images used, plus the two textures baked from the metallic-roughness map.
-    assert_eq!(a.textures.len(), 10);
+    // 8 images used, the two textures baked from the metallic-roughness
+    // map, and the ramp without its alpha for MatOpaque.
+    assert_eq!(a.textures.len(), 11, "{:?}", a.texture_names);
     let mode = |name: &str| {
         let k = a.material_names.iter().position(|n| n == name).unwrap();
         a.materials[k].alpha_mode
@@ -155,6 +156,46 @@ fn alpha_blend_mode_test_maps_every_alpha_mode() {
     assert_eq!(mode("MatCutoff25"), AlphaMode::Mask { cutoff: 0.25 });
     assert_eq!(mode("MatCutoffDefault"), AlphaMode::Mask { cutoff: 0.5 });
     assert_eq!(mode("MatCutoff75"), AlphaMode::Mask { cutoff: 0.75 });
+    // The OPAQUE row shows the green check mark that sits where the ramp's
+    // alpha is 0: its layer samples the ramp without alpha, whose texels
+    // there keep their colour (premultiplied, they would be black).
+    let opaque = &a.materials[a
+        .material_names
+        .iter()
+        .position(|n| n == "MatOpaque")
+        .unwrap()];
+    let Texture::Image { pyramid, .. } = &a.textures[opaque.layers[0].texture] else {
+        panic!("image texture")
+    };
+    let name = a.texture_names[opaque.layers[0].texture]
+        .strip_suffix(" (no alpha)")
+        .unwrap();
+    let Texture::Image {
+        pyramid: with_alpha,
+        ..
+    } = &a.textures[a.texture_names.iter().position(|n| n == name).unwrap()]
+    else {
+        panic!("image texture")
+    };
+    let (flat, full) = (pyramid.base(), with_alpha.base());
+    assert!(
+        !flat.has_alpha() && full.has_alpha(),
+        "{:?}",
+        a.texture_names
+    );
+    let mut green_under_alpha_0 = 0;
+    for y in 0..full.height() {
+        for x in 0..full.width() {
+            let (t, c) = (full.texel(x, y), flat.texel(x, y));
+            if t.w == 0.0 && c.y > c.x + 0.2 && c.y > c.z + 0.2 {
+                green_under_alpha_0 += 1;
+            }
+        }
+    }
+    assert!(
+        green_under_alpha_0 > 100,
+        "{green_under_alpha_0} green texels under alpha 0"
+    );
     // The bed: base colour, baked specular and shininess, normal, occlusion.
     let bed = &a.materials[a.material_names.iter().position(|n| n == "MatBed").unwrap()];
     let modes: Vec<TextureMode> = bed.layers.iter().map(|l| l.mode).collect();
@@ -215,7 +256,7 @@ fn a_gltf_with_an_embedded_buffer_is_the_same_model_as_the_glb() {
     assert_eq!(a.texture_names, ["atlas.png"]);
     assert!(a.cameras.is_empty());
     assert!(a.warnings.is_empty(), "{:?}", a.warnings);
-    assert_eq!(a.input_files, [gltf.clone()]);
+    assert_eq!(a.input_files, std::slice::from_ref(&gltf));
     let (coverage, tex) = render_checks(&a);
     assert!(coverage > 0.1 && coverage < 0.9, "coverage {coverage}");
     assert!(tex > 5.0, "texture contribution {tex}");
@@ -342,8 +383,10 @@ fn every_alpha_mode_and_a_fully_textured_material() {
     // One texture per image, colour space and mask cutoff (a cutoff keeps
     // its coverage through the mip levels): the ramp for opaque and blend,
     // three masked ramps, the bed's base, normal and occlusion maps, and
-    // the two baked from its metallic-roughness map.
-    assert_eq!(a.textures.len(), 9, "{:?}", a.texture_names);
+    // the two baked from its metallic-roughness map; then the ramp without
+    // its alpha for the opaque material, and the occlusion map without its
+    // alpha (its red channel is used, and alpha 0 would have erased it).
+    assert_eq!(a.textures.len(), 11, "{:?}", a.texture_names);
     let bed = &a.materials[a.material_names.iter().position(|n| n == "MatBed").unwrap()];
     let modes: Vec<TextureMode> = bed.layers.iter().map(|l| l.mode).collect();
     use TextureMode::*;
@@ -526,11 +569,15 @@ fn materials_samplers_transforms_lights_and_cameras() {
     assert_eq!(a.material_names, ["masked", "metal"]);
 
     // Base colour to ambient and diffuse; roughness 0.5 → n = 2/0.25² − 2 = 30;
-    // dielectric specular 0.04 · (30 + 8)/8 = 0.19.
+    // dielectric specular 0.04 · (30 + 2)/8 = 0.16.
     let m = &a.materials[0];
     let base = Vec3::new(0.5, 0.25, 1.0);
     assert_eq!((m.m_amb, m.m_diff), (base, base));
-    assert!((m.m_spec - Vec3::splat(0.19)).abs().max_element() < 1e-6);
+    assert!(
+        (m.m_spec - Vec3::splat(0.16)).abs().max_element() < 1e-6,
+        "{}",
+        m.m_spec
+    );
     assert_eq!(m.m_shi, 30.0);
     assert_eq!(m.m_emi, Vec3::new(2.0, 0.0, 0.0));
     assert_eq!(m.opacity, 0.5);
@@ -557,9 +604,9 @@ fn materials_samplers_transforms_lights_and_cameras() {
     );
     assert_eq!(pyramid.base().color_space(), ColorSpace::Srgb);
 
-    // Metallic-roughness baked: texel 0 (r = 1, m = 0): n = 1, specular
-    // 0.04 · 9/8 = 0.045; texel 1 (r = 0, m = 1): n = 1024, specular
-    // base · 1032/8 = base · 129. Shininess scale n / 1024; the mean
+    // Metallic-roughness baked: texel 0 (r = 1, m = 0): n = 0, specular
+    // 0.04 · 2/8 = 0.01; texel 1 (r = 0, m = 1): n = 1024, specular
+    // base · 1026/8 = base · 128.25. Shininess scale n / 1024; the mean
     // metalness 1/2 scales the diffuse term.
     let m = &a.materials[1];
     let base = Vec3::new(1.0, 0.5, 0.25);
@@ -575,18 +622,18 @@ fn materials_samplers_transforms_lights_and_cameras() {
         pyramid.base().texel(x, 0)
     };
     assert!(
-        (texel(0, 0) - Vec4::new(0.045, 0.045, 0.045, 1.0))
+        (texel(0, 0) - Vec4::new(0.01, 0.01, 0.01, 1.0))
             .abs()
             .max_element()
             < 1e-6
     );
     assert!(
-        (texel(0, 1) - (base * 129.0).extend(1.0))
+        (texel(0, 1) - (base * 128.25).extend(1.0))
             .abs()
             .max_element()
             < 1e-4
     );
-    assert!((texel(1, 0).x - 1.0 / 1024.0).abs() < 1e-9);
+    assert_eq!(texel(1, 0).x, 0.0);
     assert_eq!(texel(1, 1).x, 1.0);
     // The missing normal map: a warning naming it, the material without it.
     assert!(
@@ -749,6 +796,212 @@ fn broken_gltf_files_are_errors_naming_the_element() {
         .to_string();
     assert!(
         msg.contains("half.glb") && msg.contains("truncated"),
+        "{msg}"
+    );
+}
+
+/// A 2 x 2 quad in z = 0 facing +z as a .glb: `mode` 4 (TRIANGLES, two
+/// triangles), 5 (TRIANGLE_STRIP) or 6 (TRIANGLE_FAN), every triangle
+/// counter-clockwise seen from +z; `material` members (e.g.
+/// `"doubleSided": true`).
+fn quad_glb(path: &Path, mode: u32, material: &str) -> PathBuf {
+    let mut g = GltfBuilder::default();
+    // Strip order zig-zags; fan and triangles go round.
+    let (pos, idx): (Vec<f32>, Vec<u16>) = match mode {
+        5 => (
+            vec![-1., -1., 0., 1., -1., 0., -1., 1., 0., 1., 1., 0.],
+            vec![0, 1, 2, 3],
+        ),
+        6 => (
+            vec![-1., -1., 0., 1., -1., 0., 1., 1., 0., -1., 1., 0.],
+            vec![0, 1, 2, 3],
+        ),
+        _ => (
+            vec![-1., -1., 0., 1., -1., 0., 1., 1., 0., -1., 1., 0.],
+            vec![0, 1, 2, 0, 2, 3],
+        ),
+    };
+    let p = g.floats(&pos, 3, true);
+    let n = g.floats(&[0., 0., 1.].repeat(4), 3, false);
+    let i = g.indices(&idx);
+    let members = format!(
+        r#""scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+"meshes": [{{"primitives": [{{"attributes": {{"POSITION": {p}, "NORMAL": {n}}}, "indices": {i}, "mode": {mode}, "material": 0}}]}}],
+"materials": [{{"pbrMetallicRoughness": {{"metallicFactor": 0}}{material}}}]"#
+    );
+    g.write(path, &members)
+}
+
+/// The fraction of samples covered when the asset is seen from azimuth
+/// `deg` (0 = from +z, 180 = from −z), and the rendered bytes.
+fn coverage_from(a: &Asset, deg: f64) -> (f64, Vec<u8>) {
+    let scene = a.stage(&StageOptions {
+        orbit: parvo::Orbit {
+            azimuth_deg: deg,
+            elevation_deg: 10.0,
+        },
+        width: 48,
+        height: 36,
+        background: Vec3::ZERO,
+        ..StageOptions::default()
+    });
+    let r = parvo::render(&scene, &parvo::RenderOptions::default()).unwrap();
+    let parvo::TexelData::U8(bytes) = r.image.into_data() else {
+        panic!("8-bit output")
+    };
+    (r.stats.coverage, bytes)
+}
+
+#[test]
+fn single_sided_materials_cull_back_faces_with_the_winding_of_strips_and_fans() {
+    let dir = temp_dir("culling");
+    let (front_tris, _) = coverage_from(&load(&quad_glb(&dir.join("tris.glb"), 4, "")), 0.0);
+    assert!(front_tris > 0.2, "front {front_tris}");
+    for mode in [4, 5, 6] {
+        let a = load(&quad_glb(&dir.join(format!("single{mode}.glb")), mode, ""));
+        assert!(a.materials[0].cull_backfaces && !a.materials[0].double_sided);
+        assert_eq!(a.triangle_count(), 2, "mode {mode}");
+        // From the front the whole quad (every strip triangle alternates
+        // its order, and both must face the front); from behind, nothing.
+        let (front, _) = coverage_from(&a, 0.0);
+        assert!(
+            (front - front_tris).abs() < 1e-9,
+            "mode {mode}: {front} vs {front_tris}"
+        );
+        let (back, _) = coverage_from(&a, 180.0);
+        assert_eq!(back, 0.0, "mode {mode}: back faces drawn");
+        // Double-sided: seen from both sides.
+        let a = load(&quad_glb(
+            &dir.join(format!("double{mode}.glb")),
+            mode,
+            r#", "doubleSided": true"#,
+        ));
+        assert!(!a.materials[0].cull_backfaces);
+        let (back, _) = coverage_from(&a, 180.0);
+        assert!((back - front_tris).abs() < 1e-9, "mode {mode}: {back}");
+    }
+    // A scene that includes the model culls as the model view does; the
+    // scene's own plane (two-sided) stays visible from behind.
+    let scene = |z: f64| {
+        format!(
+            "[image]\nwidth = 48\nheight = 36\n[camera]\neye = [0.0, 0.0, {z}]\n\
+             [materials.m]\nm_diff = [0.8, 0.8, 0.8]\n\
+             [[objects]]\nfile = \"single5.glb\"\n\
+             [[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, {z}]\n"
+        )
+    };
+    let cover = |z: f64| {
+        let s = parvo::Scene::from_toml(&scene(z), &dir.join("s.toml"), &dir, &Default::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        parvo::render(&s, &parvo::RenderOptions::default())
+            .unwrap()
+            .stats
+            .coverage
+    };
+    assert!(cover(4.0) > 0.1);
+    assert_eq!(cover(-4.0), 0.0);
+}
+
+#[test]
+fn an_emissive_only_material_is_the_emission_over_a_rough_white_metal() {
+    // No pbrMetallicRoughness block: base 1, metallic 1, roughness 1. A
+    // reference viewer shows it pale green; it was pure white when a rough
+    // metal's highlight was 1.125 a light (now 0.25, GGX's peak).
+    let dir = temp_dir("emissive");
+    let mut g = GltfBuilder::default();
+    let prim = g.primitive(&fixtures::box_mesh([0.5; 3]));
+    let members = format!(
+        r#""scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+"meshes": [{{"primitives": [{{{prim}, "material": 0}}]}}],
+"materials": [{{"emissiveFactor": [0.1, 0.6, 0.2]}}]"#
+    );
+    let a = load(&g.write(&dir.join("emissive.glb"), &members));
+    let m = &a.materials[0];
+    assert_eq!(m.m_diff, Vec3::ZERO);
+    assert_eq!((m.m_shi, m.m_spec), (0.0, Vec3::splat(0.25)));
+    let (coverage, bytes) = coverage_from(&a, 30.0);
+    assert!(coverage > 0.2);
+    // Mean colour of the box's pixels (those not the background).
+    let bg = [0u8; 3];
+    let px: Vec<[f64; 3]> = bytes
+        .chunks_exact(3)
+        .filter(|p| **p != bg)
+        .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
+        .collect();
+    let mean = |c: usize| px.iter().map(|p| p[c]).sum::<f64>() / px.len() as f64;
+    let (r, g, b) = (mean(0), mean(1), mean(2));
+    assert!(
+        g > r + 25.0 && g > b + 20.0,
+        "not green: {r:.0} {g:.0} {b:.0}"
+    );
+    assert!(
+        r < 235.0 && b < 240.0,
+        "washed out to white: {r:.0} {g:.0} {b:.0}"
+    );
+}
+
+#[test]
+fn malformed_and_skipped_primitives_are_warnings_naming_them() {
+    let dir = temp_dir("prims");
+    let mut g = GltfBuilder::default();
+    let p = g.floats(
+        &[-1., -1., 0., 1., -1., 0., 1., 1., 0., -1., 1., 0.],
+        3,
+        true,
+    );
+    let seven = g.indices(&[0, 1, 2, 0, 2, 3, 1]);
+    let two = g.indices(&[0, 1]);
+    let members = format!(
+        r#""scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+"meshes": [{{"primitives": [
+  {{"attributes": {{"POSITION": {p}}}, "indices": {seven}}},
+  {{"attributes": {{"POSITION": {p}}}, "indices": {two}, "mode": 5}},
+  {{"attributes": {{"POSITION": {p}}}, "mode": 1}}]}}]"#
+    );
+    let a = load(&g.write(&dir.join("prims.gltf"), &members));
+    assert_eq!(a.triangle_count(), 2);
+    let has = |needles: &[&str]| {
+        a.warnings
+            .iter()
+            .any(|w| needles.iter().all(|n| w.contains(n)))
+    };
+    assert!(
+        has(&[
+            "prims.gltf",
+            "primitives[0]",
+            "TRIANGLES with 7 indices",
+            "last 1"
+        ]),
+        "{:?}",
+        a.warnings
+    );
+    assert!(
+        has(&["primitives[1]", "TriangleStrip with 2 indices"]),
+        "{:?}",
+        a.warnings
+    );
+    assert!(
+        has(&["primitives[2]", "Lines primitives are skipped"]),
+        "{:?}",
+        a.warnings
+    );
+    // Nothing but points: the error says why.
+    let mut g = GltfBuilder::default();
+    let p = g.floats(&[0., 0., 0., 1., 0., 0.], 3, true);
+    let members = format!(
+        r#""scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+"meshes": [{{"primitives": [{{"attributes": {{"POSITION": {p}}}, "mode": 0}}]}}]"#
+    );
+    let e = Asset::load(
+        &g.write(&dir.join("points.glb"), &members),
+        &AssetOptions::default(),
+    )
+    .unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("points.glb")
+            && msg.contains("no triangles")
+            && msg.contains("Points primitives are skipped"),
         "{msg}"
     );
 }

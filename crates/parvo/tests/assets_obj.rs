@@ -624,3 +624,87 @@ fn a_missing_texture_renders_with_a_warning_naming_it() {
     let (coverage, _, _) = render_stats(&a);
     assert!(coverage > 0.05, "coverage {coverage}");
 }
+
+#[test]
+fn an_index_past_the_end_drops_that_attribute_with_one_warning() {
+    let dir = temp_dir("attr-range");
+    // Four corners refer to vt 3 and vn 5 of a file with two of each (an
+    // exporter bug seen in the wild); the positions are fine.
+    let text = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 1\nvn 0 0 1\nvn 0 0 1\n\
+                f 1/1/1 2/2/2 3/3/5\nf 1/1/1 3/2/2 4/1/1\n";
+    let a = load(&write(&dir, "past.obj", text));
+    assert_eq!(a.triangle_count(), 2);
+    let uv: Vec<&String> = a
+        .warnings
+        .iter()
+        .filter(|w| w.contains("texture coordinate"))
+        .collect();
+    let vn: Vec<&String> = a.warnings.iter().filter(|w| w.contains("normal")).collect();
+    assert_eq!(uv.len(), 1, "{:?}", a.warnings);
+    assert!(
+        uv[0].contains("past.obj")
+            && uv[0].contains("line 9")
+            && uv[0].contains("texture coordinate 3"),
+        "{}",
+        uv[0]
+    );
+    assert_eq!(vn.len(), 1, "{:?}", a.warnings);
+    assert!(
+        vn[0].contains("line 9") && vn[0].contains("normal 5"),
+        "{}",
+        vn[0]
+    );
+    // Dropped for the whole file: every uv is (0, 0), normals are computed
+    // (the quad faces +z).
+    let m = &a.parts[0].mesh;
+    assert!(m.uvs.iter().all(|uv| *uv == parvo::glam::DVec2::ZERO));
+    assert!(m.normals.iter().all(|n| (*n - DVec3::Z).length() < 1e-12));
+    // Only the uvs: the good normals stay.
+    let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0.6 0 0.8\nf 1/1/1 2/-4/1 3/1/1\n";
+    let a = load(&write(&dir, "before_first.obj", text));
+    assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+    assert!(a.warnings[0].contains("line 6") && a.warnings[0].contains("before the first"));
+    assert!(a.parts[0]
+        .mesh
+        .normals
+        .iter()
+        .all(|n| (*n - DVec3::new(0.6, 0.0, 0.8)).length() < 1e-12));
+    // A position past the end stays an error naming the line.
+    let e = Asset::load(
+        &write(&dir, "v_past.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"),
+        &AssetOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("v_past.obj:line 4") && e.to_string().contains("vertex 4"),
+        "{e}"
+    );
+}
+
+#[test]
+fn nan_in_a_vertex_colour_is_a_warning_nan_in_a_position_an_error() {
+    let dir = temp_dir("vcolour");
+    let text = "v 0 0 0 1 0 0\nv 1 0 0 nan 0 0\nv 0 1 0 0 0 xyz\nf 1 2 3\n";
+    let a = load(&write(&dir, "colours.obj", text));
+    assert_eq!(a.triangle_count(), 1);
+    assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+    assert!(
+        a.warnings[0].contains("colours.obj: line 2") && a.warnings[0].contains("`nan`"),
+        "{}",
+        a.warnings[0]
+    );
+    for (name, text, place) in [
+        (
+            "nan_x.obj",
+            "v nan 0 0 1 1 1\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            "line 1",
+        ),
+        ("short.obj", "v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "line 1"),
+    ] {
+        let e = Asset::load(&write(&dir, name, text), &AssetOptions::default()).unwrap_err();
+        assert!(
+            e.to_string().contains(name) && e.to_string().contains(place),
+            "{e}"
+        );
+    }
+}

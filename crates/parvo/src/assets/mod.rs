@@ -47,11 +47,22 @@ impl Asset {
             AssetFormat::Gltf => gltf::load(path, options)?,
         };
         asset.path = path.to_path_buf();
+        crate::material::ignore_unused_alpha(
+            &mut asset.materials,
+            &mut asset.textures,
+            &mut asset.texture_names,
+        )?;
         if asset.parts.iter().all(|p| p.mesh.indices.is_empty()) {
+            // The warnings say why (points, lines, short primitives).
+            let why = if asset.warnings.is_empty() {
+                String::new()
+            } else {
+                format!("; {}", asset.warnings.join("; "))
+            };
             return Err(Error::scene(
                 path,
                 None,
-                "the model has no triangles (nothing to render)",
+                format!("the model has no triangles (nothing to render){why}"),
             ));
         }
         for p in &asset.parts {

@@ -90,6 +90,20 @@ pub struct RenderStats {
     pub triangles: usize,
     /// Tiles.
     pub tiles: usize,
+    /// The fraction of samples on which a surface was drawn (opaque, or
+    /// transparent over the background): 0 is a blank frame, the
+    /// background only (see [`RenderStats::looks_blank`]).
+    pub coverage: f64,
+}
+
+impl RenderStats {
+    /// Whether the frame shows (almost) nothing: fewer than 1 in 10 000
+    /// samples, and fewer than 4 pixels' worth, drawn by a surface — a model
+    /// seen exactly edge-on, a camera looking away from the scene.
+    pub fn looks_blank(&self, width: u32, height: u32) -> bool {
+        let pixels = width as f64 * height as f64;
+        self.coverage < 1e-4 && self.coverage * pixels < 4.0
+    }
 }
 
 /// A rendered image and its statistics.
@@ -175,6 +189,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         render_ms: ms(t0),
         triangles: frame.setups.len(),
         tiles: tiles.count,
+        coverage: tiles.covered as f64 / (width as f64 * height as f64 * img.spp as f64),
     };
     Ok(Rendered { image, stats })
 }

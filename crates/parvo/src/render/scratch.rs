@@ -2,7 +2,7 @@
 //! samples being shaded, the visibility and fragment buffers, the texel and
 //! lighting lanes; and the runs of equal triangle ids in them.
 
-use crate::raster::Fragment;
+use crate::raster::{Fragment, NO_TRIANGLE};
 use crate::sampler::TexCoord2D;
 use crate::shading::{SpanLighting, SPAN};
 use crate::texture::TextureEvalContext;
@@ -67,9 +67,34 @@ pub(super) fn run_end(ids: &[u32], from: usize, v: u32) -> usize {
     i
 }
 
+/// The samples of a tile where the background (`ids` = [`NO_TRIANGLE`])
+/// has at least one fragment of `frags` in front of it.
+pub(super) fn fragments_over_background(frags: &[Fragment], ids: &[u32]) -> u64 {
+    let mut seen = vec![0u64; ids.len().div_ceil(64)];
+    let mut count = 0;
+    for f in frags {
+        let at = f.at as usize;
+        if ids.get(at) == Some(&NO_TRIANGLE) && seen[at / 64] & (1 << (at % 64)) == 0 {
+            seen[at / 64] |= 1 << (at % 64);
+            count += 1;
+        }
+    }
+    count
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fragments_over_the_background_are_counted_once_per_sample() {
+        let f = |at| Fragment { at, z: 0.5, tri: 0 };
+        let ids = [NO_TRIANGLE, 3, NO_TRIANGLE, NO_TRIANGLE];
+        // Two fragments on sample 0, one on the opaque sample 1, one on 3.
+        let frags = [f(0), f(1), f(0), f(3)];
+        assert_eq!(fragments_over_background(&frags, &ids), 2);
+        assert_eq!(fragments_over_background(&[], &ids), 0);
+    }
 
     #[test]
     fn run_end_finds_the_first_other_id() {

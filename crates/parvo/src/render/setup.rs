@@ -261,7 +261,8 @@ fn setup_chunk(
         };
         let id = out.setups.len() as u32;
         let before = out.rasters.len();
-        raster::snap_polygon(&poly, ctx.width, ctx.height, ctx.cull, id, &mut out.rasters);
+        let cull = ctx.cull || plan.m.cull_backfaces;
+        raster::snap_polygon(&poly, ctx.width, ctx.height, cull, id, &mut out.rasters);
         if out.rasters.len() == before {
             continue;
         }

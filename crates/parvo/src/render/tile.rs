@@ -6,7 +6,7 @@
 
 use super::composite::shade_fragments;
 use super::frame::Frame;
-use super::scratch::{run_end, Scratch};
+use super::scratch::{fragments_over_background, run_end, Scratch};
 use super::shade::{shade_run, RunDest};
 use super::target::{write_rows, SharedPtr, Target};
 use crate::image::TexelData;
@@ -30,6 +30,9 @@ pub(super) struct Tiles {
     pub(super) raster_ns: u64,
     /// Nanoseconds of the shading passes, summed over the threads.
     pub(super) shade_ns: u64,
+    /// Samples (over all sample positions) on which a surface was drawn:
+    /// an opaque triangle, or at least one transparent fragment.
+    pub(super) covered: u64,
 }
 
 /// Renders all tiles of `frame` in parallel into a `format` image, calling
@@ -56,12 +59,14 @@ pub(super) fn render_tiles(
     };
     let raster_ns = AtomicU64::new(0);
     let shade_ns = AtomicU64::new(0);
+    let covered = AtomicU64::new(0);
     (0..tiles)
         .into_par_iter()
         .for_each_init(Scratch::default, |scratch, t| {
-            let (r, sh) = render_tile(frame, t, scratch, &target);
+            let (r, sh, c) = render_tile(frame, t, scratch, &target);
             raster_ns.fetch_add(r, Ordering::Relaxed);
             shade_ns.fetch_add(sh, Ordering::Relaxed);
+            covered.fetch_add(c, Ordering::Relaxed);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(d, tiles);
@@ -76,6 +81,7 @@ pub(super) fn render_tiles(
         count: tiles,
         raster_ns: raster_ns.into_inner(),
         shade_ns: shade_ns.into_inner(),
+        covered: covered.into_inner(),
     }
 }
 
@@ -99,8 +105,9 @@ fn tile_rect(tiles_x: u32, width: u32, height: u32, t: usize) -> Rect {
 /// Renders tile `t` into `target`: per sample position, the visibility
 /// pass (depth buffer and fragment lists), then the shading of the runs of
 /// each row and the compositing of the fragments; then the box filter.
-/// Returns the nanoseconds of the visibility and of the shading passes.
-fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u64, u64) {
+/// Returns the nanoseconds of the visibility and of the shading passes, and
+/// the samples covered by a surface.
+fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u64, u64, u64) {
     let rect = tile_rect(frame.bins.tiles_x, frame.width, frame.height, t);
     let (tw, th) = (rect.width() as usize, rect.height() as usize);
     let n = tw * th;
@@ -131,6 +138,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     let bin_t = &frame.bins_t.bins[t];
     let background = frame.scene.image.background;
     let (mut raster_ns, mut shade_ns) = (0u128, 0u128);
+    let mut covered = 0u64;
 
     for (pass, off) in frame.offsets.iter().enumerate() {
         // The first sample position writes the accumulator instead of adding
@@ -209,11 +217,14 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                         (false, _) => RunDest::Color,
                     };
                     shade_run(frame, mat, row * tw + x, x0, y, end - x, dest, s);
+                    covered += (end - x) as u64;
                 }
                 x = end;
             }
         }
         if !direct {
+            // Samples with fragments in front of the background.
+            covered += fragments_over_background(&s.frags, &s.ids[..n]);
             if !s.frags.is_empty() {
                 shade_fragments(frame, rect, sx, sy, s);
             }
@@ -246,6 +257,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     (
         raster_ns as u64,
         (shade_ns + ta.elapsed().as_nanos()) as u64,
+        covered,
     )
 }
 

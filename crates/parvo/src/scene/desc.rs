@@ -386,6 +386,8 @@ pub struct MaterialDesc {
     pub alpha_cutoff: Option<F>,
     #[serde(default)]
     pub double_sided: bool,
+    #[serde(default)]
+    pub cull_backfaces: bool,
     pub tessellation: Option<TessellationDesc>,
     #[serde(default)]
     pub unlit: bool,

@@ -202,6 +202,7 @@ impl Resolver<'_> {
                 &scene.textures,
             )?);
         }
+        scene.ignore_unused_alpha()?;
         Ok(scene)
     }
 }

@@ -46,6 +46,7 @@ impl Resolver<'_> {
                 Some(AlphaModeName::Blend) | None => AlphaMode::Blend,
             },
             double_sided: m.double_sided,
+            cull_backfaces: m.cull_backfaces,
             unlit: m.unlit,
             layers: Vec::new(),
             tessellation: Tessellation::default(),

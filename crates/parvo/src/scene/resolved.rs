@@ -63,6 +63,22 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Points every material layer that does not use its texture's alpha
+    /// (the colour layers of an opaque material, a bump layer reading a
+    /// colour channel, ...) at a copy of the texture without alpha, so that
+    /// texels of alpha 0 keep their colour instead of turning black (texels
+    /// are stored premultiplied). Done by [`Scene::load`] and
+    /// [`Asset::load`](crate::Asset::load); call it after building or
+    /// editing a scene in code. Textures with alpha 1 everywhere are left
+    /// as they are.
+    pub fn ignore_unused_alpha(&mut self) -> Result<()> {
+        crate::material::ignore_unused_alpha(
+            &mut self.materials,
+            &mut self.textures,
+            &mut self.texture_names,
+        )
+    }
+
     /// The camera and every object's triangles in world space: what a
     /// coverage mask ([`crate::Mask::Covered`]) is computed from.
     pub fn coverage(&self) -> Coverage {

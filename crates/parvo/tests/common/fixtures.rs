@@ -202,7 +202,7 @@ pub struct GltfBuilder {
 impl GltfBuilder {
     /// A buffer view of `bytes` (4-byte aligned); its index.
     pub fn view(&mut self, bytes: &[u8]) -> usize {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         self.views.push(format!(
@@ -268,6 +268,17 @@ impl GltfBuilder {
         )
     }
 
+    /// An accessor of unsigned 16-bit indices; its index.
+    pub fn indices(&mut self, idx: &[u16]) -> usize {
+        let bytes: Vec<u8> = idx.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let view = self.view(&bytes);
+        self.accessors.push(format!(
+            r#"{{"bufferView": {view}, "componentType": 5123, "count": {}, "type": "SCALAR"}}"#,
+            idx.len()
+        ));
+        self.accessors.len() - 1
+    }
+
     /// An entry of `images` holding `png` in a buffer view, named `name`.
     pub fn png_image(&mut self, png: &[u8], name: &str) -> String {
         let view = self.view(png);
@@ -312,7 +323,7 @@ impl GltfBuilder {
 /// spaces and the BIN chunk padded with zeros to 4 bytes.
 pub fn glb_bytes(json: &str, bin: &[u8]) -> Vec<u8> {
     let pad = |mut v: Vec<u8>, with: u8| {
-        while v.len() % 4 != 0 {
+        while !v.len().is_multiple_of(4) {
             v.push(with);
         }
         v

@@ -84,6 +84,8 @@ impl Loader<'_> {
                 m_diff: Vec3::splat(0.8),
                 m_spec: Vec3::ZERO,
                 alpha_mode: AlphaMode::Opaque,
+                // The glTF default material is single-sided.
+                cull_backfaces: true,
                 ..Material::default()
             });
             self.asset.material_names.push("default".into());
@@ -117,6 +119,8 @@ impl Loader<'_> {
             opacity: bc[3].clamp(0.0, 1.0),
             alpha_mode,
             double_sided: m.double_sided(),
+            // glTF: a single-sided material's back faces are culled.
+            cull_backfaces: !m.double_sided(),
             unlit: m.unlit(),
             ..Material::default()
         };

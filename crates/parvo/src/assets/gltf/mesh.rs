@@ -92,6 +92,25 @@ impl Loader<'_> {
             }
             None => (0..n as u32).collect(),
         };
+        let what = match prim.indices() {
+            Some(_) => "indices",
+            None => "vertices",
+        };
+        if mode == Mode::Triangles && !list.len().is_multiple_of(3) {
+            self.warn(format!(
+                "{}: {loc}: TRIANGLES with {} {what}, not a multiple of 3: the last {} are skipped",
+                self.path.display(),
+                list.len(),
+                list.len() % 3
+            ));
+        }
+        if matches!(mode, Mode::TriangleStrip | Mode::TriangleFan) && list.len() < 3 {
+            self.warn(format!(
+                "{}: {loc}: {mode:?} with {} {what} makes no triangle: skipped",
+                self.path.display(),
+                list.len()
+            ));
+        }
         let mut tris: Vec<[u32; 3]> = Vec::new();
         match mode {
             Mode::Triangles => {

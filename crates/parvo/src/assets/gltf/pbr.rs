@@ -13,18 +13,27 @@ use glam::Vec3;
 const MAX_BAKE_SIDE: u32 = 1024;
 
 /// Blinn-Phong exponent for a glTF roughness: `2/α² − 2` with `α = r²`
-/// (the exponent whose lobe matches GGX's near the peak), within [1, 1024].
+/// (the exponent whose lobe matches GGX's near the peak), within [0, 1024].
+/// Roughness 1 gives 0, a constant lobe, as GGX's distribution is at α = 1.
 pub(super) fn shininess_of_roughness(r: f32) -> f32 {
     let a = (r.clamp(0.0, 1.0) as f64).powi(2).max(1e-4);
-    (2.0 / (a * a) - 2.0).clamp(1.0, 1024.0) as f32
+    (2.0 / (a * a) - 2.0).clamp(0.0, 1024.0) as f32
 }
 
-/// The specular colour of a glTF surface: Fresnel at normal incidence,
-/// `F0 = mix(0.04, base, metallic)`, times the Blinn-Phong normalisation
-/// relative to the lecture's unnormalised diffuse term, `(n + 8) / 8`.
+/// The specular colour of a glTF surface for the lecture's Blinn-Phong term
+/// `m_spec (n·h)^n` (no cosine factor; diffuse `m_diff (n·l)`, so a
+/// physical BRDF `f` is `π f` here): Fresnel at normal incidence,
+/// `F0 = mix(0.04, base, metallic)`, times `(n + 2) / 8`. That factor makes
+/// the highlight's peak equal to GGX's: lit and seen head-on, GGX gives
+/// `π F0 D G / 4 = F0 / (4 α²)` (D = 1 / (π α²), G = 1), and
+/// `α² = 2 / (n + 2)` by [`shininess_of_roughness`]. A rough metal
+/// (roughness 1, n = 0) has a quarter of its base colour as a flat
+/// highlight: the earlier `(n + 8) / 8` (the energy normalisation of a lobe
+/// with a cosine factor) made it 4.5 times brighter, white under the studio
+/// rig. docs/assets.md shows the mapping.
 pub(super) fn specular_of(base: Vec3, metallic: f32, n: f32) -> Vec3 {
     let m = metallic.clamp(0.0, 1.0);
-    (Vec3::splat(0.04) * (1.0 - m) + base * m) * ((n + 8.0) / 8.0)
+    (Vec3::splat(0.04) * (1.0 - m) + base * m) * ((n + 2.0) / 8.0)
 }
 
 /// The textures baked from a metallic-roughness map, and what the material
@@ -100,16 +109,53 @@ mod tests {
     fn roughness_and_metal_map_to_blinn_phong() {
         // r = 0.5: α = 0.25, n = 2/0.0625 − 2 = 30.
         assert_eq!(shininess_of_roughness(0.5), 30.0);
-        assert_eq!(shininess_of_roughness(1.0), 1.0);
+        assert_eq!(shininess_of_roughness(1.0), 0.0);
         assert_eq!(shininess_of_roughness(0.0), 1024.0);
-        // Dielectric: 0.04 · (30 + 8)/8 = 0.19.
+        // Dielectric: 0.04 · (30 + 2)/8 = 0.16.
         let s = specular_of(Vec3::new(1.0, 0.0, 0.0), 0.0, 30.0);
-        assert!((s - Vec3::splat(0.19)).abs().max_element() < 1e-6, "{s}");
-        // Metal: the base colour.
-        let s = specular_of(Vec3::new(1.0, 0.5, 0.0), 1.0, 8.0);
+        assert!((s - Vec3::splat(0.16)).abs().max_element() < 1e-6, "{s}");
+        // Metal: the base colour times (6 + 2)/8 = 1.
+        let s = specular_of(Vec3::new(1.0, 0.5, 0.0), 1.0, 6.0);
         assert!(
-            (s - Vec3::new(2.0, 1.0, 0.0)).abs().max_element() < 1e-6,
+            (s - Vec3::new(1.0, 0.5, 0.0)).abs().max_element() < 1e-6,
             "{s}"
         );
+    }
+
+    /// GGX (Trowbridge-Reitz) with Smith's G, written out independently.
+    fn ggx_radiance(f0: f64, alpha: f64, n_l: f64, n_v: f64, n_h: f64) -> f64 {
+        let a2 = alpha * alpha;
+        let d = a2 / (std::f64::consts::PI * (n_h * n_h * (a2 - 1.0) + 1.0).powi(2));
+        let g1 = |c: f64| 2.0 * c / (c + (a2 + (1.0 - a2) * c * c).sqrt());
+        let f = f0 * d * g1(n_l) * g1(n_v) / (4.0 * n_l * n_v);
+        // Radiance for unit irradiance, in the lecture's units (× π).
+        std::f64::consts::PI * f * n_l
+    }
+
+    #[test]
+    fn the_highlight_peak_matches_ggx_head_on() {
+        for r in [0.3f32, 0.5, 0.7, 0.9, 1.0] {
+            let n = shininess_of_roughness(r);
+            let alpha = (r as f64).powi(2);
+            let ours = specular_of(Vec3::ONE, 1.0, n).x as f64;
+            let ggx = ggx_radiance(1.0, alpha, 1.0, 1.0, 1.0);
+            assert!(
+                (ours - ggx).abs() < 1e-3 * ggx.max(1.0),
+                "r {r}: {ours} vs GGX {ggx}"
+            );
+        }
+        // Off the peak, a rough metal's lobe stays within a factor of 2 of
+        // GGX's over the directions that matter (light 30° off, viewer
+        // head-on: n·h = cos 15°).
+        let (n_l, n_v, n_h) = (30f64.to_radians().cos(), 1.0, 15f64.to_radians().cos());
+        for r in [0.6f32, 0.8, 1.0] {
+            let n = shininess_of_roughness(r);
+            let ours = specular_of(Vec3::ONE, 1.0, n).x as f64 * n_h.powf(n as f64);
+            let ggx = ggx_radiance(1.0, (r as f64).powi(2), n_l, n_v, n_h);
+            assert!(
+                ours / ggx > 0.5 && ours / ggx < 2.0,
+                "r {r}: {ours} vs GGX {ggx}"
+            );
+        }
     }
 }

@@ -24,6 +24,10 @@ pub(super) struct Corner {
 /// An absent uv or normal index.
 pub(super) const NONE: u32 = u32::MAX;
 
+/// A uv or normal index that points before the first one (a negative
+/// index too large), or past any count: always out of range.
+const BEFORE_FIRST: u32 = u32::MAX - 1;
+
 /// A face: its corners in the file's corner list, its smoothing group, the
 /// part it belongs to and its line.
 pub(super) struct Face {
@@ -87,6 +91,8 @@ pub(super) fn parse(
     let mut skipped_points = 0usize;
     let mut unknown: Vec<String> = Vec::new();
     let mut short_faces: Vec<usize> = Vec::new();
+    // The first `v` line whose columns after x y z hold a non-number.
+    let mut bad_extra: Option<(usize, String)> = None;
 
     for (line, content) in logical_lines(text) {
         let Some((kw, rest)) = split_keyword(&content) else {
@@ -95,8 +101,19 @@ pub(super) fn parse(
         let tokens: Vec<&str> = rest.split_whitespace().collect();
         match kw {
             "v" => {
-                let n = numbers(path, line, "v", &tokens, 3)?;
+                let (xyz, extra) = tokens.split_at(tokens.len().min(3));
+                let n = numbers(path, line, "v", xyz, 3)?;
                 positions.push(DVec3::new(n[0], n[1], n[2]));
+                // `v x y z [w]` or `v x y z r g b`: the columns after the
+                // position are not used, so a bad value there is a warning.
+                if bad_extra.is_none() {
+                    if let Some(t) = extra
+                        .iter()
+                        .find(|t| !t.parse::<f64>().is_ok_and(f64::is_finite))
+                    {
+                        bad_extra = Some((line, t.to_string()));
+                    }
+                }
             }
             "vt" => {
                 let n = numbers(path, line, "vt", &tokens, 1)?;
@@ -216,6 +233,12 @@ pub(super) fn parse(
             if short_faces.len() > 5 { ", ..." } else { "" }
         ));
     }
+    if let Some((line, t)) = bad_extra {
+        asset.warnings.push(format!(
+            "{}: line {line}: `v` has `{t}` after its position (a vertex colour or weight, which parvo does not use); ignored",
+            path.display()
+        ));
+    }
     if skipped_lines + skipped_points > 0 {
         asset.warnings.push(format!(
             "{}: {skipped_lines} line and {skipped_points} point statement(s) skipped (only faces are rendered)",
@@ -234,26 +257,63 @@ pub(super) fn parse(
     }
 
     // Forward references (positive indices past the vertices read so far)
-    // are resolved against the totals.
+    // are resolved against the totals. A position index past the end is an
+    // error; a texture coordinate or normal index past the end (an exporter
+    // bug seen in the wild) drops that attribute for the whole file, with
+    // one warning.
+    let mut bad_uv: Option<(usize, u32)> = None;
+    let mut bad_normal: Option<(usize, u32)> = None;
     for f in &faces {
         for c in &corners[f.start..f.start + f.len] {
-            let check = |i: u32, n: usize, what: &str| -> Result<()> {
-                if i != NONE && i as usize >= n {
-                    return Err(scene_err(
-                        path,
-                        f.line,
-                        format!(
-                            "face refers to {what} {}, but the file defines only {n}",
-                            i as u64 + 1
-                        ),
-                    ));
-                }
-                Ok(())
-            };
-            check(c.v, positions.len(), "vertex")?;
-            check(c.vt, uvs.len(), "texture coordinate")?;
-            check(c.vn, normals.len(), "normal")?;
+            if c.v as usize >= positions.len() {
+                return Err(scene_err(
+                    path,
+                    f.line,
+                    format!(
+                        "face refers to vertex {}, but the file defines only {}",
+                        c.v as u64 + 1,
+                        positions.len()
+                    ),
+                ));
+            }
+            if c.vt != NONE && c.vt as usize >= uvs.len() && bad_uv.is_none() {
+                bad_uv = Some((f.line, c.vt));
+            }
+            if c.vn != NONE && c.vn as usize >= normals.len() && bad_normal.is_none() {
+                bad_normal = Some((f.line, c.vn));
+            }
         }
+    }
+    let dropped = |bad: Option<(usize, u32)>, what: &str, n: usize, instead: &str| {
+        bad.map(|(line, i)| {
+            let refers = if i == BEFORE_FIRST {
+                format!("a {what} before the first")
+            } else {
+                format!("{what} {}", i as u64 + 1)
+            };
+            format!(
+                "{}: line {line}: a face refers to {refers}, but the file defines {n}: the file's {what}s are ignored ({instead})",
+                path.display()
+            )
+        })
+    };
+    if let Some(w) = dropped(
+        bad_uv,
+        "texture coordinate",
+        uvs.len(),
+        "textures sample at (0, 0)",
+    ) {
+        asset.warnings.push(w);
+        corners.iter_mut().for_each(|c| c.vt = NONE);
+    }
+    if let Some(w) = dropped(
+        bad_normal,
+        "normal",
+        normals.len(),
+        "normals are computed from the faces",
+    ) {
+        asset.warnings.push(w);
+        corners.iter_mut().for_each(|c| c.vn = NONE);
     }
     Ok(ObjFile {
         positions,
@@ -324,7 +384,12 @@ fn corner(path: &Path, line: usize, token: &str, counts: [usize; 3]) -> Result<C
                 format!("face corner `{token}`: indices start at 1 (0 is not an index)"),
             ));
         };
-        if resolved < 0 || resolved >= u32::MAX as i64 {
+        if k > 0 && (resolved < 0 || resolved >= BEFORE_FIRST as i64) {
+            // Checked with the totals in `parse`: the attribute is dropped.
+            *slot = BEFORE_FIRST;
+            continue;
+        }
+        if resolved < 0 || resolved >= BEFORE_FIRST as i64 {
             return Err(scene_err(
                 path,
                 line,
@@ -363,6 +428,9 @@ mod tests {
         let e = corner(Path::new("m.obj"), 7, "0", [4, 5, 6]).unwrap_err();
         assert!(e.to_string().contains("m.obj:line 7"), "{e}");
         assert!(corner(Path::new("m.obj"), 7, "-5", [4, 0, 0]).is_err());
+        // A uv or normal before the first: marked, dropped later with a warning.
+        let c = corner(Path::new("m.obj"), 7, "1/-9/-9", [4, 1, 1]).unwrap();
+        assert_eq!((c.vt, c.vn), (BEFORE_FIRST, BEFORE_FIRST));
         assert!(corner(Path::new("m.obj"), 7, "1/2/3/4", [4, 0, 0]).is_err());
     }
 }
