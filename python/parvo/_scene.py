@@ -282,7 +282,7 @@ class Scene:
         """Adds material ``name`` of the extended Blinn-Phong model:
         ``diffuse``/``m_diff``, ``ambient``/``m_amb``, ``specular``/``m_spec``,
         ``shininess``/``m_shi``, ``emission``/``m_emi``, ``opacity``,
-        ``alpha_mode``, ``alpha_cutoff``, ``double_sided``, ``unlit``,
+        ``alpha_mode``, ``alpha_cutoff``, ``double_sided``, ``cull_backfaces``, ``unlit``,
         ``tessellation``, and ``layers`` (see :func:`layer`). Returns the name."""
         if not isinstance(name, str) or not name:
             raise ValueError("a material needs a non-empty name")

@@ -91,7 +91,18 @@ fn every_scene_renders_identically_with_1_2_and_3_threads() {
     let tmp = std::env::temp_dir().join(format!("parvo-determinism-{}", std::process::id()));
     std::fs::create_dir_all(&tmp).unwrap();
     let mut differing = Vec::new();
+    let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
     for (path, name) in files.iter().zip(&rel) {
+        // A scene on the team's shared models cannot load on a bare clone.
+        let text = std::fs::read_to_string(path).unwrap();
+        if text.contains("shared/assets") && !shared.is_dir() {
+            use std::io::Write;
+            let _ = writeln!(
+                std::io::stderr().lock(),
+                "skipped {name} in the determinism test: it reads ../shared/assets, not found (a bare clone)"
+            );
+            continue;
+        }
         let mut scene = Scene::load(path).unwrap_or_else(|e| panic!("{name}: {e}"));
         scene.image.width = WIDTH;
         scene.image.height = HEIGHT;
