@@ -569,12 +569,19 @@ fn materials_samplers_transforms_lights_and_cameras() {
     assert_eq!(a.material_names, ["masked", "metal"]);
 
     // Base colour to ambient and diffuse; roughness 0.5 → n = 2/0.25² − 2 = 30;
-    // dielectric specular 0.04 · (30 + 2)/8 = 0.16.
+    // dielectric specular 0.04 · (30 + 2)/8 = 0.16, of which exp(−30/4)
+    // goes to the diffuse term.
     let m = &a.materials[0];
     let base = Vec3::new(0.5, 0.25, 1.0);
-    assert_eq!((m.m_amb, m.m_diff), (base, base));
+    let share = 0.16 * (-7.5f32).exp();
+    assert_eq!(m.m_amb, base);
     assert!(
-        (m.m_spec - Vec3::splat(0.16)).abs().max_element() < 1e-6,
+        (m.m_diff - (base + Vec3::splat(share))).abs().max_element() < 1e-6,
+        "{}",
+        m.m_diff
+    );
+    assert!(
+        (m.m_spec - Vec3::splat(0.16 - share)).abs().max_element() < 1e-6,
         "{}",
         m.m_spec
     );
@@ -604,13 +611,20 @@ fn materials_samplers_transforms_lights_and_cameras() {
     );
     assert_eq!(pyramid.base().color_space(), ColorSpace::Srgb);
 
-    // Metallic-roughness baked: texel 0 (r = 1, m = 0): n = 0, specular
-    // 0.04 · 2/8 = 0.01; texel 1 (r = 0, m = 1): n = 1024, specular
-    // base · 1026/8 = base · 128.25. Shininess scale n / 1024; the mean
-    // metalness 1/2 scales the diffuse term.
+    // Metallic-roughness baked: texel 0 (r = 1, m = 0): n = 0, highlight
+    // 0.04 · 2/8 = 0.01, all of it moved to the diffuse term (a flat lobe),
+    // so its specular texel is 0; texel 1 (r = 0, m = 1): n = 1024,
+    // specular base · 1026/8 = base · 128.25. Shininess scale n / 1024; the
+    // mean metalness 1/2 scales the diffuse term, plus the mean moved
+    // highlight (0.01 + 0)/2.
     let m = &a.materials[1];
     let base = Vec3::new(1.0, 0.5, 0.25);
-    assert_eq!(m.m_diff, base * 0.5);
+    assert!(
+        (m.m_diff - (base * 0.5 + Vec3::splat(0.005)))
+            .abs()
+            .max_element()
+            < 1e-6
+    );
     assert_eq!(m.m_amb, base);
     assert_eq!((m.m_spec, m.m_shi), (Vec3::ONE, 1024.0));
     let modes: Vec<TextureMode> = m.layers.iter().map(|l| l.mode).collect();
@@ -622,7 +636,7 @@ fn materials_samplers_transforms_lights_and_cameras() {
         pyramid.base().texel(x, 0)
     };
     assert!(
-        (texel(0, 0) - Vec4::new(0.01, 0.01, 0.01, 1.0))
+        (texel(0, 0) - Vec4::new(0.0, 0.0, 0.0, 1.0))
             .abs()
             .max_element()
             < 1e-6
@@ -917,8 +931,10 @@ fn an_emissive_only_material_is_the_emission_over_a_rough_white_metal() {
     );
     let a = load(&g.write(&dir.join("emissive.glb"), &members));
     let m = &a.materials[0];
-    assert_eq!(m.m_diff, Vec3::ZERO);
-    assert_eq!((m.m_shi, m.m_spec), (0.0, Vec3::splat(0.25)));
+    // The flat highlight, 0.25 (GGX's head-on value), all in the diffuse
+    // term, so that it fades at each light's terminator.
+    assert_eq!(m.m_diff, Vec3::splat(0.25));
+    assert_eq!((m.m_shi, m.m_spec), (0.0, Vec3::ZERO));
     let (coverage, bytes) = coverage_from(&a, 30.0);
     assert!(coverage > 0.2);
     // Mean colour of the box's pixels (those not the background).

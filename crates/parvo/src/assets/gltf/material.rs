@@ -4,7 +4,7 @@
 //! KHR_texture_transform.
 
 use super::loader::Loader;
-use super::pbr::{shininess_of_roughness, specular_of};
+use super::pbr::{shininess_of_roughness, specular_of, split_specular};
 use crate::error::Result;
 use crate::material::{AlphaMode, Channel, Material, TextureLayer, TextureMode, UvTransform};
 use ::gltf as gl;
@@ -110,10 +110,11 @@ impl Loader<'_> {
             _ => None,
         };
         let n = shininess_of_roughness(roughness);
+        let (to_diffuse, spec) = split_specular(specular_of(base, metallic, n), n);
         let mut mat = Material {
             m_amb: base,
-            m_diff: base * (1.0 - metallic),
-            m_spec: specular_of(base, metallic, n),
+            m_diff: base * (1.0 - metallic) + to_diffuse,
+            m_spec: spec,
             m_shi: n,
             m_emi: Vec3::from(m.emissive_factor()) * m.emissive_strength().unwrap_or(1.0),
             opacity: bc[3].clamp(0.0, 1.0),
@@ -155,7 +156,7 @@ impl Loader<'_> {
                 if let Some(b) = self.bake_metallic_roughness(&r.texture, base, metallic, roughness)
                 {
                     let uv = r.uv.unwrap_or_default();
-                    mat.m_diff = base * (1.0 - b.mean_metallic);
+                    mat.m_diff = base * (1.0 - b.mean_metallic) + b.mean_diffuse_share;
                     mat.m_spec = Vec3::ONE;
                     mat.m_shi = b.max_shininess;
                     let mut s = TextureLayer::new(b.specular, TextureMode::Specular);

@@ -36,12 +36,39 @@ pub(super) fn specular_of(base: Vec3, metallic: f32, n: f32) -> Vec3 {
     (Vec3::splat(0.04) * (1.0 - m) + base * m) * ((n + 2.0) / 8.0)
 }
 
+/// The share of a highlight of exponent `n` that goes to the diffuse term,
+/// `exp(−n/4)`: all of it at `n = 0` (roughness 1), 77 % at `n = 1`
+/// (roughness 0.9), 49 % at `n = 2.9` (0.8), 3.5 % at `n = 13` (0.6), none
+/// to speak of for smoother surfaces (a slower decay, such as `1/(1 + n)`,
+/// would give every smooth metal a diffuse glow of `F0/8`).
+///
+/// The lecture's specular term has no cosine factor, so a nearly flat lobe
+/// (a rough metal) keeps its full value up to where `n·l` reaches 0 and
+/// then stops: a hard crescent at every light's terminator, where GGX
+/// (whose shadowing and `n·l` take it smoothly to 0) has none. Head-on a
+/// flat lobe and a diffuse term of the same value are equal, so moving the
+/// flat part into `m_diff` (which carries `n·l`) keeps the peak GGX's and
+/// makes the terminator smooth. docs/assets.md shows both beside GGX.
+pub(super) fn diffuse_share(n: f32) -> f32 {
+    (-n.max(0.0) / 4.0).exp()
+}
+
+/// `(to the diffuse term, left in the specular term)` of the highlight
+/// `spec` of exponent `n` ([`diffuse_share`]).
+pub(super) fn split_specular(spec: Vec3, n: f32) -> (Vec3, Vec3) {
+    let w = diffuse_share(n);
+    (spec * w, spec * (1.0 - w))
+}
+
 /// The textures baked from a metallic-roughness map, and what the material
 /// needs of them.
 pub(super) struct Baked {
     pub(super) specular: usize,
     pub(super) shininess: usize,
     pub(super) mean_metallic: f32,
+    /// The mean of the parts of the texels' highlights moved to the
+    /// diffuse term ([`split_specular`]).
+    pub(super) mean_diffuse_share: Vec3,
     pub(super) max_shininess: f32,
 }
 
@@ -65,6 +92,7 @@ impl Loader<'_> {
         let mut spec = Vec::with_capacity(w as usize * h as usize * 3);
         let mut shin = Vec::with_capacity(w as usize * h as usize);
         let mut metal_sum = 0.0f64;
+        let mut share_sum = glam::DVec3::ZERO;
         for y in 0..h {
             let sy = (y as u64 * h0 as u64 / h as u64) as u32;
             for x in 0..w {
@@ -72,7 +100,9 @@ impl Loader<'_> {
                 let t = img.texel(sx, sy);
                 let m = (metallic * t.z).clamp(0.0, 1.0);
                 let n = shininess_of_roughness(roughness * t.y);
-                spec.extend_from_slice(&specular_of(base, m, n).to_array());
+                let (to_diffuse, left) = split_specular(specular_of(base, m, n), n);
+                spec.extend_from_slice(&left.to_array());
+                share_sum += to_diffuse.as_dvec3();
                 shin.push(n);
                 metal_sum += m as f64;
             }
@@ -96,6 +126,7 @@ impl Loader<'_> {
             specular,
             shininess,
             mean_metallic: (metal_sum / (w as f64 * h as f64)) as f32,
+            mean_diffuse_share: (share_sum / (w as f64 * h as f64)).as_vec3(),
             max_shininess: n_max,
         })
     }
@@ -104,6 +135,17 @@ impl Loader<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_flat_lobe_goes_to_the_diffuse_term() {
+        assert_eq!(diffuse_share(0.0), 1.0);
+        assert!((diffuse_share(4.0) - (-1.0f32).exp()).abs() < 1e-7);
+        assert!(diffuse_share(30.0) < 1e-3);
+        let (d, s) = split_specular(Vec3::new(0.25, 0.5, 1.0), 4.0);
+        let w = (-1.0f32).exp();
+        assert!((d - Vec3::new(0.25, 0.5, 1.0) * w).abs().max_element() < 1e-7);
+        assert!((d + s - Vec3::new(0.25, 0.5, 1.0)).abs().max_element() < 1e-7);
+    }
 
     #[test]
     fn roughness_and_metal_map_to_blinn_phong() {
@@ -137,25 +179,40 @@ mod tests {
         for r in [0.3f32, 0.5, 0.7, 0.9, 1.0] {
             let n = shininess_of_roughness(r);
             let alpha = (r as f64).powi(2);
-            let ours = specular_of(Vec3::ONE, 1.0, n).x as f64;
+            // Head-on n·l = n·h = 1: the diffuse share and the rest add up.
+            let (d, s) = split_specular(specular_of(Vec3::ONE, 1.0, n), n);
+            let ours = (d + s).x as f64;
             let ggx = ggx_radiance(1.0, alpha, 1.0, 1.0, 1.0);
             assert!(
                 (ours - ggx).abs() < 1e-3 * ggx.max(1.0),
                 "r {r}: {ours} vs GGX {ggx}"
             );
         }
-        // Off the peak, a rough metal's lobe stays within a factor of 2 of
-        // GGX's over the directions that matter (light 30° off, viewer
-        // head-on: n·h = cos 15°).
-        let (n_l, n_v, n_h) = (30f64.to_radians().cos(), 1.0, 15f64.to_radians().cos());
-        for r in [0.6f32, 0.8, 1.0] {
+        // Off the peak (light 30° off, viewer head-on) within a factor of 2
+        // of GGX; near the terminator (80° and 87°) the flat part of a
+        // rough lobe, moved to the diffuse term, fades with n·l as GGX
+        // does, instead of staying at its peak value up to n·l = 0.
+        let ours = |r: f32, deg: f64| {
+            let (n_l, n_h) = (deg.to_radians().cos(), (deg / 2.0).to_radians().cos());
             let n = shininess_of_roughness(r);
-            let ours = specular_of(Vec3::ONE, 1.0, n).x as f64 * n_h.powf(n as f64);
-            let ggx = ggx_radiance(1.0, (r as f64).powi(2), n_l, n_v, n_h);
-            assert!(
-                ours / ggx > 0.5 && ours / ggx < 2.0,
-                "r {r}: {ours} vs GGX {ggx}"
-            );
+            let (d, s) = split_specular(specular_of(Vec3::ONE, 1.0, n), n);
+            let ggx = ggx_radiance(1.0, (r as f64).powi(2), n_l, 1.0, n_h);
+            (d.x as f64 * n_l + s.x as f64 * n_h.powf(n as f64)) / ggx
+        };
+        for r in [0.6f32, 0.7, 0.8, 0.9, 1.0] {
+            let q = ours(r, 30.0);
+            assert!(q > 0.5 && q < 2.0, "r {r}, 30°: {q} times GGX");
         }
+        for r in [0.9f32, 1.0] {
+            for deg in [80.0, 87.0] {
+                let q = ours(r, deg);
+                assert!(q > 0.4 && q < 2.7, "r {r}, {deg}°: {q} times GGX");
+            }
+        }
+        // The flat lobe alone (all of it in the specular term) would be
+        // 10 times GGX's at 87° for roughness 1.
+        let n_l = 87f64.to_radians().cos();
+        let flat = specular_of(Vec3::ONE, 1.0, 0.0).x as f64;
+        assert!(flat / ggx_radiance(1.0, 1.0, n_l, 1.0, 43.5f64.to_radians().cos()) > 9.0);
     }
 }
