@@ -289,15 +289,24 @@ fn decode_jpeg(bytes: &[u8], info: &ImageInfo, path: &Path) -> Result<Vec<u8>> {
             "truncated JPEG: the scan data is not followed by an end-of-image marker",
         ));
     }
-    let mut strict =
-        JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(true));
-    let texels = if strict.decode_headers().is_ok() {
-        strict.decode().map_err(|e| jpeg_error(path, e))?
-    } else {
-        JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(false))
-            .decode()
-            .map_err(|e| jpeg_error(path, e))?
+    // zune-jpeg 0.5.15 multiplies a corrupt file's DC prediction by its
+    // quantisation value in i32 unchecked (`bitstream.rs:400`, found by the
+    // `image_decode` fuzz target): with overflow checks on (debug and test
+    // builds) that panics, in release it wraps. A panic inside the decoder
+    // is a decoding error here, never a crash.
+    let decode = || {
+        let mut strict =
+            JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(true));
+        if strict.decode_headers().is_ok() {
+            strict.decode()
+        } else {
+            JpegDecoder::new_with_options(ZCursor::new(bytes), options.set_strict_mode(false))
+                .decode()
+        }
     };
+    let texels = std::panic::catch_unwind(std::panic::AssertUnwindSafe(decode))
+        .map_err(|_| decoding(path, "corrupt JPEG data: the decoder failed on it"))?
+        .map_err(|e| jpeg_error(path, e))?;
     let expected = info.width as usize * info.height as usize * info.channels as usize;
     if texels.len() != expected {
         return Err(decoding(path, "decoded size differs from the header"));
