@@ -2,7 +2,7 @@
 //! samples being shaded, the visibility and fragment buffers, the texel and
 //! lighting lanes; and the runs of equal triangle ids in them.
 
-use crate::raster::{Fragment, NO_TRIANGLE};
+use crate::raster::{Fragment, NO_TRIANGLE, TILE_SIZE};
 use crate::sampler::TexCoord2D;
 use crate::shading::{SpanLighting, SPAN};
 use crate::texture::TextureEvalContext;
@@ -69,8 +69,12 @@ pub(super) fn run_end(ids: &[u32], from: usize, v: u32) -> usize {
 
 /// The samples of a tile where the background (`ids` = [`NO_TRIANGLE`])
 /// has at least one fragment of `frags` in front of it.
+/// A tile holds at most `TILE_SIZE²` samples, so the marks live on the stack
+/// (this runs once per sample position of every tile with fragments).
 pub(super) fn fragments_over_background(frags: &[Fragment], ids: &[u32]) -> u64 {
-    let mut seen = vec![0u64; ids.len().div_ceil(64)];
+    const WORDS: usize = (TILE_SIZE as usize * TILE_SIZE as usize).div_ceil(64);
+    debug_assert!(ids.len() <= WORDS * 64);
+    let mut seen = [0u64; WORDS];
     let mut count = 0;
     for f in frags {
         let at = f.at as usize;
