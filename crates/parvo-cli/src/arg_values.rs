@@ -75,6 +75,7 @@ fn filter_legend(f: Filter) -> &'static str {
         }
         Filter::Fpa => "footprint assembly: up to --max-aniso trilinear probes along the footprint",
         Filter::Ewa => "elliptical weighted average: a Gaussian over the footprint ellipse",
+        Filter::Area => "the exact box integral over the footprint, from prefix sums",
     }
 }
 

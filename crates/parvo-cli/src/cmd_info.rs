@@ -41,6 +41,15 @@ pub fn run(args: Args) -> CliResult {
     let levels = MipPyramid::level_sizes(info.width, info.height).len();
     let base = info.byte_size();
     let pyramid = MipPyramid::byte_size_for(info.width, info.height, info.channels, info.format);
+    // The `area` filter's prefix tables (MipPyramid::area_tables_byte_size).
+    let texels: u64 = MipPyramid::level_sizes(info.width, info.height)
+        .iter()
+        .map(|&(w, h)| w as u64 * h as u64)
+        .sum();
+    let exact = info.format == SampleFormat::U8
+        && info.channels >= 3
+        && info.width.max(info.height) <= 32768;
+    let area = texels * if exact { 32 } else { 64 };
     let lines = [
         format!("file:         {}", args.file.display()),
         format!("size:         {} x {}", info.width, info.height),
@@ -53,6 +62,10 @@ pub fn run(args: Args) -> CliResult {
             "              {} (with the pyramid, +{:.1} %)",
             bytes(pyramid),
             (pyramid - base) as f64 / base as f64 * 100.0
+        ),
+        format!(
+            "              +{} for the area filter's prefix tables (only if sampled with it)",
+            bytes(area)
         ),
     ];
     // Printing to a closed pipe (`parvo info X | head -1`) is not an error.

@@ -113,6 +113,6 @@ impl RenderLimits {
 
 /// Upper bound of the frame memory: float RGB output, plus the per-tile
 /// results before assembly.
-fn frame_bytes(w: u32, h: u32) -> u64 {
+pub(crate) fn frame_bytes(w: u32, h: u32) -> u64 {
     w as u64 * h as u64 * 12 * 2
 }

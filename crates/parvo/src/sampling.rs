@@ -36,16 +36,20 @@ pub enum Filter {
     Fpa,
     /// Elliptical weighted average (Heckbert 1989) with a Gaussian filter.
     Ewa,
+    /// The box-weighted integral of the bilinear texture over the
+    /// footprint parallelogram, from per-line prefix sums.
+    Area,
 }
 
 impl Filter {
     /// All filters, cheapest first.
-    pub const ALL: [Filter; 5] = [
+    pub const ALL: [Filter; 6] = [
         Filter::Nearest,
         Filter::Bilinear,
         Filter::Trilinear,
         Filter::Fpa,
         Filter::Ewa,
+        Filter::Area,
     ];
 
     /// The filter's name as used in scene files and on the command line.
@@ -56,6 +60,7 @@ impl Filter {
             Filter::Trilinear => "trilinear",
             Filter::Fpa => "fpa",
             Filter::Ewa => "ewa",
+            Filter::Area => "area",
         }
     }
 
@@ -66,7 +71,10 @@ impl Filter {
 
     /// Whether the filter reads mip levels (and so needs a pyramid).
     pub fn uses_mipmaps(self) -> bool {
-        matches!(self, Filter::Trilinear | Filter::Fpa | Filter::Ewa)
+        matches!(
+            self,
+            Filter::Trilinear | Filter::Fpa | Filter::Ewa | Filter::Area
+        )
     }
 }
 

@@ -107,6 +107,8 @@ impl Default for MipOptions {
 pub struct MipPyramid {
     levels: Vec<Image>,
     derived: OnceLock<Derived>,
+    /// The `area` filter's prefix sums, made only for pyramids it samples.
+    area: OnceLock<Derived>,
 }
 
 /// What the sampler derives from the levels (its 16-bit copy), made once
@@ -139,6 +141,7 @@ impl MipPyramid {
         MipPyramid {
             levels,
             derived: OnceLock::new(),
+            area: OnceLock::new(),
         }
     }
 
@@ -153,6 +156,23 @@ impl MipPyramid {
             .get_or_init(|| make(&self.levels).map(|v| Arc::new(v) as Arc<dyn Any + Send + Sync>))
             .as_deref()
             .and_then(|d| d.downcast_ref())
+    }
+
+    /// Like [`MipPyramid::derived`], for the second thing the sampler
+    /// derives: the `area` filter's tables, made only when that filter is used.
+    pub(crate) fn derived_area<T: Any + Send + Sync>(
+        &self,
+        make: impl FnOnce() -> Option<T>,
+    ) -> Option<&T> {
+        self.area
+            .get_or_init(|| make().map(|v| Arc::new(v) as Arc<dyn Any + Send + Sync>))
+            .as_deref()
+            .and_then(|d| d.downcast_ref())
+    }
+
+    /// Whether the `area` filter's tables have been made (see `derived_area`).
+    pub(crate) fn area_tables_made(&self) -> Option<&(dyn Any + Send + Sync)> {
+        self.area.get().and_then(|d| d.as_deref())
     }
 
     /// A pyramid from levels made elsewhere. Level `d` must be

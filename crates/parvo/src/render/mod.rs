@@ -115,6 +115,28 @@ pub struct Rendered {
     pub stats: RenderStats,
 }
 
+/// The textures some lookup samples with the `area` filter: by their own
+/// sampler or by a layer's.
+fn area_textures(scene: &Scene) -> std::collections::BTreeSet<usize> {
+    use crate::sampling::Filter;
+    let mut out = std::collections::BTreeSet::new();
+    for (i, t) in scene.textures.iter().enumerate() {
+        if let Texture::Image { sampler, .. } = t {
+            if sampler.filter == Filter::Area {
+                out.insert(i);
+            }
+        }
+    }
+    for m in &scene.materials {
+        for l in &m.layers {
+            if l.sampler.is_some_and(|s| s.filter == Filter::Area) {
+                out.insert(l.texture);
+            }
+        }
+    }
+    out
+}
+
 /// Renders `scene`.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let t0 = Instant::now();
@@ -123,10 +145,32 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     check_references(scene)?;
     check_shading_rules(scene)?;
     let (width, height) = (img.width, img.height);
-    // The sampler's copies of the textures (made at load for loaded scenes).
-    for t in &scene.textures {
+    // The sampler's copies of the textures (made at load for loaded scenes),
+    // and the `area` filter's tables of the textures it samples, counted
+    // against the memory limit with the frame.
+    let mut area_bytes = 0u64;
+    let area_users = area_textures(scene);
+    for (i, t) in scene.textures.iter().enumerate() {
         if let Texture::Image { pyramid, .. } = t {
             pyramid.prepare_sampling();
+            if area_users.contains(&i) {
+                area_bytes += pyramid.area_tables_byte_size();
+            }
+        }
+    }
+    let frame = crate::output::frame_bytes(width, height);
+    if area_bytes > 0 && frame + area_bytes > options.limits.max_bytes {
+        return Err(crate::Error::Limits(format!(
+            "the area filter's prefix tables need {} MiB (with {} MiB of frame memory), \
+             more than the limit of {} MiB (use another filter, or smaller textures)",
+            area_bytes >> 20,
+            frame >> 20,
+            options.limits.max_bytes >> 20
+        )));
+    }
+    for &i in &area_users {
+        if let Some(Texture::Image { pyramid, .. }) = scene.textures.get(i) {
+            pyramid.prepare_area_sampling();
         }
     }
 

@@ -9,8 +9,8 @@ use glam::Vec4;
 use rayon::prelude::*;
 
 /// A way of turning stored samples into premultiplied linear RGBA.
-pub(super) trait Format: Copy {
-    type S: Copy + 'static;
+pub(super) trait Format: Copy + Send + Sync {
+    type S: Copy + Send + Sync + 'static;
     /// The 16-bit copy the AVX2 path samples: only [`Lin16`] has one.
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     fn linear16(&self) -> Option<&Linear16> {
@@ -150,7 +150,7 @@ impl<const C: usize, const SRGB: bool> Format for U8<C, SRGB> {
 }
 
 /// 16-bit and float samples: 16-bit ones normalised to [0, 1], floats as they are.
-trait WideSample: Copy + 'static {
+trait WideSample: Copy + Send + Sync + 'static {
     fn slice(data: &TexelData) -> &[Self];
     fn unit(self) -> f32;
 }

@@ -15,12 +15,12 @@
 //!   fraction. lambda <= 0 is magnification: bilinear on level 0.
 //! - `fpa` (footprint assembly, Schilling et al. 1996): the parallelogram is
 //!   covered by N = min(ceil(major / minor), max_aniso) square trilinear
-//!   probes spaced evenly along its major axis; each probe's level is chosen
-//!   from the probe's own square, log2(max(major / N, minor)), where minor is
-//!   the parallelogram's width across the major axis (area / major). The
-//!   probes are bilinear on level floor(lod) and, for the blend, on the
-//!   next level, where texels are twice as large and half as many probes
-//!   (ceil(N/2)) keep the same spacing in texels.
+//!   probes spaced evenly along its principal axis (the major eigenvector
+//!   of J J^T); major is the parallelogram's extent along that axis
+//!   (|a.e| + |b.e|), minor its area over major. Each probe's level is
+//!   chosen from the probe's own square, log2(max(major / N, minor)); the
+//!   N probes are bilinear on level floor(lod) and on the next, blended by
+//!   the fraction.
 //! - `ewa` (Heckbert 1989): a Gaussian over the elliptical footprint. Its
 //!   covariance is the target filter's: the pixel's box mapped through the
 //!   Jacobian (J diag(1/12, 1/12) J^T, so it matches a box pixel filter in
@@ -34,6 +34,9 @@
 //!   cut off at three standard deviations (Q = 9) where they reach zero.
 //!   Footprints smaller than a texel (major variance < 1/4) are
 //!   magnification: bilinear.
+//! - `area`: the exact box integral of the bilinear texture over the
+//!   parallelogram, line by line from per-line prefix sums, on the level
+//!   where the footprint is two texels thick (see `area`).
 //!
 //! # Where is what
 //!
@@ -44,12 +47,13 @@
 //! - `view`: a pyramid's levels as slices of one format;
 //! - `lod`: footprints, levels of detail, [`LookupInfo`];
 //! - `taps`: one texel after wrapping, nearest and bilinear;
-//! - `trilinear`, `fpa`, `ewa`: one filter each;
+//! - `trilinear`, `fpa`, `ewa`, `area`: one filter each;
 //! - `simd`: the AVX2 path for 8-bit RGB(A) textures.
 //!
 //! The settings ([`Wrap`], [`Filter`], [`TexCoord2D`], [`Sampler`]) live in
 //! `crate::sampling`, which the pyramid imports too; they are re-exported here.
 
+mod area;
 mod ewa;
 mod formats;
 mod fpa;
@@ -97,14 +101,18 @@ impl Sampler {
         simd: bool,
     ) {
         let s = self.sanitized();
-        dispatch(texture, |pyr| pyr.sample_batch(&s, coords, out, simd));
+        dispatch(texture, s.filter == Filter::Area, |pyr| {
+            pyr.sample_batch(&s, coords, out, simd)
+        });
     }
 
     /// Like [`Sampler::sample`], also telling which level and how many probes were used.
     pub fn sample_with_info(&self, texture: &MipPyramid, tc: TexCoord2D) -> (Vec4, LookupInfo) {
         let mut res = (Vec4::ZERO, LookupInfo::default());
         let s = self.sanitized();
-        dispatch(texture, |pyr| res = pyr.sample(&s, tc));
+        dispatch(texture, s.filter == Filter::Area, |pyr| {
+            res = pyr.sample(&s, tc)
+        });
         res
     }
 
@@ -117,19 +125,28 @@ impl Sampler {
     }
 }
 
-/// Calls `f` with a [`Pyramid`] view of `texture` specialised to its texel format.
-fn dispatch(texture: &MipPyramid, f: impl FnOnce(&dyn SampleOne)) {
+/// Calls `f` with a [`Pyramid`] view of `texture` specialised to its texel
+/// format, with the `area` filter's tables if `area`.
+fn dispatch(texture: &MipPyramid, area: bool, f: impl FnOnce(&dyn SampleOne)) {
     use crate::color::ColorSpace::{Linear, Srgb};
     use crate::image::SampleFormat;
     let base = texture.base();
     let srgb = base.color_space() == Srgb;
     macro_rules! go {
-        ($fmt:expr) => {
-            f(&Pyramid::new(texture, $fmt))
-        };
+        ($fmt:expr) => {{
+            let mut p = Pyramid::new(texture, $fmt);
+            if area {
+                p.attach_area(texture);
+            }
+            f(&p)
+        }};
     }
     if let Some(l16) = texture.linear16() {
-        return f(&Pyramid::from_linear16(l16));
+        let mut p = Pyramid::from_linear16(l16);
+        if area {
+            p.attach_area(texture);
+        }
+        return f(&p);
     }
     match (base.format(), base.channels(), base.color_space()) {
         (SampleFormat::U8, 1, Srgb) => go!(U8::<1, true>::new()),
@@ -243,6 +260,8 @@ impl<F: Format> Pyramid<'_, F> {
                 .for_each(|(o, tc)| *o = self.fpa::<REP>(&self.footprint(&tc), s, border, &tc).0),
             Filter::Ewa => pairs
                 .for_each(|(o, tc)| *o = self.ewa::<REP>(&self.footprint(&tc), s, border, &tc).0),
+            Filter::Area => pairs
+                .for_each(|(o, tc)| *o = self.area::<REP>(&self.footprint(&tc), s, border, &tc).0),
         }
     }
 
@@ -261,6 +280,7 @@ impl<F: Format> Pyramid<'_, F> {
             Filter::Trilinear => self.trilinear::<REP>(s, border, &tc),
             Filter::Fpa => self.fpa::<REP>(&self.footprint(&tc), s, border, &tc),
             Filter::Ewa => self.ewa::<REP>(&self.footprint(&tc), s, border, &tc),
+            Filter::Area => self.area::<REP>(&self.footprint(&tc), s, border, &tc),
         }
     }
 }

@@ -36,7 +36,7 @@ pub(super) fn enabled() -> bool {
 }
 
 /// Samples `coords` into `out` with the AVX2 path if it handles this case
-/// (every filter but EWA, at most 16 levels of sides up to 2^20); returns false,
+/// (every filter but EWA and area, at most 16 levels of sides up to 2^20); returns false,
 /// touching nothing, otherwise. `levels` are (offset into `all`, width,
 /// height).
 pub(super) fn sample_lin16(
@@ -48,7 +48,7 @@ pub(super) fn sample_lin16(
     out: &mut [Vec4],
 ) -> bool {
     let n = levels.len();
-    if s.filter == Filter::Ewa
+    if matches!(s.filter, Filter::Ewa | Filter::Area)
         || n == 0
         || n > MAX_LEVELS
         || all.len() > i32::MAX as usize
@@ -97,6 +97,7 @@ struct FpaLanes {
     lod: __m256,
     mu: __m256,
     mv: __m256,
+    shape: __m256,
 }
 
 /// Gathers one field of eight coordinates into a register.
@@ -156,7 +157,6 @@ fn footprint8(fw: f32, fh: f32, derivatives: [__m256; 4]) -> Footprint8 {
 #[target_feature(enable = "avx2")]
 fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes {
     let d = derivatives(lanes);
-    let [dudx, dvdx, dudy, dvdy] = d;
     let Footprint8 {
         ax,
         ay,
@@ -165,35 +165,82 @@ fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes
         la2,
         lb2,
     } = footprint8(fw, fh, d);
-    let a_major = _mm256_cmp_ps::<_CMP_GE_OQ>(la2, lb2);
-    let major2 = _mm256_blendv_ps(lb2, la2, a_major);
-    let mu = _mm256_blendv_ps(dudy, dudx, a_major);
-    let mv = _mm256_blendv_ps(dvdy, dvdx, a_major);
-    let major = _mm256_sqrt_ps(major2);
+    let mul = |a, b| _mm256_mul_ps(a, b);
+    let add = |a, b| _mm256_add_ps(a, b);
+    let abs = |a| _mm256_andnot_ps(_mm256_set1_ps(-0.0), a);
+    // The principal direction, as in the scalar `fpa`.
+    let sxx = add(mul(ax, ax), mul(bx, bx));
+    let sxy = add(mul(ax, ay), mul(bx, by));
+    let syy = add(mul(ay, ay), mul(by, by));
+    let tr = add(sxx, syy);
+    let dxy = _mm256_sub_ps(sxx, syy);
+    let disc = _mm256_sqrt_ps(add(mul(mul(dxy, dxy), _mm256_set1_ps(0.25)), mul(sxy, sxy)));
+    let l_major = add(mul(_mm256_set1_ps(0.5), tr), disc);
     let zero = _mm256_setzero_ps();
-    let area = _mm256_andnot_ps(
-        _mm256_set1_ps(-0.0),
-        _mm256_sub_ps(_mm256_mul_ps(ax, by), _mm256_mul_ps(ay, bx)),
+    let l_minor = _mm256_max_ps(_mm256_sub_ps(mul(_mm256_set1_ps(0.5), tr), disc), zero);
+    let skew = _mm256_cmp_ps::<_CMP_GT_OQ>(
+        abs(sxy),
+        mul(
+            _mm256_set1_ps(1e-20),
+            _mm256_max_ps(tr, _mm256_set1_ps(1e-30)),
+        ),
     );
+    let x = _mm256_sub_ps(l_major, syy);
+    let len = _mm256_sqrt_ps(add(mul(x, x), mul(sxy, sxy)));
+    let wide = _mm256_cmp_ps::<_CMP_GE_OQ>(sxx, syy);
+    let one = _mm256_set1_ps(1.0);
+    let ex = _mm256_blendv_ps(
+        _mm256_blendv_ps(zero, one, wide),
+        _mm256_div_ps(x, len),
+        skew,
+    );
+    let ey = _mm256_blendv_ps(
+        _mm256_blendv_ps(one, zero, wide),
+        _mm256_div_ps(sxy, len),
+        skew,
+    );
+    let pa = abs(add(mul(ax, ex), mul(ay, ey)));
+    let pb = abs(add(mul(bx, ex), mul(by, ey)));
+    let major = add(pa, pb);
+    let major = _mm256_and_ps(
+        major,
+        _mm256_cmp_ps::<_CMP_LT_OQ>(abs(major), _mm256_set1_ps(f32::INFINITY)),
+    );
+    let mu = _mm256_div_ps(mul(ex, major), _mm256_set1_ps(fw));
+    let mv = _mm256_div_ps(mul(ey, major), _mm256_set1_ps(fh));
+    let area = abs(_mm256_sub_ps(mul(ax, by), mul(ay, bx)));
     let minor = _mm256_and_ps(
         _mm256_div_ps(area, major),
         _mm256_cmp_ps::<_CMP_GT_OQ>(major, zero),
     );
     let ratio = _mm256_blendv_ps(
         _mm256_set1_ps(f32::INFINITY),
-        _mm256_div_ps(major, minor),
-        _mm256_cmp_ps::<_CMP_GT_OQ>(minor, zero),
+        _mm256_sqrt_ps(_mm256_div_ps(l_major, l_minor)),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(l_minor, zero),
     );
     // f32::clamp(x, 1, cap) on a value that is never NaN.
     let x = _mm256_ceil_ps(_mm256_mul_ps(ratio, _mm256_set1_ps(1.0 - 1e-5)));
-    let one = _mm256_set1_ps(1.0);
     let x = _mm256_blendv_ps(x, one, _mm256_cmp_ps::<_CMP_LT_OQ>(x, one));
     let cap = _mm256_set1_ps(s.aniso_cap().floor());
     let n = _mm256_blendv_ps(x, cap, _mm256_cmp_ps::<_CMP_GT_OQ>(x, cap));
-    // (major / n).max(minor): the non-NaN one if minor is NaN.
+    // (major / n).max(minor): the non-NaN one if minor is NaN; one probe
+    // is trilinear, at its own level.
     let probe = _mm256_max_ps(minor, _mm256_div_ps(major, n));
-    let lod = clamp_lod8(s, fast_log2_8(probe));
-    FpaLanes { n, lod, mu, mv }
+    let single = _mm256_cmp_ps::<_CMP_LE_OQ>(n, one);
+    let square = _mm256_mul_ps(_mm256_set1_ps(0.5), fast_log2_8(_mm256_max_ps(la2, lb2)));
+    let lod = clamp_lod8(s, _mm256_blendv_ps(fast_log2_8(probe), square, single));
+    // The trapezoid's plateau (the scalar `fpa`'s `shape`).
+    let shape = _mm256_and_ps(
+        _mm256_div_ps(_mm256_min_ps(pa, pb), major),
+        _mm256_cmp_ps::<_CMP_GT_OQ>(major, zero),
+    );
+    FpaLanes {
+        n,
+        lod,
+        mu,
+        mv,
+        shape,
+    }
 }
 
 /// `Sampler::clamp_lod` per lane (on a sanitized sampler).
@@ -366,12 +413,29 @@ fn fpa8(
         let some = across(count, |a, b| _mm_max_ps(a, b)) as usize;
         let mut sum = [_mm256_setzero_ps(); 4];
         let mut first = sum;
+        // Weights (the scalar `probe_line`): 1 where the shape is 0.
+        let weighted = _mm256_cmp_ps::<_CMP_GT_OQ>(f.shape, _mm256_setzero_ps());
+        let any_weighted = _mm256_movemask_ps(weighted) != 0;
+        let mut wsum = _mm256_setzero_ps();
         for p in 0..some {
             let i = _mm256_set1_ps(p as f32);
             let tt = _mm256_sub_ps(
                 _mm256_mul_ps(_mm256_add_ps(i, _mm256_set1_ps(0.5)), inv),
                 _mm256_set1_ps(0.5),
             );
+            let w = if any_weighted {
+                let tri = _mm256_sub_ps(
+                    _mm256_set1_ps(0.5),
+                    _mm256_andnot_ps(_mm256_set1_ps(-0.0), tt),
+                );
+                let w =
+                    _mm256_blendv_ps(_mm256_set1_ps(1.0), _mm256_min_ps(f.shape, tri), weighted);
+                let active = _mm256_cmp_ps::<_CMP_LT_OQ>(i, count);
+                wsum = _mm256_blendv_ps(wsum, _mm256_add_ps(wsum, w), active);
+                Some(pairs(w))
+            } else {
+                None
+            };
             let mut pu = _mm256_add_ps(u, _mm256_mul_ps(f.mu, tt));
             let mut pv = _mm256_add_ps(v, _mm256_mul_ps(f.mv, tt));
             if any_single {
@@ -379,9 +443,14 @@ fn fpa8(
                 pv = _mm256_blendv_ps(pv, v, single);
             }
             // SAFETY: this function has AVX2.
-            let c = unsafe { bilinear8(t, &l, s, border, pu, pv) };
+            let mut c = unsafe { bilinear8(t, &l, s, border, pu, pv) };
             if any_single && p == 0 {
                 first = c;
+            }
+            if let Some(w) = w {
+                for k in 0..4 {
+                    c[k] = _mm256_mul_ps(c[k], w[k]);
+                }
             }
             if p < all {
                 for k in 0..4 {
@@ -395,8 +464,17 @@ fn fpa8(
             }
         }
         let mut r = sum;
+        let scale = if any_weighted {
+            pairs(_mm256_blendv_ps(
+                inv,
+                _mm256_div_ps(_mm256_set1_ps(1.0), wsum),
+                weighted,
+            ))
+        } else {
+            inv_p
+        };
         for k in 0..4 {
-            r[k] = _mm256_mul_ps(sum[k], inv_p[k]);
+            r[k] = _mm256_mul_ps(sum[k], scale[k]);
         }
         if any_single {
             let single_p = pairs(single);
@@ -410,11 +488,9 @@ fn fpa8(
     if _mm256_movemask_ps(blend) == 0 {
         return c0;
     }
-    // The next level's texels are twice as large: half the probes (rounded
-    // up) keep the same spacing in its texels.
+    // The same probes on the next level, as in the scalar `fpa`.
     let d1 = _mm256_sub_epi32(d0, _mm256_castps_si256(blend));
-    let n1 = _mm256_ceil_ps(_mm256_mul_ps(f.n, _mm256_set1_ps(0.5)));
-    let c1 = line(d1, n1);
+    let c1 = line(d1, f.n);
     mix_levels(c0, c1, frac, blend)
 }
 

@@ -626,3 +626,266 @@ proptest! {
         }
     }
 }
+
+/// The box average of the bilinear level-0 texture under `s`'s wrap modes
+/// over the pixel's parallelogram, by an n x n stratified sum (all four channels).
+fn box_truth_rgba(tex: &MipPyramid, s: &Sampler, tc: &TexCoord2D, n: usize) -> Vec4 {
+    let bil = Sampler {
+        filter: Filter::Bilinear,
+        ..*s
+    };
+    let mut acc = glam::DVec4::ZERO;
+    for i in 0..n {
+        for j in 0..n {
+            let sx = (i as f32 + 0.5) / n as f32 - 0.5;
+            let sy = (j as f32 + 0.5) / n as f32 - 0.5;
+            let p = TexCoord2D::point(
+                tc.u + sx * tc.dudx + sy * tc.dudy,
+                tc.v + sx * tc.dvdx + sy * tc.dvdy,
+            );
+            acc += bil.sample(tex, p).as_dvec4();
+        }
+    }
+    (acc / (n * n) as f64).as_vec4()
+}
+
+/// A footprint of `len` x `wide` texels of an `n`-texel square texture at
+/// `angle`, sheared by `shear` (the y column tilted towards the x column).
+fn footprint_at(u: f32, v: f32, n: u32, len: f32, wide: f32, angle: f32, shear: f32) -> TexCoord2D {
+    let t = 1.0 / n as f32;
+    let (c, s) = (angle.cos(), angle.sin());
+    TexCoord2D {
+        u,
+        v,
+        dudx: len * c * t,
+        dvdx: len * s * t,
+        dudy: (-wide * s + shear * len * c) * t,
+        dvdy: (wide * c + shear * len * s) * t,
+    }
+}
+
+fn random_f32_pyramid(n: u32, seed: u32) -> MipPyramid {
+    let h = |x: u32, y: u32, k: u32| {
+        let mut z = seed
+            ^ x.wrapping_mul(0x9E37_79B1)
+            ^ y.wrapping_mul(0x85EB_CA77)
+            ^ k.wrapping_mul(0xC2B2_AE3D);
+        z ^= z >> 15;
+        z = z.wrapping_mul(0x2C1B_3C6D);
+        z ^= z >> 12;
+        (z >> 8) as f32 / (1u32 << 24) as f32
+    };
+    let img = image_fn(n, n, |x, y| {
+        [h(x, y, 0), h(x, y, 1), h(x, y, 2), 0.5 + 0.5 * h(x, y, 3)]
+    });
+    box_pyramid(img)
+}
+
+#[test]
+fn area_on_level_0_is_the_box_integral_in_every_wrap_mode() {
+    // Footprints thin enough that the filter reads level 0 (its thickness
+    // at most AREA_TEXELS): there it is exact up to the quadrature across
+    // lines. Centres near the edges, so that footprints cross them.
+    let tex = random_f32_pyramid(16, 3);
+    let mut worst = 0.0f32;
+    for w in Wrap::ALL {
+        let mut s = Sampler::new(Filter::Area).with_wrap(w);
+        s.border = Vec4::new(0.2, 0.9, 0.4, 0.7);
+        for k in 0..40 {
+            let kf = k as f32;
+            let tc = footprint_at(
+                (0.9 + 0.37 * kf) % 1.2 - 0.1,
+                (0.05 + 0.61 * kf) % 1.2 - 0.1,
+                16,
+                1.0 + (kf * 0.7) % 9.0,
+                0.5 + (kf * 0.3) % 1.4,
+                0.1 + 0.41 * kf,
+                ((kf * 0.17) % 0.6) - 0.3,
+            );
+            let (got, info) = s.sample_with_info(&tex, tc);
+            assert_eq!(info.lod, 0.0, "{tc:?}");
+            let want = box_truth_rgba(&tex, &s, &tc, 200);
+            let e = (got - want).abs().max_element();
+            worst = worst.max(e);
+            // The quadrature across lines is exact but where a slanted
+            // side's end crosses texel centres between breaks: on a
+            // texture of random texels, errors of about 1 % of the range.
+            assert!(e < 0.02, "{w:?} {tc:?}: {got} vs {want}");
+        }
+    }
+    assert!(worst > 0.0);
+}
+
+#[test]
+fn area_of_a_rectangle_on_level_0_is_exact_in_every_wrap_mode() {
+    // Axis-aligned footprints: every chord has the same ends, and the
+    // integral is exact up to rounding (and the truth's own error).
+    let tex = random_f32_pyramid(16, 5);
+    for w in Wrap::ALL {
+        let mut s = Sampler::new(Filter::Area).with_wrap(w);
+        s.border = Vec4::new(0.2, 0.9, 0.4, 0.7);
+        for k in 0..24 {
+            let kf = k as f32;
+            let angle = if k % 2 == 0 {
+                0.0
+            } else {
+                std::f32::consts::FRAC_PI_2
+            };
+            let tc = footprint_at(
+                (0.93 + 0.37 * kf) % 1.3 - 0.15,
+                (0.05 + 0.61 * kf) % 1.3 - 0.15,
+                16,
+                1.0 + (kf * 0.7) % 9.0,
+                0.5 + (kf * 0.3) % 1.5,
+                angle,
+                0.0,
+            );
+            let got = s.sample(&tex, tc);
+            let want = box_truth_rgba(&tex, &s, &tc, 400);
+            let e = (got - want).abs().max_element();
+            assert!(e < 2e-4, "{w:?} {tc:?}: {got} vs {want} ({e})");
+        }
+    }
+}
+
+#[test]
+fn area_tables_of_8_bit_and_f32_twins_agree() {
+    // Exact integer prefix sums (the 16-bit copy) and f64 ones (f32 texels).
+    for channels in [3u8, 4] {
+        let (t8, t32) = srgb8_and_f32_twins(channels);
+        let s = Sampler::new(Filter::Area);
+        for k in 0..60 {
+            let kf = k as f32;
+            let tc = footprint_at(
+                0.1 + 0.173 * kf,
+                0.7 - 0.0931 * kf,
+                64,
+                1.0 + (kf * 3.7) % 60.0,
+                0.5 + (kf * 0.9) % 5.0,
+                0.3 * kf,
+                ((kf * 0.13) % 0.8) - 0.4,
+            );
+            let a = s.sample(&t8, tc);
+            let b = s.sample(&t32, tc);
+            assert!((a - b).abs().max_element() < 2e-4, "{tc:?}: {a} vs {b}");
+        }
+        assert!(t8.area_tables_made_byte_size() > 0);
+        assert_eq!(t8.area_tables_made_byte_size(), t8.area_tables_byte_size());
+        assert_eq!(
+            t32.area_tables_made_byte_size(),
+            t32.area_tables_byte_size()
+        );
+        // Half the bytes: exact 32-bit cells against f64 ones.
+        assert_eq!(2 * t8.area_tables_byte_size(), t32.area_tables_byte_size());
+    }
+}
+
+#[test]
+fn area_tables_are_made_only_for_the_area_filter() {
+    let tex = checker(64, 4);
+    let tc = footprint_at(0.3, 0.4, 64, 20.0, 2.0, 0.3, 0.0);
+    for f in [Filter::Trilinear, Filter::Fpa, Filter::Ewa] {
+        Sampler::new(f).sample(&tex, tc);
+    }
+    assert_eq!(tex.area_tables_made_byte_size(), 0);
+    Sampler::new(Filter::Area).sample(&tex, tc);
+    assert_eq!(
+        tex.area_tables_made_byte_size(),
+        tex.area_tables_byte_size()
+    );
+}
+
+#[test]
+fn area_integrates_long_and_sheared_footprints_far_better_than_fpa_and_ewa() {
+    let n = 256u32;
+    let tex = checker(n, 4);
+    let filters = [Filter::Fpa, Filter::Ewa, Filter::Area];
+    let mut err = [0.0f64; 3];
+    for k in 0..120 {
+        let kf = k as f32;
+        let tc = footprint_at(
+            0.123 + 0.0371 * kf,
+            0.437 + 0.0173 * kf,
+            n,
+            12.0 + (kf * 7.3) % 40.0,
+            1.5 + (kf * 0.37) % 3.0,
+            0.2 + 0.013 * kf,
+            ((kf * 0.11) % 0.8) - 0.4,
+        );
+        let s = Sampler::new(Filter::Bilinear);
+        let truth = box_truth_rgba(&tex, &s, &tc, 96).x;
+        for (e, f) in err.iter_mut().zip(filters) {
+            let got = Sampler::new(f).sample(&tex, tc).x;
+            *e += ((got - truth) as f64).powi(2);
+        }
+    }
+    let [fpa, ewa, area] = err.map(|e| (e / 120.0).sqrt());
+    assert!(
+        area < 0.5 * fpa.min(ewa),
+        "rms: area {area}, fpa {fpa}, ewa {ewa}"
+    );
+}
+
+#[test]
+fn fpa_is_continuous_as_the_footprint_grows_through_integer_levels() {
+    // A footprint of aniso 8 whose probe level passes 2.0 and 3.0: the
+    // colour must change smoothly (with half the probes on the coarser
+    // level, it jumped at each integer level).
+    let tex = checker(256, 16);
+    let s = Sampler::new(Filter::Fpa);
+    let steps = 400;
+    let mut prev: Option<Vec4> = None;
+    let mut worst = 0.0f32;
+    for i in 0..=steps {
+        let lod = 1.8 + 1.4 * i as f32 / steps as f32;
+        let minor = lod.exp2();
+        let tc = footprint_at(0.37, 0.61, 256, 8.0 * minor, minor, 0.4, 0.0);
+        let c = s.sample(&tex, tc);
+        if let Some(p) = prev {
+            worst = worst.max((c - p).abs().max_element());
+        }
+        prev = Some(c);
+    }
+    eprintln!("largest step {worst}");
+    assert!(
+        worst < 0.01,
+        "largest step between neighbouring footprints: {worst}"
+    );
+}
+
+#[test]
+fn fpa_covers_a_sheared_footprint_along_its_principal_axis() {
+    // a ~ b (a rolled, oblique view): the parallelogram's extent along its
+    // principal axis is about |a| + |b|, twice the longer column.
+    let n = 256u32;
+    let tex = checker(n, 4);
+    let mut err = 0.0f64;
+    let mut err_tri = 0.0f64;
+    for k in 0..80 {
+        let kf = k as f32;
+        let t = 1.0 / n as f32;
+        let angle = 0.3 + 0.07 * kf;
+        let (c, s) = (angle.cos(), angle.sin());
+        let (p, q) = (-s, c);
+        // a and b both ~12 texels along (c, s), 1 texel apart across.
+        let tc = TexCoord2D {
+            u: 0.21 + 0.031 * kf,
+            v: 0.57 + 0.017 * kf,
+            dudx: (12.0 * c + 0.75 * p) * t,
+            dvdx: (12.0 * s + 0.75 * q) * t,
+            dudy: (12.0 * c - 0.75 * p) * t,
+            dvdy: (12.0 * s - 0.75 * q) * t,
+        };
+        let truth = box_truth_rgba(&tex, &Sampler::new(Filter::Bilinear), &tc, 96).x;
+        let got = Sampler::new(Filter::Fpa).sample(&tex, tc).x;
+        let tri = Sampler::new(Filter::Trilinear).sample(&tex, tc).x;
+        err += ((got - truth) as f64).powi(2);
+        err_tri += ((tri - truth) as f64).powi(2);
+    }
+    let (fpa, tri) = ((err / 80.0).sqrt(), (err_tri / 80.0).sqrt());
+    eprintln!("rms fpa {fpa}, trilinear {tri}");
+    assert!(
+        fpa < 0.05 && fpa < 0.5 * tri,
+        "rms fpa {fpa}, trilinear {tri}"
+    );
+}

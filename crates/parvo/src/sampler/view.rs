@@ -1,6 +1,7 @@
 //! The specialised pyramid view: a [`MipPyramid`]'s levels as slices of one
 //! texel format, with the sizes the filters need.
 
+use super::area::AreaTables;
 use super::formats::{Format, Lin16, Linear16, Stored};
 use super::lod::Footprint;
 use crate::mipmap::MipPyramid;
@@ -28,6 +29,8 @@ pub(super) struct Pyramid<'a, F: Format> {
     pub(super) fmt: F,
     pub(super) levels: [Level<'a, F::S>; MAX_LEVELS],
     pub(super) n: usize,
+    /// The `area` filter's tables, when the lookup uses that filter.
+    pub(super) area: Option<&'a AreaTables>,
 }
 
 impl<'a, S: Copy> Level<'a, S> {
@@ -66,6 +69,7 @@ impl<'a> Pyramid<'a, Lin16<'a>> {
             fmt: Lin16(l16),
             levels,
             n,
+            area: None,
         }
     }
 }
@@ -88,11 +92,23 @@ impl<'a, F: Stored> Pyramid<'a, F> {
             *slot = Level::new(data, img.width(), img.height());
             n += 1;
         }
-        Pyramid { fmt, levels, n }
+        Pyramid {
+            fmt,
+            levels,
+            n,
+            area: None,
+        }
     }
 }
 
-impl<F: Format> Pyramid<'_, F> {
+impl<'a, F: Format> Pyramid<'a, F> {
+    /// Attaches `texture`'s `area` tables (this view's pyramid), making them
+    /// on first use.
+    pub(super) fn attach_area(&mut self, texture: &'a MipPyramid) {
+        let tables = texture.derived_area(|| Some(self.build_area_tables()));
+        self.area = tables;
+    }
+
     /// The footprint of `tc` in texels of level 0.
     #[inline(always)]
     pub(super) fn footprint(&self, tc: &TexCoord2D) -> Footprint {

@@ -60,6 +60,7 @@ pub fn filter_of(f: FilterName) -> Filter {
         FilterName::Trilinear => Filter::Trilinear,
         FilterName::Fpa => Filter::Fpa,
         FilterName::Ewa => Filter::Ewa,
+        FilterName::Area => Filter::Area,
     }
 }
 
@@ -189,6 +190,7 @@ pub enum FilterName {
     Trilinear,
     Fpa,
     Ewa,
+    Area,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq, Default)]

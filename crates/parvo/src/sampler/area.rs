@@ -1,0 +1,611 @@
+//! The `area` filter: the box-weighted integral of the bilinearly
+//! reconstructed texture over the pixel's footprint parallelogram, computed
+//! line by line from prefix sums.
+//!
+//! # The integral
+//!
+//! The footprint P = { c + s a + t b : |s|, |t| <= 1/2 } is the pixel's
+//! square mapped by the Jacobian (a, b) (`Footprint`). The filter returns
+//! (1 / |P|) ∫_P f, where f is GL's bilinear reconstruction of one level.
+//! Along a line of texels (a row, or a column) f is piecewise linear, with
+//! a knot at every texel centre, so its integral between any two positions
+//! is exact from the line's prefix sums of trapezoids,
+//! Q_i = ∫ from centre 0 to centre i = sum_{k < i} (t_k + t_{k+1}) / 2,
+//! plus the partial texels at both ends (`Cell`, `Tables`).
+//!
+//! Across the lines, f blends two neighbouring lines linearly. The integral
+//! across is a sum over nodes spaced [`AREA_STEP`] apart, centred on the
+//! footprint; each node takes the exact integral over the parallelogram's
+//! chord at its position of the blend of the two lines around it. With
+//! nodes one line apart, such a sum integrates the blend exactly (the
+//! lines' tents sum to one at any offset) wherever the chord's ends do not
+//! move; the error is second order in the chord's slope, at the
+//! parallelogram's ends and slanted sides. The result is divided by the
+//! summed chord lengths, not by |P|, so that a constant texture returns its
+//! constant exactly.
+//!
+//! Lines run along whichever texture axis the footprint is longer in
+//! (rows for a footprint wider than tall, else columns), so the number of
+//! nodes is the footprint's shorter extent, in texels of the level read.
+//!
+//! # The level
+//!
+//! Level 0 is exact up to the quadrature across lines. It costs one node
+//! per texel of extent, too many for long footprints, so the filter reads
+//! the level where the footprint's thickness (its area over its longer
+//! side: the smallest width of a parallelogram) spans [`AREA_TEXELS`]
+//! texels, blended with the next one by the fraction like trilinear. A
+//! level-d texel is the box average of 2^d x 2^d texels of level 0, so
+//! reading level d blurs P's edges by about 2^d texels of level 0: an
+//! error of order 1 / AREA_TEXELS of the contrast at the footprint's edges,
+//! against the thickness. The thickness is at least the longer side over
+//! `max_aniso`, which bounds the nodes of one lookup by about
+//! 1.5 (max_aniso + 1) AREA_TEXELS / AREA_STEP (two levels).
+
+use super::formats::Format;
+use super::lod::{fast_log2, Footprint, LookupInfo};
+use super::taps::floor_frac;
+use super::view::Pyramid;
+use crate::sampling::{Sampler, TexCoord2D, Wrap};
+use glam::{DVec4, Vec4};
+use rayon::prelude::*;
+
+/// The footprint's thickness, in texels of the level the filter reads.
+pub(super) const AREA_TEXELS: f32 = 2.0;
+
+/// One entry of a prefix table: 2 Q_i of a line, per channel, in the
+/// format's stored units.
+pub(super) trait Cell: Copy + Send + Sync + 'static {
+    const ZERO: Self;
+    /// `self + v`, for a `v` of integers when the cells are exact.
+    fn plus(self, v: Vec4) -> Self;
+    /// The value.
+    fn get(self) -> DVec4;
+    /// `b - a`, for a and b of the same line.
+    fn diff(a: Self, b: Self) -> Vec4;
+}
+
+/// Exact cells for integer texels (the 16-bit copy): sums of at most
+/// 2 x 32768 texels of at most 2^15 fit in 31 bits.
+impl Cell for [u32; 4] {
+    const ZERO: Self = [0; 4];
+    #[inline(always)]
+    fn plus(self, v: Vec4) -> Self {
+        let v = v.to_array();
+        std::array::from_fn(|k| self[k].wrapping_add(v[k] as u32))
+    }
+    #[inline(always)]
+    fn get(self) -> DVec4 {
+        DVec4::new(
+            self[0] as f64,
+            self[1] as f64,
+            self[2] as f64,
+            self[3] as f64,
+        )
+    }
+    #[inline(always)]
+    fn diff(a: Self, b: Self) -> Vec4 {
+        let d = |k: usize| b[k].wrapping_sub(a[k]) as i32 as f32;
+        Vec4::new(d(0), d(1), d(2), d(3))
+    }
+}
+
+/// Cells for every other format, in f64.
+impl Cell for [f64; 4] {
+    const ZERO: Self = [0.0; 4];
+    #[inline(always)]
+    fn plus(self, v: Vec4) -> Self {
+        let v = v.to_array();
+        std::array::from_fn(|k| self[k] + v[k] as f64)
+    }
+    #[inline(always)]
+    fn get(self) -> DVec4 {
+        DVec4::from_array(self)
+    }
+    #[inline(always)]
+    fn diff(a: Self, b: Self) -> Vec4 {
+        (DVec4::from_array(b) - DVec4::from_array(a)).as_vec4()
+    }
+}
+
+/// Prefix tables of every level, along rows and along columns.
+pub(super) struct Tables<C> {
+    /// Start of each level's cells in `rows` and `cols`.
+    offsets: Vec<usize>,
+    /// Level d, row j, texel i at `offsets[d] + j w + i`.
+    rows: Vec<C>,
+    /// Level d, column i, texel k at `offsets[d] + i h + k`.
+    cols: Vec<C>,
+}
+
+/// The `area` filter's tables of one pyramid, kept in it
+/// ([`MipPyramid::derived_area`](crate::mipmap::MipPyramid)).
+pub enum AreaTables {
+    /// For the 16-bit copy of 8-bit colour textures: exact integers.
+    Exact(Tables<[u32; 4]>),
+    /// For every other format.
+    Float(Tables<[f64; 4]>),
+}
+
+impl AreaTables {
+    /// Bytes of storage.
+    pub fn byte_size(&self) -> usize {
+        match self {
+            AreaTables::Exact(t) => (t.rows.len() + t.cols.len()) * 16,
+            AreaTables::Float(t) => (t.rows.len() + t.cols.len()) * 32,
+        }
+    }
+}
+
+impl crate::mipmap::MipPyramid {
+    /// Bytes the `area` filter's tables of this pyramid take (made or not):
+    /// two prefix sums (along rows and along columns) per texel of every
+    /// level, 16 bytes each for 8-bit colour textures up to 32768 texels a
+    /// side, 32 bytes each otherwise.
+    pub fn area_tables_byte_size(&self) -> u64 {
+        let texels: u64 = self
+            .levels()
+            .iter()
+            .map(|l| l.width() as u64 * l.height() as u64)
+            .sum();
+        let exact = self.linear16().is_some()
+            && self
+                .levels()
+                .iter()
+                .all(|l| l.width() as i32 <= EXACT_MAX_SIDE && l.height() as i32 <= EXACT_MAX_SIDE);
+        texels * if exact { 32 } else { 64 }
+    }
+
+    /// Bytes of the `area` tables made so far (0 until the filter is first used).
+    pub fn area_tables_made_byte_size(&self) -> u64 {
+        self.area_tables_made()
+            .and_then(|t| t.downcast_ref::<AreaTables>())
+            .map_or(0, |t| t.byte_size() as u64)
+    }
+
+    /// Makes the `area` filter's tables now (they are otherwise made by its
+    /// first lookup).
+    pub fn prepare_area_sampling(&self) {
+        super::dispatch(self, true, |_| {});
+    }
+}
+
+/// Most spans between breaks of one lookup's Simpson sum (see `chords`).
+const MAX_SPANS: f32 = 1024.0;
+
+/// Largest side whose lines the exact cells hold.
+const EXACT_MAX_SIDE: i32 = 32768;
+
+/// A level's lines in one direction.
+struct Lines<'t, S, C> {
+    data: &'t [S],
+    cells: &'t [C],
+    /// Texels along a line.
+    n: i32,
+    /// Number of lines.
+    count: i32,
+    /// Step in `data` along a line, and from one line to the next.
+    along: usize,
+    stride: usize,
+    wrap_along: Wrap,
+    wrap_across: Wrap,
+}
+
+impl<'a, F: Format> Pyramid<'a, F> {
+    /// The tables of this view's levels.
+    pub(super) fn build_area_tables(&self) -> AreaTables {
+        let exact = self.fmt.linear16().is_some()
+            && self.levels[..self.n]
+                .iter()
+                .all(|l| l.w <= EXACT_MAX_SIDE && l.h <= EXACT_MAX_SIDE);
+        if exact {
+            AreaTables::Exact(self.tables())
+        } else {
+            AreaTables::Float(self.tables())
+        }
+    }
+
+    fn tables<C: Cell>(&self) -> Tables<C> {
+        let mut offsets = Vec::with_capacity(self.n);
+        let mut total = 0usize;
+        for l in &self.levels[..self.n] {
+            offsets.push(total);
+            total += l.w as usize * l.h as usize;
+        }
+        let mut rows = vec![C::ZERO; total];
+        let mut cols = vec![C::ZERO; total];
+        for (d, l) in self.levels[..self.n].iter().enumerate() {
+            let (w, h) = (l.w as usize, l.h as usize);
+            let at = offsets[d];
+            let fetch = |i: usize| self.fmt.fetch(l.data, i);
+            let line = |out: &mut [C], first: usize, step: usize| {
+                let mut acc = C::ZERO;
+                let mut prev = fetch(first);
+                for (k, o) in out.iter_mut().enumerate().skip(1) {
+                    let t = fetch(first + k * step);
+                    acc = acc.plus(prev + t);
+                    prev = t;
+                    *o = acc;
+                }
+            };
+            rows[at..at + w * h]
+                .par_chunks_mut(w)
+                .enumerate()
+                .for_each(|(j, out)| line(out, j * w, 1));
+            cols[at..at + w * h]
+                .par_chunks_mut(h)
+                .enumerate()
+                .for_each(|(i, out)| line(out, i, w));
+        }
+        Tables {
+            offsets,
+            rows,
+            cols,
+        }
+    }
+
+    /// The `area` filter; footprint assembly when the pyramid has no tables
+    /// or the footprint no area.
+    pub(super) fn area<const REP: bool>(
+        &self,
+        fp: &Footprint,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> (Vec4, LookupInfo) {
+        match self.area {
+            Some(AreaTables::Exact(t)) => self.area_with::<REP, _>(t, fp, s, border, tc),
+            Some(AreaTables::Float(t)) => self.area_with::<REP, _>(t, fp, s, border, tc),
+            None => self.fpa::<REP>(fp, s, border, tc),
+        }
+    }
+
+    fn area_with<const REP: bool, C: Cell>(
+        &self,
+        t: &Tables<C>,
+        fp: &Footprint,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> (Vec4, LookupInfo) {
+        let la = (fp.ax * fp.ax + fp.ay * fp.ay).sqrt();
+        let lb = (fp.bx * fp.bx + fp.by * fp.by).sqrt();
+        let longest = la.max(lb);
+        let cross = (fp.ax * fp.by - fp.ay * fp.bx).abs();
+        if !(cross > 0.0 && longest.is_finite()) {
+            // A point or a line: no area to integrate over.
+            return self.fpa::<REP>(fp, s, border, tc);
+        }
+        let thick = (cross / longest).max(longest / s.aniso_cap());
+        let lod = s.clamp_lod(fast_log2(thick * (1.0 / AREA_TEXELS)));
+        let top = self.n - 1;
+        let (d0, frac) = if lod <= 0.0 {
+            (0, 0.0)
+        } else if lod >= top as f32 {
+            (top, 0.0)
+        } else {
+            let (d, f) = floor_frac(lod);
+            (d as usize, f)
+        };
+        let (c0, nodes) = self.area_level::<REP, C>(t, d0, fp, s, border, tc);
+        let info = LookupInfo {
+            lod: lod.clamp(0.0, top as f32),
+            probes: nodes as f32,
+        };
+        if frac == 0.0 {
+            return (c0, info);
+        }
+        let (c1, _) = self.area_level::<REP, C>(t, d0 + 1, fp, s, border, tc);
+        (c0 + (c1 - c0) * frac, info)
+    }
+
+    /// The integral on level `d`, and the number of nodes it took.
+    fn area_level<const REP: bool, C: Cell>(
+        &self,
+        t: &Tables<C>,
+        d: usize,
+        fp: &Footprint,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+    ) -> (Vec4, usize) {
+        let l = &self.levels[d];
+        let base = &self.levels[0];
+        let kx = l.fw / base.fw;
+        let ky = l.fh / base.fh;
+        let a = [fp.ax * kx, fp.ay * ky];
+        let b = [fp.bx * kx, fp.by * ky];
+        let c = [tc.u * l.fw - 0.5, tc.v * l.fh - 0.5];
+        let size = l.w as usize * l.h as usize;
+        let at = t.offsets[d];
+        let ext_x = a[0].abs() + b[0].abs();
+        let ext_y = a[1].abs() + b[1].abs();
+        if ext_y <= ext_x {
+            let rows = Lines {
+                data: l.data,
+                cells: &t.rows[at..at + size],
+                n: l.w,
+                count: l.h,
+                along: 1,
+                stride: l.w as usize,
+                wrap_along: s.wrap_u,
+                wrap_across: s.wrap_v,
+            };
+            self.chords::<REP, C>(&rows, c, a, b, border)
+        } else {
+            let cols = Lines {
+                data: l.data,
+                cells: &t.cols[at..at + size],
+                n: l.h,
+                count: l.w,
+                along: l.w as usize,
+                stride: 1,
+                wrap_along: s.wrap_v,
+                wrap_across: s.wrap_u,
+            };
+            let swap = |p: [f32; 2]| [p[1], p[0]];
+            self.chords::<REP, C>(&cols, swap(c), swap(a), swap(b), border)
+        }
+    }
+
+    /// The mean over the parallelogram (c, a, b) of the lines' blend, with
+    /// `x` along the lines and `y` across them, and the number of chords.
+    fn chords<const REP: bool, C: Cell>(
+        &self,
+        ln: &Lines<'_, F::S, C>,
+        c: [f32; 2],
+        a: [f32; 2],
+        b: [f32; 2],
+        border: Vec4,
+    ) -> (Vec4, usize) {
+        // The lowest vertex, and the two chains of edges from it to the
+        // highest: a then b on one side, b then a on the other.
+        let sa = if a[1] < 0.0 { -1.0 } else { 1.0 };
+        let sb = if b[1] < 0.0 { -1.0 } else { 1.0 };
+        let (ha, hb) = (a[1].abs(), b[1].abs());
+        let ext = ha + hb;
+        let lo_x = c[0] - 0.5 * (sa * a[0] + sb * b[0]);
+        let lo_y = c[1] - 0.5 * ext;
+        let ra = if ha > 0.0 { a[0] / a[1] } else { 0.0 };
+        let rb = if hb > 0.0 { b[0] / b[1] } else { 0.0 };
+        let (xa, xb) = (sa * a[0], sb * b[0]);
+        // The chord at height yr above the lowest vertex.
+        // (Strict comparisons: a horizontal edge, ha or hb = 0, is the
+        // whole chord at the end it lies on.)
+        let chord = |yr: f32| {
+            let x1 = if yr < ha {
+                yr * ra
+            } else {
+                xa + (yr - ha) * rb
+            };
+            let x2 = if yr < hb {
+                yr * rb
+            } else {
+                xb + (yr - hb) * ra
+            };
+            (lo_x + x1.min(x2), lo_x + x1.max(x2))
+        };
+        // ∫ over the chord at yr of the blend of the lines around it.
+        let at = |yr: f32| {
+            let (x0, x1) = chord(yr);
+            let (j, f) = floor_frac(lo_y + yr);
+            let mut v = self.line::<REP, C>(ln, j, x0, x1, border);
+            if f > 0.0 {
+                let next = self.line::<REP, C>(ln, j.wrapping_add(1), x0, x1, border);
+                v += (next - v) * f;
+            }
+            (v, x1 - x0)
+        };
+        // Simpson's rule between consecutive breaks: the lines (where the
+        // blend has its kinks) and the two middle vertices (where the
+        // chord's ends turn). Between breaks the integrand is a cubic in y
+        // but where a chord's end crosses a texel centre.
+        let (m0, m1) = (ha.min(hb), ha.max(hb));
+        let mut y = 0.0f32;
+        let mut g = at(0.0);
+        let mut sum = Vec4::ZERO;
+        let mut len = 0.0f32;
+        let mut chords = 1;
+        // The next line above the lowest vertex, relative to it; a break at
+        // every line, or every `step` lines where a pyramid cut short
+        // (max_lod) leaves more than MAX_SPANS of them.
+        let step = (ext * (1.0 / MAX_SPANS)).ceil().max(1.0);
+        let mut line = (lo_y.floor() + 1.0) - lo_y;
+        while y < ext {
+            let mut next = ext.min(line);
+            if y < m0 && m0 < next {
+                next = m0;
+            }
+            if y < m1 && m1 < next {
+                next = m1;
+            }
+            if next == line {
+                line += step;
+            }
+            let h = next - y;
+            if h > 0.0 {
+                let mid = at(y + 0.5 * h);
+                let end = at(next);
+                sum += (g.0 + mid.0 * 4.0 + end.0) * (h * (1.0 / 6.0));
+                len += (g.1 + mid.1 * 4.0 + end.1) * (h * (1.0 / 6.0));
+                g = end;
+                chords += 2;
+            }
+            y = next;
+        }
+        if len > 0.0 {
+            (sum / len, chords)
+        } else {
+            (self.line_point::<REP, C>(ln, c, border), chords)
+        }
+    }
+
+    /// The bilinear value at c (a footprint too thin for its chords).
+    fn line_point<const REP: bool, C: Cell>(
+        &self,
+        ln: &Lines<'_, F::S, C>,
+        c: [f32; 2],
+        border: Vec4,
+    ) -> Vec4 {
+        let (x0, x1) = (c[0] - 0.5, c[0] + 0.5);
+        let (j, f) = floor_frac(c[1]);
+        let p = self.line::<REP, C>(ln, j, x0, x1, border);
+        let q = self.line::<REP, C>(ln, j.wrapping_add(1), x0, x1, border);
+        p + (q - p) * f
+    }
+
+    /// ∫ from x0 to x1 of line j's reconstruction (x0 <= x1).
+    #[inline(always)]
+    fn line<const REP: bool, C: Cell>(
+        &self,
+        ln: &Lines<'_, F::S, C>,
+        j: i32,
+        x0: f32,
+        x1: f32,
+        border: Vec4,
+    ) -> Vec4 {
+        if REP {
+            let line = wrap_repeat(j, ln.count);
+            let (i0, f0) = floor_frac(x0);
+            let (i1, f1) = floor_frac(x1);
+            if i0 == i1 {
+                // Within one texel interval: the ramp's mean times the
+                // length (no difference of two large antiderivatives).
+                let i = wrap_repeat(i0, ln.n) as i32;
+                let next = if i + 1 == ln.n { 0 } else { i + 1 };
+                let t0 = self.texel_of(ln, line, i);
+                let t1 = self.texel_of(ln, line, next);
+                return (t0 + (t1 - t0) * (0.5 * (f0 + f1))) * (x1 - x0);
+            }
+            let (k0, p0, e0) = self.repeat_at(ln, line, x0);
+            let (k1, p1, e1) = self.repeat_at(ln, line, x1);
+            let mut v = C::diff(p0, p1) * 0.5 + (e1 - e0);
+            if k1 != k0 {
+                let n = ln.n as usize;
+                let last = ln.cells[line * n + n - 1];
+                let total = (C::diff(C::ZERO, last)
+                    + self.texel_of(ln, line, ln.n - 1)
+                    + self.texel_of(ln, line, 0))
+                    * 0.5;
+                v += total * k1.wrapping_sub(k0) as f32;
+            }
+            v
+        } else {
+            let Some(line) = ln.wrap_across.texel_index(j, ln.count) else {
+                return border * (x1 - x0);
+            };
+            let line = line as usize;
+            let f1 = self.general_at(ln, line, x1 as f64, border);
+            let f0 = self.general_at(ln, line, x0 as f64, border);
+            (f1 - f0).as_vec4()
+        }
+    }
+
+    #[inline(always)]
+    fn texel_of<C>(&self, ln: &Lines<'_, F::S, C>, line: usize, i: i32) -> Vec4 {
+        self.fmt
+            .fetch(ln.data, line * ln.stride + i as usize * ln.along)
+    }
+
+    /// Repeat along: x = k n + i + f with 0 <= i < n, as (k, 2 Q_i, the
+    /// partial texel ∫ from centre i to x).
+    #[inline(always)]
+    fn repeat_at<C: Cell>(&self, ln: &Lines<'_, F::S, C>, line: usize, x: f32) -> (i32, C, Vec4) {
+        let (xi, f) = floor_frac(x);
+        let (k, i) = if ln.n & (ln.n - 1) == 0 {
+            (xi >> ln.n.trailing_zeros(), xi & (ln.n - 1))
+        } else {
+            (xi.div_euclid(ln.n), xi.rem_euclid(ln.n))
+        };
+        let next = if i + 1 == ln.n { 0 } else { i + 1 };
+        let t0 = self.texel_of(ln, line, i);
+        let t1 = self.texel_of(ln, line, next);
+        let p = ln.cells[line * ln.n as usize + i as usize];
+        (k, p, t0 * f + (t1 - t0) * (0.5 * f * f))
+    }
+
+    /// The antiderivative of line `line` at x (0 at texel centre 0), any wrap
+    /// mode along, in f64.
+    fn general_at<C: Cell>(
+        &self,
+        ln: &Lines<'_, F::S, C>,
+        line: usize,
+        x: f64,
+        border: Vec4,
+    ) -> DVec4 {
+        let n = ln.n;
+        let nf = n as f64;
+        let t = |i: i32| self.texel_of(ln, line, i).as_dvec4();
+        let q = |i: i32| ln.cells[line * n as usize + i as usize].get() * 0.5;
+        // Between the centres of texels 0 and n - 1.
+        let interior = |x: f64| {
+            if n == 1 {
+                return DVec4::ZERO;
+            }
+            let i = (x.floor() as i32).clamp(0, n - 2);
+            let f = x - i as f64;
+            let (a, b) = (t(i), t(i + 1));
+            q(i) + a * f + (b - a) * (0.5 * f * f)
+        };
+        // ∫ from 0 to f of the ramp from a to b over one texel.
+        let ramp = |a: DVec4, b: DVec4, f: f64| a * f + (b - a) * (0.5 * f * f);
+        let (first, last, q_last) = (t(0), t(n - 1), q(n - 1));
+        match ln.wrap_along {
+            Wrap::Repeat => {
+                let k = (x / nf).floor();
+                let xr = x - k * nf;
+                let period = q_last + (last + first) * 0.5;
+                let v = if xr <= nf - 1.0 {
+                    interior(xr)
+                } else {
+                    q_last + ramp(last, first, xr - (nf - 1.0))
+                };
+                v + period * k
+            }
+            Wrap::MirroredRepeat => {
+                let k = (x / (2.0 * nf)).floor();
+                let xr = x - k * 2.0 * nf;
+                let period = q_last * 2.0 + last + first;
+                let v = if xr <= nf - 1.0 {
+                    interior(xr)
+                } else if xr <= nf {
+                    q_last + last * (xr - (nf - 1.0))
+                } else if xr <= 2.0 * nf - 1.0 {
+                    q_last + last + (q_last - interior(2.0 * nf - 1.0 - xr))
+                } else {
+                    q_last * 2.0 + last + first * (xr - (2.0 * nf - 1.0))
+                };
+                v + period * k
+            }
+            Wrap::ClampToEdge | Wrap::ClampToBorder => {
+                let (l, r) = if ln.wrap_along == Wrap::ClampToEdge {
+                    (first, last)
+                } else {
+                    (border.as_dvec4(), border.as_dvec4())
+                };
+                if x <= -1.0 {
+                    -(l + first) * 0.5 + l * (x + 1.0)
+                } else if x < 0.0 {
+                    let s = x + 1.0;
+                    -(l * (1.0 - s) + (first - l) * (0.5 * (1.0 - s * s)))
+                } else if x <= nf - 1.0 {
+                    interior(x)
+                } else if x < nf {
+                    q_last + ramp(last, r, x - (nf - 1.0))
+                } else {
+                    q_last + (last + r) * 0.5 + r * (x - nf)
+                }
+            }
+        }
+    }
+}
+
+/// i wrapped into 0..n (repeat).
+#[inline(always)]
+fn wrap_repeat(i: i32, n: i32) -> usize {
+    if n & (n - 1) == 0 {
+        (i & (n - 1)) as usize
+    } else {
+        i.rem_euclid(n) as usize
+    }
+}
