@@ -1,11 +1,12 @@
 #!/usr/bin/env python3
-"""plane_grazing quality: every filter and supersampled renders against a
-256-spp ground truth, overall and in the far / mid / near bands, with crops
-of the same regions side by side.
+"""plane_grazing quality: every filter and supersampled renders against the
+ground truth, overall and in the far / mid / near bands, with crops of the
+same regions side by side.
 
-    python3 bench/quality.py                   # 1920x1080, ~2 minutes on 2 cores
+    python3 bench/quality.py                   # 1920x1080, ~1 min on 2 cores (+ ~4.5 min once for the truths)
     python3 bench/quality.py --docs            # also write docs/img/quality_*.png
-    python3 bench/quality.py --width 480 --height 270 --truth-spp 16 --no-truth-check   # smoke test
+    python3 bench/quality.py --width 480 --height 270 --no-truth-check   # smoke test
+    python3 bench/quality.py --truth parvo --truth-spp 256   # parvo's own sampled truth instead
 
 What it does, in one run:
 
@@ -13,11 +14,16 @@ What it does, in one run:
    and ewa (1 spp), and supersampled: bilinear (no mip-maps) at --spp 4 and
    16, trilinear at --spp 4 (each sample's footprint is 1/sqrt(spp) of a
    pixel per axis, so its mip level drops by log2(sqrt(spp)));
-2. renders the ground truth `--filter bilinear --spp 256` (SCENES.md: a box
-   pixel filter over the bilinear texture; cached in bench/out/cache by a
-   hash of the binary, the scene folder and the arguments, as run.py does)
-   and, unless --no-truth-check, a truth at 4x the samples, to measure the
-   truth's own error;
+2. makes the ground truth (SCENES.md: a box pixel filter over the bilinear
+   texture): by default bench/truth_exact.py, the integral computed almost
+   exactly (cached in bench/out/cache by a hash of the script, the size and
+   the node count), or with --truth parvo `parvo render --filter bilinear
+   --spp --truth-spp` (cached by a hash of the binary, the scene folder and
+   the arguments, as run.py does); unless --no-truth-check, its refinement
+   (the exact truth at twice the Gauss nodes, a parvo truth at 4x the
+   samples) measures the truth's own error; --parvo-truth-check also
+   measures parvo's --truth-spp and 4x --truth-spp truths against the exact
+   one;
 3. where llvmpipe is installed (bash bench/install_peers.sh), renders its
    nearest, bilinear, trilinear and aniso16 images with the peer script;
 4. measures every image with `parvo compare --json` over the SCENES.md mask
@@ -110,8 +116,15 @@ def main():
     ap.add_argument("--width", type=int, default=1920)
     ap.add_argument("--height", type=int, default=1080)
     ap.add_argument("--threads", type=int, default=2)
-    ap.add_argument("--truth-spp", type=int, default=256)
-    ap.add_argument("--no-truth-check", action="store_true", help="skip the truth at 4x the samples")
+    ap.add_argument("--truth", choices=bench.TRUTH_KINDS, default="exact",
+                    help="ground truth: exact (bench/truth_exact.py, the default) or parvo (--filter bilinear "
+                         "--spp --truth-spp)")
+    ap.add_argument("--truth-spp", type=int, default=256, help="samples per pixel of a parvo truth")
+    ap.add_argument("--truth-nodes", type=int, help="Gauss points per piece of the exact truth (default: the script's)")
+    ap.add_argument("--no-truth-check", action="store_true",
+                    help="skip the truth's refinement (exact: 2x the nodes; parvo: 4x the samples)")
+    ap.add_argument("--parvo-truth-check", action="store_true",
+                    help="with the exact truth, also measure parvo's --truth-spp and 4x --truth-spp truths against it")
     ap.add_argument("--force-truth", action="store_true")
     ap.add_argument("--crop-scale", type=int, default=2)
     ap.add_argument("--peers", type=Path, default=REPO.parent / "shared" / "peers")
@@ -147,25 +160,34 @@ def main():
             Q["notes"].append(f"parvo {label} failed: {bench.headline(r['error'])}")
 
     # 2. Ground truth (and its own accuracy).
-    def truth(spp):
-        extra = ["--filter", "bilinear", "--spp", spp]
-        key = bench.truth_key(exe, PLANE, extra + ["--width", W, "--height", H, "--threads", a.threads])
-        png = cache / f"plane_grazing_truth_{W}x{H}_spp{spp}_{key}.png"
-        if png.exists() and not a.force_truth:
-            log(f"truth {spp} spp: cached {png.name}")
-            return png
-        log(f"rendering the truth ({spp} spp)")
-        r = bench.parvo_render(exe, PLANE, png, rargs, extra, 1, stats=False)
-        if not r["ok"]:
-            Q["notes"].append(f"truth {spp} spp failed: {bench.headline(r['error'])}")
-            return None
-        return png
-    truth_png = truth(a.truth_spp)
-    if truth_png is None:
-        sys.exit("quality: no ground truth: " + "; ".join(Q["notes"]))
-    Q["truth"] = f"parvo render scenes/bench/plane_grazing.toml --filter bilinear --spp {a.truth_spp} " \
-                 f"--width {W} --height {H}"
-    check_png = None if a.no_truth_check else truth(4 * a.truth_spp)
+    nodes = a.truth_nodes
+    if a.truth == "exact" and nodes is None:
+        nodes = bench.exact_default_nodes()
+    tr = bench.make_truth(a.truth, exe, cache, W, H, a.threads, a.truth_spp, nodes, a.force_truth)
+    if not tr["png"]:
+        sys.exit(f"quality: no ground truth ({tr['label']}): {tr.get('error')}")
+    truth_png = tr["png"]
+    Q["truth"] = tr["args"]
+    Q["truth_label"] = tr["label"]
+    Q["truth_how"] = bench.truth_how(tr)
+    checks = {}   # name -> (image, reference)
+    if not a.no_truth_check:
+        spp2, nodes2, name = bench.truth_check_spec(a.truth, a.truth_spp, nodes)
+        ck = bench.make_truth(a.truth, exe, cache, W, H, a.threads, spp2, nodes2, a.force_truth)
+        if ck["png"]:
+            checks[name] = (truth_png, ck["png"])
+            Q["truth_check_name"] = name
+            Q["truth_check"] = ck["args"]
+            Q["truth_check_how"] = bench.truth_how(ck)
+        else:
+            Q["notes"].append(f"truth check ({ck['label']}) failed: {ck.get('error')}")
+    if a.parvo_truth_check and a.truth == "exact":
+        for spp in (a.truth_spp, 4 * a.truth_spp):
+            pt = bench.make_truth("parvo", exe, cache, W, H, a.threads, spp, None, a.force_truth)
+            if pt["png"]:
+                checks[f"parvo truth {spp} spp vs the exact truth"] = (pt["png"], truth_png)
+            else:
+                Q["notes"].append(f"parvo truth {spp} spp failed: {pt.get('error')}")
 
     # 3. llvmpipe.
     if not a.skip_peers:
@@ -197,8 +219,10 @@ def main():
     for name, png in images.items():
         log(f"compare {name}")
         Q["quality"][name] = measure(png, truth_png)
-    if check_png:
-        Q["truth_check"] = measure(truth_png, check_png)
+    Q["truth_checks"] = {}
+    for name, (img, ref) in checks.items():
+        log(f"compare {name}")
+        Q["truth_checks"][name] = measure(img, ref)
     Q["mask_pixels"] = {m: Q["quality"][next(iter(Q["quality"]))][m].get("pixels") for m in MASKS} \
         if Q["quality"] else {}
 
@@ -208,7 +232,7 @@ def main():
         boxes = crop_boxes(W, H)
         Q["crops"] = {}
         for band, bx in boxes.items():
-            tiles = [(f"truth ({a.truth_spp} spp)", Image.open(truth_png).crop(bx))]
+            tiles = [(f"truth ({Q['truth_label']})", Image.open(truth_png).crop(bx))]
             for name, png in images.items():
                 q = Q["quality"][name][f"plane_grazing:{band}"]
                 psnr = bench.db(q.get("psnr_srgb")) if q.get("ok") else "?"
@@ -221,7 +245,7 @@ def main():
     except ImportError:
         Q["notes"].append("Pillow is not installed: crop sheets skipped")
 
-    md = report(Q, a.truth_spp)
+    md = report(Q)
     (out / "quality.md").write_text(md)
     with open(out / "quality.json", "w") as f:
         json.dump(bench.jsonable(Q), f, indent=1)
@@ -229,9 +253,13 @@ def main():
     sys.stdout.write(md)
 
 
-def report(Q, spp):
+def report(Q):
     L = [f"# plane_grazing quality, {Q['width']}x{Q['height']} ({Q['date']}, parvo {Q['git']})", "",
-         f"Command: `{Q['command']}`. Truth: `{Q['truth']}`. llvmpipe: {Q.get('llvmpipe', 'not run')}.", ""]
+         f"Command: `{Q['command']}`. Truth ({Q.get('truth_label', '?')}): `{Q['truth']}` "
+         f"({Q.get('truth_how', '?')}). llvmpipe: {Q.get('llvmpipe', 'not run')}.", ""]
+    if Q.get("truth_check"):
+        L += [f"The truth's own accuracy is measured against `{Q['truth_check']}` ({Q.get('truth_check_how', '?')}).",
+              ""]
     for n in Q["notes"]:
         L += [f"> {n}", ""]
     px = Q.get("mask_pixels", {})
@@ -250,12 +278,12 @@ def report(Q, spp):
                 f"{full.get('max_error', '—')} |")
     for name, q in Q["quality"].items():
         L.append(row(name, q, Q["images"].get(name, {}).get("render_ms")))
-    if Q.get("truth_check"):
-        L += ["", f"The truth's own accuracy: the {spp}-spp truth against one at {4 * spp} spp "
-              "(figures near these measure the truth's noise as much as the image):", "",
+    if Q.get("truth_checks"):
+        L += ["", "The truth's own accuracy (against its refinement; figures near these measure the truth's "
+              "error as much as the image's), and other truths against it:", "",
               "| check | render ms | mask | far | mid | near | mask, linear | SSIM | max error |",
-              "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
-              row(f"truth {spp} spp vs {4 * spp} spp", Q["truth_check"])]
+              "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        L += [row(name, q) for name, q in Q["truth_checks"].items()]
     if Q.get("crops"):
         L += [""]
         for band, c in Q["crops"].items():

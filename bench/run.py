@@ -8,14 +8,19 @@ One command, one run, back to back on the same machine:
    --threads) and parvo (`parvo render ... --stats --repeat N`) on
    plane_grazing (parvo: nearest, bilinear, trilinear, fpa, ewa; llvmpipe:
    nearest, bilinear, trilinear, aniso16) and phong_spheres, scene by scene;
-3. renders parvo's ground truth of plane_grazing (`--filter bilinear --spp
-   256`, cached under bench/out/cache by a hash of the binary, the scene
-   folder and the arguments; --force-truth redoes it) and measures, with
-   `parvo compare --json` (the one implementation of the metrics), the PSNR
-   of every parvo filter and every llvmpipe mode against it over the
-   SCENES.md mask and its far / mid / near bands, and parvo's phong_spheres
-   against llvmpipe's; the truth's own error is measured against a truth at
-   4x the samples (and, with --numpy-truth, against bench/truth_numpy.py);
+3. makes the ground truth of plane_grazing: by default bench/truth_exact.py,
+   the SCENES.md integral computed almost exactly (numpy, ~1.5 min at 1080p;
+   cached under bench/out/cache by a hash of the script, the size and the
+   node count), with --truth parvo `parvo render --filter bilinear --spp
+   --truth-spp` (cached by a hash of the binary, the scene folder and the
+   arguments); --force-truth redoes it. Measures, with `parvo compare
+   --json` (the one implementation of the metrics), the PSNR of every parvo
+   filter and every llvmpipe mode against it over the SCENES.md mask and its
+   far / mid / near bands, and parvo's phong_spheres against llvmpipe's; the
+   truth's own error is measured against its refinement (the exact truth at
+   twice the Gauss nodes, a parvo truth at 4x the samples; and, with
+   --numpy-truth, against bench/truth_numpy.py; with --parvo-truth-check,
+   parvo's sampled truth against the exact one);
 4. writes a markdown table to stdout and bench/out/report.md, all figures
    to bench/out/report.json, and a bar plot of the frame times to
    bench/out/frame_times.png (matplotlib if present, else Pillow).
@@ -30,7 +35,8 @@ the fastest frame of each side, which background load on a shared machine
 disturbs less than the median.
 
     python3 bench/run.py                       # 1920x1080, 2 threads, 20 frames
-    python3 bench/run.py --width 480 --height 270 --frames 3 --truth-spp 16
+    python3 bench/run.py --width 480 --height 270 --frames 3
+    python3 bench/run.py --truth parvo --truth-spp 256   # parvo's own sampled truth
     python3 bench/run.py --skip-peers          # parvo only
 """
 import argparse
@@ -45,6 +51,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 REPO = Path(__file__).resolve().parent.parent
 PARVO_FILTERS = ["nearest", "bilinear", "trilinear", "fpa", "ewa"]
@@ -247,6 +254,98 @@ def truth_key(exe, scene, extra_args):
     return h.hexdigest()[:16]
 
 
+# ---------------------------------------------------------------- ground truth
+
+EXACT_SCRIPT = REPO / "bench" / "truth_exact.py"
+TRUTH_KINDS = ("exact", "parvo")
+
+
+def exact_default_nodes():
+    """truth_exact.py's default Gauss points per piece (imports numpy)."""
+    sys.path.insert(0, str(EXACT_SCRIPT.parent))
+    import truth_exact
+    return truth_exact.DEFAULT_NODES
+
+
+def exact_key(width, height, nodes, script=EXACT_SCRIPT):
+    """Cache key of an exact truth: the script's content, the size, the node count."""
+    h = hashlib.sha256()
+    file_digest(h, script)
+    h.update(json.dumps([int(width), int(height), int(nodes)]).encode())
+    return h.hexdigest()[:16]
+
+
+def truth_label(kind, spp=None, nodes=None):
+    return f"exact, {nodes} nodes" if kind == "exact" else f"parvo {spp} spp"
+
+
+def make_truth(kind, exe, cache, width, height, threads, spp=256, nodes=None, force=False):
+    """The plane_grazing ground truth, rendered or taken from `cache`:
+    kind "exact" runs bench/truth_exact.py with `nodes` Gauss points per
+    piece (key: the script's hash, the size, the node count); kind "parvo"
+    runs `parvo render --filter bilinear --spp spp` (key: truth_key). The
+    time it took is kept beside the PNG (.json), so a cached truth still
+    says how long it took. Returns a dict: png (None on failure), kind,
+    label, args, key, cached, seconds, error."""
+    cache = Path(cache)
+    scene = REPO / "scenes" / "bench" / "plane_grazing.toml"
+    if kind == "exact":
+        key = exact_key(width, height, nodes)
+        png = cache / f"plane_grazing_exact_{width}x{height}_k{nodes}_{key}.png"
+        args = f"python3 bench/truth_exact.py --width {width} --height {height} --nodes {nodes}"
+    elif kind == "parvo":
+        extra = ["--filter", "bilinear", "--spp", spp]
+        key = truth_key(exe, scene, extra + ["--width", width, "--height", height, "--threads", threads])
+        png = cache / f"plane_grazing_truth_{width}x{height}_spp{spp}_{key}.png"
+        args = (f"parvo render scenes/bench/plane_grazing.toml --filter bilinear --spp {spp} "
+                f"--width {width} --height {height}")
+    else:
+        raise ValueError(f"unknown truth kind {kind!r} (one of {', '.join(TRUTH_KINDS)})")
+    info = {"kind": kind, "label": truth_label(kind, spp, nodes), "args": args, "key": key,
+            "spp": spp if kind == "parvo" else None, "nodes": nodes if kind == "exact" else None}
+    meta = png.with_name(png.stem + ".json")
+    if png.exists() and not force:
+        made = json.loads(meta.read_text()) if meta.exists() else {}
+        log(f"truth ({info['label']}) cached: {png.name}")
+        return dict(info, png=png, cached=True, seconds=made.get("seconds"))
+    cache.mkdir(parents=True, exist_ok=True)
+    tmp = png.with_name(png.stem + ".tmp.png")
+    log(f"making the truth ({info['label']}): {args}")
+    t0 = time.perf_counter()
+    if kind == "exact":
+        p = run([sys.executable, EXACT_SCRIPT, "--width", width, "--height", height, "--nodes", nodes,
+                 "--quiet", "-o", tmp], check=False)
+        error = None if p.returncode == 0 else headline(p.stderr or p.stdout)
+    else:
+        r = parvo_render(exe, scene, tmp, SimpleNamespace(threads=threads, width=width, height=height),
+                         extra, 1, stats=False)
+        error = None if r["ok"] else headline(r["error"])
+    seconds = time.perf_counter() - t0
+    if error or not tmp.exists():
+        return dict(info, png=None, cached=False, seconds=seconds, error=error or "no image written")
+    os.replace(tmp, png)
+    meta.write_text(json.dumps({"seconds": seconds, "args": args,
+                                "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}) + "\n")
+    log(f"truth ({info['label']}) made in {seconds:.1f} s: {png.name}")
+    return dict(info, png=png, cached=False, seconds=seconds)
+
+
+def truth_check_spec(kind, spp, nodes):
+    """The refinement that measures a truth's own accuracy: the exact truth
+    at twice the nodes per piece, a parvo truth at 4x the samples. Returns
+    (spp, nodes, check name)."""
+    if kind == "exact":
+        return spp, 2 * nodes, f"exact truth {nodes} nodes vs {2 * nodes} nodes"
+    return 4 * spp, nodes, f"parvo truth {spp} spp vs {4 * spp} spp"
+
+
+def truth_how(tr):
+    """"made in 93.4 s" / "cached; made in 93.4 s" / "cached"."""
+    s = tr.get("seconds")
+    made = f"made in {s:.1f} s" if isinstance(s, (int, float)) else ""
+    return ("cached; " + made if made else "cached") if tr.get("cached") else (made or "made")
+
+
 # ---------------------------------------------------------------- llvmpipe
 
 def peers_available(peers):
@@ -322,9 +421,11 @@ def quality_row(name, q, ceiling=None):
 
 
 def truth_ceiling(R):
-    """The PSNRs of the truth against the truth at 4x the samples, per mask."""
+    """The PSNRs of the truth against its refinement (the exact truth at 2x
+    the nodes, a parvo truth at 4x the samples), per mask."""
+    check = (R.get("truth") or {}).get("check")
     for name, q in R.get("truth_checks", {}).items():
-        if isinstance(q, dict) and " spp vs " in name:
+        if isinstance(q, dict) and (name == check or (check is None and " spp vs " in name)):
             return {(mask, key): r.get(key) for mask, r in q.items() for key in ("psnr_srgb", "psnr_linear")
                     if r.get("ok")}
     return {}
@@ -368,36 +469,48 @@ def make_report(R):
     L.append(f"| phong_spheres | trilinear | {ms(p)} | {frames('phong_spheres')} | trilinear | {ms(lf)} | {ms(lr)} "
              f"| {ratio(p, lf)} | {min_ratio('phong_spheres', 'phong_spheres')} |")
     L.append("")
-    L.append("## plane_grazing quality: PSNR (dB, sRGB) against parvo's ground truth")
+    tr = R.get("truth") or {}
+    L.append("## plane_grazing quality: PSNR (dB, sRGB) against the ground truth"
+             + (f" ({tr['label']})" if tr.get("label") else ""))
     L.append("")
-    if R.get("truth"):
-        tr = R["truth"]
-        how = "cached" if tr["cached"] else "rendered in %.1f s" % tr["seconds"]
+    if tr:
+        how = truth_how(tr) if "label" in tr else ("cached" if tr.get("cached") else
+                                                  "rendered in %.1f s" % (tr.get("seconds") or 0))
         L.append(f"Ground truth: `{tr['args']}` ({how}, "
                  f"`{tr['png']}`). Mask of SCENES.md ({tr.get('mask_pixels', '?')} pixels; "
                  f"the peers' numpy mask: {tr.get('mask_pixels_peers') or '—'}); "
                  "bands far / mid / near; linear PSNR and SSIM (Gaussian 11x11, mean of R, G, B) over the whole mask.")
+        if tr.get("check"):
+            L.append("")
+            L.append(f"Its own accuracy is measured against `{tr['check_args']}` ({tr.get('check_how', '?')}): "
+                     f"the row \"{tr['check']}\" of the last table.")
         L.append("")
         L.append("| image | mask | far | mid | near | mask, linear | SSIM | max error |")
         L.append("|---|---:|---:|---:|---:|---:|---:|---:|")
         ceiling = truth_ceiling(R)
         for name, q in R["quality"].items():
             L.append(quality_row(name, q, ceiling))
-        if ceiling:
+        finite = [v for v in ceiling.values() if v is not None and not math.isinf(v)]
+        if finite:
             L.append("")
-            L.append("`*`: within 3 dB of the truth's own accuracy (its PSNR against the truth at 4x the samples, "
-                     "below): that figure measures the truth's noise as much as the image.")
+            L.append("`*`: within 3 dB of the truth's own accuracy (its PSNR against its refinement, below): "
+                     "that figure measures the truth's error as much as the image's.")
+        elif ceiling:
+            L.append("")
+            L.append("The truth is identical to its refinement over the whole mask (inf dB, below): these "
+                     "figures are the images' own error.")
         checks = {k: v for k, v in R.get("truth_checks", {}).items() if isinstance(v, dict)}
         if checks:
             L.append("")
-            L.append("Accuracy of the ground truth itself (PSNRs above it are not meaningful):")
+            L.append("Accuracy of the ground truth itself (PSNRs above it are not meaningful), and other truths "
+                     "against it:")
             L.append("")
             L.append("| check | mask | far | mid | near | mask, linear | SSIM | max error |")
             L.append("|---|---:|---:|---:|---:|---:|---:|---:|")
             for name, q in checks.items():
                 L.append(quality_row(name, q))
     else:
-        L.append("No ground truth (parvo renders skipped or failed: see the notes above).")
+        L.append("No ground truth (not made or parvo renders skipped: see the notes above).")
     L.append("")
     if R.get("llvmpipe_cross"):
         L.append("## llvmpipe against its own aniso16 image (PSNR dB, sRGB)")
@@ -512,12 +625,21 @@ def main():
     ap.add_argument("--rounds", type=int, default=1, help="repeat the timing sequence; report the median")
     ap.add_argument("--budget", type=float, default=30.0,
                     help="seconds of parvo renders per mode at most (slow modes get fewer frames, at least 3)")
-    ap.add_argument("--truth-spp", type=int, default=256)
-    ap.add_argument("--force-truth", action="store_true", help="re-render the ground truth even if cached")
+    ap.add_argument("--truth", choices=TRUTH_KINDS, default="exact",
+                    help="ground truth: exact (bench/truth_exact.py, the default; ~1.5 min at 1080p, cached) or "
+                         "parvo (`parvo render --filter bilinear --spp --truth-spp`)")
+    ap.add_argument("--truth-spp", type=int, default=256, help="samples per pixel of a parvo truth")
+    ap.add_argument("--truth-nodes", type=int,
+                    help="Gauss points per piece of the exact truth (default: truth_exact.py's)")
+    ap.add_argument("--force-truth", action="store_true", help="re-make the ground truth even if cached")
     ap.add_argument("--no-truth-check", action="store_true",
-                    help="skip rendering a second truth at 4x the samples to measure the truth's own error")
+                    help="skip the truth's refinement (the exact truth at 2x the nodes, a parvo truth at 4x "
+                         "the samples) that measures its own error")
     ap.add_argument("--numpy-truth", action="store_true",
-                    help="also check parvo's truth against bench/truth_numpy.py (independent, slow: ~1.5 min at 1080p, 256 spp)")
+                    help="also check the truth against bench/truth_numpy.py at --truth-spp (independent, slow: "
+                         "~1.5 min at 1080p, 256 spp)")
+    ap.add_argument("--parvo-truth-check", action="store_true",
+                    help="with the exact truth, also measure parvo's --truth-spp truth against it")
     ap.add_argument("--peers", type=Path, default=REPO.parent / "shared" / "peers")
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "out")
     ap.add_argument("--parvo", help="use this parvo binary (no build)")
@@ -639,38 +761,27 @@ def main():
 
     # 3. Ground truth and PSNRs.
     truth_png = None
-    if parvo_ok:
-        extra = ["--filter", "bilinear", "--spp", a.truth_spp]
-        key = truth_key(exe, scene_plane, extra + ["--width", W, "--height", H, "--threads", a.threads])
-        truth_png = out / "cache" / f"plane_grazing_truth_{W}x{H}_spp{a.truth_spp}_{key}.png"
-        args_text = f"parvo render scenes/bench/plane_grazing.toml --filter bilinear --spp {a.truth_spp} --width {W} --height {H}"
-        if truth_png.exists() and not a.force_truth:
-            log(f"ground truth cached: {truth_png.name}")
-            R["truth"] = {"png": str(truth_png), "cached": True, "args": args_text, "key": key}
+    nodes = a.truth_nodes
+    if a.truth == "exact" and nodes is None:
+        nodes = exact_default_nodes()
+    if a.truth == "exact" or parvo_ok:
+        tr = make_truth(a.truth, exe, out / "cache", W, H, a.threads, a.truth_spp, nodes, a.force_truth)
+        if tr["png"]:
+            truth_png = tr["png"]
+            R["truth"] = dict(tr, png=str(tr["png"]))
         else:
-            log(f"rendering the ground truth ({a.truth_spp} spp)")
-            t0 = time.perf_counter()
-            r = parvo_render(exe, scene_plane, truth_png, a, extra, 1, stats=False)
-            if r["ok"]:
-                R["truth"] = {"png": str(truth_png), "cached": False, "args": args_text, "key": key,
-                              "seconds": time.perf_counter() - t0}
-            else:
-                notes.append("ground truth not rendered: " + headline(r["error"]))
-                truth_png = None
+            notes.append(f"ground truth ({tr['label']}) not made: {tr.get('error')}")
     R["truth_checks"] = {}
     if truth_png and not a.no_truth_check:
-        spp4 = 4 * a.truth_spp
-        extra4 = ["--filter", "bilinear", "--spp", spp4]
-        key4 = truth_key(exe, scene_plane, extra4 + ["--width", W, "--height", H, "--threads", a.threads])
-        truth4 = out / "cache" / f"plane_grazing_truth_{W}x{H}_spp{spp4}_{key4}.png"
-        if not truth4.exists() or a.force_truth:
-            log(f"rendering the truth check ({spp4} spp)")
-            r = parvo_render(exe, scene_plane, truth4, a, extra4, 1, stats=False)
-            if not r["ok"]:
-                notes.append(f"truth check ({spp4} spp) not rendered: " + headline(r["error"]))
-                truth4 = None
-        if truth4:
-            R["truth_checks"][f"parvo truth {a.truth_spp} spp vs {spp4} spp"] = "truth_vs_4x_spp", truth4
+        spp2, nodes2, name = truth_check_spec(a.truth, a.truth_spp, nodes)
+        ck = make_truth(a.truth, exe, out / "cache", W, H, a.threads, spp2, nodes2, a.force_truth)
+        if ck["png"]:
+            R["truth"]["check"] = name
+            R["truth"]["check_args"] = ck["args"]
+            R["truth"]["check_how"] = truth_how(ck)
+            R["truth_checks"][name] = "truth_refinement", ck["png"]
+        else:
+            notes.append(f"truth check ({ck['label']}) not made: {ck.get('error')}")
     if truth_png and a.numpy_truth:
         script = REPO / "bench" / "truth_numpy.py"
         h = hashlib.sha256()
@@ -684,7 +795,15 @@ def main():
                 notes.append("numpy truth failed: " + headline(r.stderr))
                 npy = None
         if npy:
-            R["truth_checks"][f"parvo truth vs numpy truth ({a.truth_spp} spp)"] = "truth_vs_numpy", npy
+            R["truth_checks"][f"truth ({R['truth']['label']}) vs numpy truth ({a.truth_spp} spp)"] = \
+                "truth_vs_numpy", npy
+    if truth_png and a.truth == "exact" and a.parvo_truth_check and parvo_ok:
+        pt = make_truth("parvo", exe, out / "cache", W, H, a.threads, a.truth_spp, None, a.force_truth)
+        if pt["png"]:
+            R["truth_checks"][f"parvo truth ({a.truth_spp} spp) vs the exact truth"] = "parvo_truth_vs_exact", \
+                pt["png"]
+        else:
+            notes.append(f"parvo truth ({a.truth_spp} spp) not rendered: {pt.get('error')}")
     llv = {m: out / "llvmpipe" / f"plane_grazing_llvmpipe_{m}_{W}x{H}.png" for m in LLVMPIPE_MODES}
     llv = {m: p for m, p in llv.items() if peers_ok and p.exists()}
 
@@ -706,7 +825,10 @@ def main():
         for m, p in llv.items():
             R["quality"][f"llvmpipe {m}"] = quality(p, truth_png, f"llvmpipe_{m}_vs_truth")
         for name, (tag, other) in list(R["truth_checks"].items()):
-            R["truth_checks"][name] = quality(truth_png, other, tag)
+            # The parvo truth is the image under test against the exact truth;
+            # the others are references for the truth.
+            img, ref = (other, truth_png) if tag == "parvo_truth_vs_exact" else (truth_png, other)
+            R["truth_checks"][name] = quality(img, ref, tag)
         first = next(iter(R["quality"].values()), {}).get("plane_grazing", {})
         R["truth"]["mask_pixels"] = first.get("pixels")
         R["truth"]["mask_pixels_peers"] = peers_mask_pixels(a.peers.resolve(), W, H)

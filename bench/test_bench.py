@@ -59,6 +59,79 @@ class Formatting(unittest.TestCase):
             self.assertTrue(os.path.getsize(path) > 0)
 
 
+class Truths(unittest.TestCase):
+    def test_exact_key_follows_the_script_the_size_and_the_nodes(self):
+        with tempfile.TemporaryDirectory() as d:
+            script = os.path.join(d, "t.py")
+            with open(script, "w") as f:
+                f.write("a")
+            k = run.exact_key(1920, 1080, 3, script)
+            self.assertEqual(k, run.exact_key(1920, 1080, 3, script))
+            self.assertNotEqual(k, run.exact_key(1920, 1080, 6, script))
+            self.assertNotEqual(k, run.exact_key(960, 1080, 3, script))
+            with open(script, "w") as f:
+                f.write("b")
+            self.assertNotEqual(k, run.exact_key(1920, 1080, 3, script))
+
+    def test_refinement_of_each_kind(self):
+        self.assertEqual(run.truth_check_spec("exact", 256, 3), (256, 6, "exact truth 3 nodes vs 6 nodes"))
+        self.assertEqual(run.truth_check_spec("parvo", 256, None), (1024, None, "parvo truth 256 spp vs 1024 spp"))
+
+    def test_a_cached_exact_truth_is_reused_with_its_time(self):
+        with tempfile.TemporaryDirectory() as d:
+            key = run.exact_key(64, 36, 5)
+            png = os.path.join(d, f"plane_grazing_exact_64x36_k5_{key}.png")
+            open(png, "wb").close()
+            with open(png[:-4] + ".json", "w") as f:
+                f.write('{"seconds": 12.5}')
+            tr = run.make_truth("exact", None, d, 64, 36, 2, nodes=5)
+            self.assertTrue(tr["cached"])
+            self.assertEqual((str(tr["png"]), tr["seconds"], tr["label"]), (png, 12.5, "exact, 5 nodes"))
+            self.assertEqual(run.truth_how(tr), "cached; made in 12.5 s")
+            self.assertIn("--nodes 5", tr["args"])
+
+    @unittest.skipIf(truth_numpy is None, "numpy not installed")
+    def test_make_an_exact_truth_then_reuse_it(self):
+        with tempfile.TemporaryDirectory() as d:
+            tr = run.make_truth("exact", None, d, 32, 18, 2, nodes=1)
+            self.assertFalse(tr["cached"], tr.get("error"))
+            self.assertTrue(tr["png"].exists())
+            self.assertEqual(sorted(os.listdir(d)), sorted([tr["png"].name, tr["png"].stem + ".json"]))
+            again = run.make_truth("exact", None, d, 32, 18, 2, nodes=1)
+            self.assertTrue(again["cached"])
+            self.assertAlmostEqual(again["seconds"], tr["seconds"])
+
+    def test_the_report_names_the_truth_and_stars_against_its_refinement(self):
+        def q(v):
+            return {m: {"ok": True, "psnr_srgb": v, "psnr_linear": v} for m in run.MASKS}
+        empty = {k: {} for k in ("parvo", "llvmpipe_finish", "llvmpipe_readback", "parvo_min", "llvmpipe_finish_min")}
+        R = {"width": 4, "height": 2, "threads": 2, "date": "d", "cpu": "c", "cpu_count": 2, "git": "g",
+             "load_before": "0", "load_after": "0", "notes": [], "frames": 1, "rounds": 1, "times": empty,
+             "parvo_renders": {}, "phong": {"ok": False, "error": "x"}, "json": "/o/report.json", "plot": None,
+             "truth": {"kind": "exact", "label": "exact, 3 nodes", "args": "python3 bench/truth_exact.py --nodes 3",
+                       "png": "/c/t.png", "cached": True, "seconds": 80.0, "check": "exact truth 3 nodes vs 6 nodes",
+                       "check_args": "python3 bench/truth_exact.py --nodes 6", "check_how": "made in 170.0 s"},
+             "quality": {"parvo ewa": q(38.0)},
+             "truth_checks": {"exact truth 3 nodes vs 6 nodes": q(40.0)}}
+        md = run.make_report(R)
+        self.assertIn("against the ground truth (exact, 3 nodes)", md)
+        self.assertIn("Ground truth: `python3 bench/truth_exact.py --nodes 3` (cached; made in 80.0 s", md)
+        self.assertIn("measured against `python3 bench/truth_exact.py --nodes 6` (made in 170.0 s)", md)
+        self.assertIn("| parvo ewa | 38.00* | 38.00* |", md)
+        self.assertIn("| exact truth 3 nodes vs 6 nodes | 40.00 | 40.00 |", md)
+
+    def test_the_ceiling_is_the_named_check(self):
+        q = {"plane_grazing:far": {"ok": True, "psnr_srgb": 80.0, "psnr_linear": 90.0}}
+        other = {"plane_grazing:far": {"ok": True, "psnr_srgb": 33.0, "psnr_linear": 30.0}}
+        R = {"truth": {"check": "exact truth 3 nodes vs 6 nodes"},
+             "truth_checks": {"parvo truth (256 spp) vs the exact truth": other,
+                              "exact truth 3 nodes vs 6 nodes": q}}
+        self.assertEqual(run.truth_ceiling(R)[("plane_grazing:far", "psnr_srgb")], 80.0)
+        # A report.json of before the exact truth: the "N spp vs 4N spp" row.
+        old = {"truth": {"cached": True}, "truth_checks": {"parvo truth 256 spp vs 1024 spp": other}}
+        self.assertEqual(run.truth_ceiling(old)[("plane_grazing:far", "psnr_linear")], 30.0)
+
+
 @unittest.skipIf(truth_numpy is None, "numpy not installed")
 class NumpyTruth(unittest.TestCase):
     def test_bilinear_at_texel_centres_and_between(self):

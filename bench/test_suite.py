@@ -131,6 +131,23 @@ class Reporting(unittest.TestCase):
             self.assertEqual(sorted(p.name for p in made), ["perf_aniso.png", "perf_matrix.png"])
 
 
+class QualityReport(unittest.TestCase):
+    def test_the_report_names_the_truth_and_its_accuracy(self):
+        def q(v):
+            return {m: {"ok": True, "psnr_srgb": v, "psnr_linear": v, "max_error": 0} for m in quality.MASKS}
+        Q = {"width": 4, "height": 2, "date": "d", "git": "g", "command": "c", "notes": [], "images": {},
+             "truth": "python3 bench/truth_exact.py --width 4 --height 2 --nodes 3", "truth_label": "exact, 3 nodes",
+             "truth_how": "made in 1.0 s", "truth_check": "python3 bench/truth_exact.py --nodes 6",
+             "truth_check_how": "cached", "quality": {"parvo ewa": q(30.0)},
+             "truth_checks": {"exact truth 3 nodes vs 6 nodes": q(float("inf"))}}
+        md = quality.report(Q)
+        self.assertIn("Truth (exact, 3 nodes): `python3 bench/truth_exact.py --width 4 --height 2 --nodes 3` "
+                      "(made in 1.0 s)", md)
+        self.assertIn("measured against `python3 bench/truth_exact.py --nodes 6` (cached)", md)
+        self.assertIn("| exact truth 3 nodes vs 6 nodes | — | inf | inf | inf | inf | inf |", md)
+        self.assertIn("| parvo ewa | — | 30.00 | 30.00 | 30.00 | 30.00 | 30.00 |", md)
+
+
 class Crops(unittest.TestCase):
     def test_crop_boxes_lie_in_their_bands_at_1080p(self):
         b = quality.crop_boxes(1920, 1080)
