@@ -52,7 +52,8 @@ def render(
     """Renders ``scene`` (a :class:`Scene`, a scene file path, a model file
     (.obj, .gltf, .glb: see :meth:`Scene.from_model`), or scene text in
     TOML) and returns an (H, W, 3) array: float32 linear RGB
-    (unclamped, as EXR output), or with ``srgb8=True`` uint8 encoded as the
+    (not clamped at output, as EXR output; lit colours are clamped per
+    sample), or with ``srgb8=True`` uint8 encoded as the
     scene's ``image.encoding`` says (sRGB by default: the bytes of PNG
     output).
 

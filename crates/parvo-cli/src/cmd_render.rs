@@ -75,6 +75,11 @@ pub struct Args {
     /// and scene materials are two-sided unless this is given.
     #[arg(long)]
     pub cull_backfaces: bool,
+    /// Keep the lit colour above 1 (HDR light, for .exr output): by default
+    /// the lighting model's total is clamped to [0, 1] per sample, before
+    /// texture modulation, transparency and the box filter.
+    #[arg(long)]
+    pub unclamped_light: bool,
     /// Treat every warning (a skipped primitive, a dropped attribute, a
     /// missing texture, a blank frame) as an error: exit 1 without writing
     /// the image.
@@ -147,6 +152,7 @@ pub fn run(args: Args) -> CliResult {
             &scene,
             format,
             debug,
+            args.unclamped_light,
             &args.output,
             args.repeat,
             args.stats,
@@ -252,6 +258,7 @@ fn run_model(
             &scene,
             format,
             debug,
+            args.unclamped_light,
             &out,
             args.repeat,
             args.stats,
@@ -296,6 +303,7 @@ pub fn run_default() -> CliResult {
         &scene,
         PixelFormat::U8,
         DebugView::Off,
+        false,
         &out,
         1,
         false,
@@ -367,6 +375,7 @@ fn render_and_save(
     scene: &Scene,
     format: PixelFormat,
     debug: DebugView,
+    unclamped_light: bool,
     out: &Path,
     repeat: u32,
     stats: bool,
@@ -398,6 +407,7 @@ fn render_and_save(
         format,
         debug,
         progress: Some(&progress),
+        unclamped_light,
         ..Default::default()
     };
     let mut runs = Vec::with_capacity(repeat as usize);

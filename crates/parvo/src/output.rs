@@ -21,7 +21,8 @@ pub enum PixelFormat {
     /// 8-bit RGB, clamped and encoded per [`Encoding`] (PNG).
     #[default]
     U8,
-    /// Linear float RGB, unclamped (EXR).
+    /// Linear float RGB, not clamped at output (EXR); the lit colour is
+    /// still clamped per sample unless `RenderOptions::unclamped_light`.
     F32,
 }
 

@@ -167,6 +167,79 @@ fn shininess_map_scales_the_exponent() {
     assert!(eight.x < plain.x - 1e-3);
 }
 
+/// A surface whose light is `i_tot = m_emi = 3` (no lights, no ambient
+/// material), covering x < 0 of the plane z = 0; `layers` on it.
+fn overbright(opacity: f32, layers: Vec<TextureLayer>) -> (Mesh, Material) {
+    let mesh = Mesh {
+        positions: vec![
+            Vec3::new(-10.0, -10.0, 0.0),
+            Vec3::new(0.0, -10.0, 0.0),
+            Vec3::new(0.0, 10.0, 0.0),
+            Vec3::new(-10.0, 10.0, 0.0),
+        ],
+        normals: vec![Vec3::Z; 4],
+        uvs: vec![Vec2::ZERO, Vec2::X, Vec2::ONE, Vec2::Y],
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+        ..Default::default()
+    };
+    let m = Material {
+        m_amb: Vec3::ZERO,
+        m_diff: Vec3::ZERO,
+        m_emi: Vec3::splat(3.0),
+        opacity,
+        layers,
+        ..Default::default()
+    };
+    (mesh, m)
+}
+
+/// The lecture's `colour = clamp(i_tot, 0, 1)` holds per sample: a lit
+/// value of 3 is 1 before `modulate` scales it, before transparency
+/// composites it and before the box filter averages it with other samples.
+/// On a 5x5 image pixel 2 spans x in [−1, 1]; with 2 or 4 samples half of
+/// them (at x = −0.5) see the surface and half (x = +0.5) the black
+/// background: (1 + 0)/2 = 0.5, not min((3 + 0)/2, 1) = 1.
+#[test]
+fn lit_colour_is_clamped_per_sample_before_modulate_compositing_and_the_box_filter() {
+    for spp in [2, 4] {
+        let mut s = scene(5, vec![overbright(1.0, vec![])], vec![]);
+        s.image.spp = spp;
+        let f = floats(&s);
+        assert_eq!(f[2 * 5].x, 1.0, "spp {spp}: fully covered");
+        assert_eq!(f[2 * 5 + 2].x, 0.5, "spp {spp}: half covered");
+        // 8 bit: linear codes floor(255 · 0.5 + 0.5) = 128; sRGB 188.
+        assert_eq!(bytes(&s)[(2 * 5 + 2) * 3], 128, "spp {spp}");
+        s.image.encoding = parvo::Encoding::Srgb;
+        assert_eq!(bytes(&s)[(2 * 5 + 2) * 3], 188, "spp {spp}");
+    }
+    // Modulate (a posteriori): clamp(3) · 0.5, at one sample per pixel.
+    let layer = TextureLayer::new(0, TextureMode::Modulate);
+    let mut s = scene(5, vec![overbright(1.0, vec![layer])], vec![]);
+    s.textures = vec![constant(0.5)];
+    assert_eq!(floats(&s)[2 * 5].x, 0.5);
+    assert_eq!(bytes(&s)[2 * 5 * 3], 128);
+    // Transparency: opacity 1/2 over black, 0.5 · clamp(3).
+    let s = scene(5, vec![overbright(0.5, vec![])], vec![]);
+    assert_eq!(floats(&s)[2 * 5].x, 0.5);
+    // The HDR path keeps the light: 3, and (3 + 0)/2 with two samples.
+    let mut s = scene(5, vec![overbright(1.0, vec![])], vec![]);
+    s.image.spp = 2;
+    let hdr = render(
+        &s,
+        &RenderOptions {
+            format: parvo::PixelFormat::F32,
+            unclamped_light: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let TexelData::F32(hdr) = hdr.image.into_data() else {
+        panic!("expected float output")
+    };
+    assert_eq!(hdr[2 * 5 * 3], 3.0);
+    assert_eq!(hdr[(2 * 5 + 2) * 3], 1.5);
+}
+
 /// Two interpenetrating half-transparent quads (z = 0.1 x and z = −0.1 x):
 /// on the left the second is in front, on the right the first. Unlit red
 /// and blue at opacity 1/2 over black: front·1/2 + back·1/4.

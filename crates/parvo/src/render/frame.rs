@@ -57,6 +57,9 @@ pub(super) struct Frame<'a> {
     pub(super) lights: Vec<PreparedLight>,
     pub(super) eye: Vec3,
     pub(super) a_glob: Vec3,
+    /// Whether the lit colour `i_tot` is clamped to [0, 1] per sample
+    /// (see [`super::RenderOptions::unclamped_light`]).
+    pub(super) clamp_light: bool,
     pub(super) debug: DebugView,
     pub(super) setups: Vec<TriSetup>,
     /// Per set-up triangle, its light-sum planes (flat and Gouraud only).

@@ -73,6 +73,11 @@ pub struct RenderOptions<'a> {
     pub limits: RenderLimits,
     /// Called after each finished tile with (tiles done, tiles in all).
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    /// Keep the lit colour `i_tot` as it is, above 1 too (HDR light, for
+    /// float output). By default it is clamped to [0, 1] per sample, as the
+    /// lecture's model and classic GL do, before texture modulation,
+    /// transparency and the box filter (docs/texture-modes.md).
+    pub unclamped_light: bool,
 }
 
 /// Where the time of one render went (milliseconds).
@@ -160,6 +165,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         lights,
         eye,
         a_glob: scene.a_glob,
+        clamp_light: !options.unclamped_light,
         debug: options.debug,
         setups: tris.setups,
         lit: tris.lit,

@@ -143,6 +143,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
 
     let phong = frame.scene.shading == ShadingMode::Phong;
     let lit = !m.unlit && plan.replace.is_none();
+    let clamp = frame.clamp_light;
 
     // Position and normal for per-pixel lighting: per triangle sub-run, a
     // value at its first sample (f64) and an f32 step.
@@ -252,7 +253,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
             let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
             let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
-            let c = total(plan, tex, k, only_diffuse, amb, diff, spec);
+            let c = clamp_lit(total(plan, tex, k, only_diffuse, amb, diff, spec), clamp);
             out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
         }
     } else {
@@ -269,7 +270,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             } else {
                 m.m_emi + m.m_amb * amb + m.m_diff * diff + m.m_spec * spec
             };
-            out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
+            out[k] = modulated(plan, tex, k, clamp_lit(c, clamp)).extend(alpha[k]);
         }
     }
 
@@ -291,6 +292,19 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             };
             out[k] = c.extend(out[k].w);
         }
+    }
+}
+
+/// The lit colour `i_tot` clamped to [0, 1] (NaN to 0) when `clamp`: the
+/// lecture's model (SCENES.md: `colour = clamp(i_tot, 0, 1)`) clamps each
+/// sample's light, before `modulate` scales it, before transparency
+/// composites it and before the box filter averages the samples.
+#[inline(always)]
+fn clamp_lit(c: Vec3, clamp: bool) -> Vec3 {
+    if clamp {
+        c.clamp(Vec3::ZERO, Vec3::ONE)
+    } else {
+        c
     }
 }
 
