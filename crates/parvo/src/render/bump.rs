@@ -10,7 +10,7 @@ use crate::material::{GreenAxis, TextureMode};
 use crate::sampler::TexCoord2D;
 use crate::shading::{SpanLighting, SPAN};
 use crate::texture::{Texture, TextureEvalContext};
-use glam::{Vec3, Vec4};
+use glam::{DVec2, Vec3, Vec4};
 
 /// Blinn's bump mapping and tangent-space normal maps, layer by layer, on
 /// the lanes' normals `sl.n` (see docs/bump.md).
@@ -36,6 +36,7 @@ pub(super) fn perturb_normals(
     len: usize,
     ws: &[f32],
     coords: &[TexCoord2D],
+    uv_base: &[DVec2],
     ctxs: &[TextureEvalContext],
     tex: &mut [Vec<Vec4>],
     sl: &mut SpanLighting,
@@ -129,6 +130,7 @@ pub(super) fn perturb_normals(
                         texture,
                         layer,
                         &shifted[j][..len],
+                        &uv_base[..len],
                         if solid { &sctx[j][..len] } else { &ctxs[..len] },
                         &mut h[j][..len],
                     );

@@ -8,7 +8,7 @@ use super::plan::MaterialPlan;
 use crate::light::PreparedLight;
 use crate::raster::{Bins, Plane, RasterTri};
 use crate::scene::Scene;
-use glam::Vec3;
+use glam::{DVec2, Vec3};
 
 /// Attribute slots of the interpolation planes.
 pub(super) const A_U: usize = 0;
@@ -43,6 +43,9 @@ pub(super) struct TriSetup {
     pub(super) frame: u32,
     pub(super) q: Plane,
     pub(super) attr: [Plane; N_ATTR],
+    /// The even integers taken out of the uv planes `attr[A_U]`,
+    /// `attr[A_V]` (see [`super::interp`]).
+    pub(super) uv_base: DVec2,
 }
 
 /// Everything the tiles share.

@@ -4,11 +4,11 @@
 //! Blinn-Phong total `i_tot`.
 
 use super::plan::MaterialPlan;
-use crate::material::TextureLayer;
-use crate::sampler::TexCoord2D;
+use crate::material::{TextureLayer, UvTransform};
+use crate::sampler::{TexCoord2D, Wrap};
 use crate::shading::SPAN;
 use crate::texture::{Texture, TextureEvalContext};
-use glam::{Vec3, Vec4};
+use glam::{DVec2, Vec3, Vec4};
 
 /// `mix(1, t, f) = f t + (1 − f)`: a layer's value blended by its factor
 /// (exactly `t` for `f = 1`).
@@ -39,26 +39,37 @@ pub(super) fn layer_scalar(plan: &MaterialPlan, tex: &[Vec<Vec4>], li: usize, k:
     blend1(plan.channels[li].pick(tex[li][k]), plan.m.layers[li].factor)
 }
 
-/// Looks up `layer` at `coords` (the mesh's uvs; the layer's transform is
-/// applied here), with `ctxs` for procedural textures.
+/// Looks up `layer` at the mesh's uvs `base + coords` (in two parts, see
+/// [`super::interp`]; the layer's transform is applied here), with `ctxs`
+/// for procedural textures.
+///
+/// Repeat and mirrored repeat have periods dividing 2: a layer without a
+/// transform samples `coords` as they are. Any other layer forms the whole
+/// coordinate in f64, transforms it and, along an axis that repeats or
+/// mirrors, takes the even integer below it away before rounding to f32;
+/// along a clamped axis (and for procedural textures) the coordinate stays
+/// whole.
 pub(super) fn lookup_layer(
     texture: &Texture,
     layer: &TextureLayer,
     coords: &[TexCoord2D],
+    base: &[DVec2],
     ctxs: &[TextureEvalContext],
     out: &mut [Vec4],
 ) {
-    let len = coords.len().min(out.len());
+    let len = coords.len().min(out.len()).min(base.len());
     let identity = layer.uv.is_identity();
     match texture {
         Texture::Image { pyramid, sampler } => {
             let sampler = layer.sampler.as_ref().unwrap_or(sampler);
-            if identity {
+            let periodic = [sampler.wrap_u, sampler.wrap_v]
+                .map(|w| matches!(w, Wrap::Repeat | Wrap::MirroredRepeat));
+            if identity && periodic == [true, true] {
                 sampler.sample_batch(pyramid, &coords[..len], &mut out[..len]);
             } else {
                 let mut tmp = [TexCoord2D::default(); SPAN];
                 for k in 0..len.min(SPAN) {
-                    tmp[k] = layer.uv.apply(coords[k]);
+                    tmp[k] = layer_coord(&layer.uv, coords[k], base[k], periodic);
                 }
                 sampler.sample_batch(pyramid, &tmp[..len], &mut out[..len]);
             }
@@ -66,11 +77,41 @@ pub(super) fn lookup_layer(
         Texture::Procedural(p) => {
             for k in 0..len.min(ctxs.len()) {
                 let mut c = ctxs[k];
-                c.uv = layer.uv.apply(coords[k]);
+                c.uv = layer_coord(&layer.uv, coords[k], base[k], [false; 2]);
                 out[k] = p.eval(&c);
             }
         }
     }
+}
+
+/// The texture coordinate of a layer with transform `t` at the mesh's uv
+/// `base + c`: transformed in f64, then reduced by an even integer along
+/// the axes that are `periodic` (repeat, mirrored repeat), exact for both.
+/// The derivatives are `t`'s linear part applied to `c`'s.
+#[inline]
+pub(super) fn layer_coord(
+    t: &UvTransform,
+    c: TexCoord2D,
+    base: DVec2,
+    periodic: [bool; 2],
+) -> TexCoord2D {
+    let uv = base + DVec2::new(c.u as f64, c.v as f64);
+    let [a, b, cc, d] = t.m.map(|x| x as f64);
+    let tu = a * uv.x + b * uv.y + t.offset.x as f64;
+    let tv = cc * uv.x + d * uv.y + t.offset.y as f64;
+    let reduce = |x: f64, p: bool| if p { x - 2.0 * (x * 0.5).floor() } else { x };
+    TexCoord2D {
+        u: reduce(tu, periodic[0]) as f32,
+        v: reduce(tv, periodic[1]) as f32,
+        ..t.apply(c)
+    }
+}
+
+/// The whole mesh uv `base + c` as one f32 coordinate (what consumers
+/// without a wrap mode see), with `c`'s derivatives.
+#[inline]
+pub(super) fn whole_uv(c: TexCoord2D, base: DVec2) -> TexCoord2D {
+    layer_coord(&UvTransform::default(), c, base, [false; 2])
 }
 
 /// `c` times the `modulate` layers at lane `k`.

@@ -12,7 +12,10 @@
 //! pixel quads, no differences across triangle edges or across pixels that
 //! belong to other triangles — and cost a few multiplies. With `spp = N`
 //! samples per pixel each sample's footprint is one sub-pixel: the
-//! derivatives are scaled by `1/sqrt(N)`.
+//! derivatives are scaled by `1/sqrt(N)`. The value `u` itself is formed
+//! in f64 and handed on in two parts, an even integer and the rest, so
+//! that coordinates far from the origin keep their fraction (see
+//! [`interp`]).
 //!
 //! # The stages
 //!

@@ -6,7 +6,7 @@ use crate::raster::{Fragment, NO_TRIANGLE, TILE_SIZE};
 use crate::sampler::TexCoord2D;
 use crate::shading::{SpanLighting, SPAN};
 use crate::texture::TextureEvalContext;
-use glam::{Vec3, Vec4};
+use glam::{DVec2, Vec3, Vec4};
 
 /// One batch of up to [`SPAN`] samples of one material, anywhere in the tile.
 pub(super) struct Batch {
@@ -42,7 +42,10 @@ pub(super) struct Scratch {
     pub(super) frag_rgba: Vec<Vec4>,
     pub(super) order: Vec<u32>,
     pub(super) batch: Box<Batch>,
+    /// The samples' texture coordinates: `coords[k].u` in [0, 2], the even
+    /// integer `uv_base[k].x` that completes it (see [`super::interp`]).
     pub(super) coords: Vec<TexCoord2D>,
+    pub(super) uv_base: Vec<DVec2>,
     pub(super) ctxs: Vec<TextureEvalContext>,
     pub(super) tex: Vec<Vec<Vec4>>,
     pub(super) w: Vec<f32>,

@@ -18,7 +18,7 @@ use crate::scene::Scene;
 use crate::shading::{light_sums_tinted, LightSums, ShadingMode};
 use crate::tangent::{mikktspace, uv_derivatives};
 use crate::texture::Texture;
-use glam::{DMat4, DVec4, Vec3, Vec4};
+use glam::{DMat4, DVec2, DVec4, Vec3, Vec4};
 use rayon::prelude::*;
 
 const SETUP_CHUNK: usize = 1024;
@@ -213,6 +213,17 @@ impl SetupCtx<'_> {
     }
 }
 
+/// The even integer at or below the smallest of `t` (0 if any is not
+/// finite): the part of a triangle's uvs that its planes leave out.
+fn even_floor(t: [f32; 3]) -> f64 {
+    let m = t[0].min(t[1]).min(t[2]) as f64;
+    if t.iter().all(|t| t.is_finite()) {
+        2.0 * (m * 0.5).floor()
+    } else {
+        0.0
+    }
+}
+
 struct SetupChunk {
     setups: Vec<TriSetup>,
     lit: Vec<[Plane; N_LIT]>,
@@ -272,8 +283,11 @@ fn setup_chunk(
         let uv = vi.map(|i| mesh.uvs[i]);
         let f = |g: &dyn Fn(usize) -> f32| hom.plane([g(0) as f64, g(1) as f64, g(2) as f64]);
         let mut attr = [Plane::default(); N_ATTR];
-        attr[A_U] = f(&|k| uv[k].x);
-        attr[A_V] = f(&|k| uv[k].y);
+        // The uv planes hold uv minus an even integer of the triangle
+        // (interp.rs: texture coordinates in two parts).
+        let uv_base = DVec2::new(even_floor(uv.map(|t| t.x)), even_floor(uv.map(|t| t.y)));
+        attr[A_U] = hom.plane(uv.map(|t| t.x as f64 - uv_base.x));
+        attr[A_V] = hom.plane(uv.map(|t| t.y as f64 - uv_base.y));
         for c in 0..3 {
             attr[A_P + c] = f(&|k| p[k][c]);
             attr[A_N + c] = f(&|k| n[k][c]);
@@ -343,6 +357,7 @@ fn setup_chunk(
             frame,
             q,
             attr,
+            uv_base,
         });
     }
     out

@@ -9,13 +9,15 @@ use super::bump::perturb_normals;
 use super::debug::{footprint_color, normal_color, uv_color, DebugView};
 use super::frame::{plane_vec, Frame, A_N, A_P, A_U, A_V, L_AMB, L_DIFF, L_SPEC};
 use super::interp;
-use super::layers::{color_product, layer_color, layer_scalar, lookup_layer, modulated, total};
+use super::layers::{
+    color_product, layer_color, layer_scalar, lookup_layer, modulated, total, whole_uv,
+};
 use super::projector::projector_tint;
 use super::scratch::{run_end, Batch, Scratch};
 use crate::sampler::TexCoord2D;
 use crate::shading::{light_sums_span, ShadingMode, SPAN};
 use crate::texture::TextureEvalContext;
-use glam::Vec3;
+use glam::{DVec2, Vec3};
 
 /// `k as f64` for every lane `k`.
 const LANE_F64: [f64; SPAN] = {
@@ -94,6 +96,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
     let Scratch {
         batch,
         coords,
+        uv_base,
         ctxs,
         tex,
         w: ws,
@@ -113,6 +116,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         let planes = interp::UvPlanes {
             q: &tri.q,
             uv: needs_uv.then_some((&tri.attr[A_U], &tri.attr[A_V])),
+            base: tri.uv_base,
         };
         let r = k0..k1;
         interp::interpolate(
@@ -121,12 +125,13 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             &b.x[r.clone()],
             &b.y[r.clone()],
             &mut ws[r.clone()],
-            &mut coords[r],
+            &mut coords[r.clone()],
+            &mut uv_base[r],
         );
         k0 = k1;
     }
     if plan.needs_context {
-        fill_contexts(frame, b, len, fp, ws, coords, ctxs);
+        fill_contexts(frame, b, len, fp, ws, coords, uv_base, ctxs);
     }
 
     // Texture lookups, one batch per layer
@@ -136,6 +141,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             &textures[layer.texture],
             layer,
             &coords[..len],
+            &uv_base[..len],
             &ctxs[..len],
             &mut tex[li][..len],
         );
@@ -172,7 +178,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             k0 = k1;
         }
         if !plan.perturb.is_empty() {
-            perturb_normals(frame, plan, b, len, ws, coords, ctxs, tex, sl);
+            perturb_normals(frame, plan, b, len, ws, coords, uv_base, ctxs, tex, sl);
         }
     }
 
@@ -308,8 +314,10 @@ fn clamp_lit(c: Vec3, clamp: bool) -> Vec3 {
     }
 }
 
-/// Full evaluation contexts (world position, its derivatives, normal) for
-/// procedural textures and projectors, from the same plane equations.
+/// Full evaluation contexts (world position, its derivatives, normal, the
+/// whole uv) for procedural textures and projectors, from the same plane
+/// equations.
+#[allow(clippy::too_many_arguments)]
 fn fill_contexts(
     frame: &Frame,
     b: &Batch,
@@ -317,6 +325,7 @@ fn fill_contexts(
     fp: f32,
     ws: &[f32],
     coords: &[TexCoord2D],
+    uv_base: &[DVec2],
     ctxs: &mut [TextureEvalContext],
 ) {
     for k in 0..len {
@@ -341,7 +350,7 @@ fn fill_contexts(
             dpdx,
             dpdy,
             n: n.normalize_or_zero(),
-            uv: coords[k],
+            uv: whole_uv(coords[k], uv_base[k]),
         };
     }
 }

@@ -15,7 +15,7 @@ use crate::raster::{self, Rect, NO_TRIANGLE, SUBPIXEL, TILE_SIZE};
 use crate::sampler::TexCoord2D;
 use crate::shading::SPAN;
 use crate::texture::TextureEvalContext;
-use glam::{Vec3, Vec4};
+use glam::{DVec2, Vec3, Vec4};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
@@ -129,6 +129,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
         layer.resize(SPAN, Vec4::ZERO);
     }
     s.coords.resize(SPAN, TexCoord2D::default());
+    s.uv_base.resize(SPAN, DVec2::ZERO);
     s.ctxs.resize(SPAN, TextureEvalContext::default());
     s.w.resize(SPAN, 0.0);
     if s.light.tint.len() < frame.lights.len() {
