@@ -265,17 +265,19 @@ impl<F: Format> Pyramid<'_, F> {
     }
 }
 
-/// Non-finite coordinates sample at 0 (their footprints are cleaned in `Footprint::new`).
+/// Non-finite coordinates sample at 0; non-finite derivatives count as 0
+/// (all four: magnification), for every filter.
 #[inline(always)]
 fn sanitize(tc: &TexCoord2D) -> TexCoord2D {
-    let mut tc = *tc;
-    if !tc.u.is_finite() {
-        tc.u = 0.0;
+    let f = |x: f32| if x.is_finite() { x } else { 0.0 };
+    TexCoord2D {
+        u: f(tc.u),
+        v: f(tc.v),
+        dudx: f(tc.dudx),
+        dvdx: f(tc.dvdx),
+        dudy: f(tc.dudy),
+        dvdy: f(tc.dvdy),
     }
-    if !tc.v.is_finite() {
-        tc.v = 0.0;
-    }
-    tc
 }
 
 #[cfg(test)]

@@ -155,7 +155,8 @@ fn footprint8(fw: f32, fh: f32, derivatives: [__m256; 4]) -> Footprint8 {
 #[inline]
 #[target_feature(enable = "avx2")]
 fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes {
-    let d = derivatives(lanes);
+    // `sanitize`: non-finite derivatives count as 0 (also as the probe axis).
+    let d = derivatives(lanes).map(|x| finite_or_zero(x));
     let [dudx, dvdx, dudy, dvdy] = d;
     let Footprint8 {
         ax,

@@ -579,6 +579,72 @@ fn garbage_coordinates_do_not_panic() {
     }
 }
 
+/// Every filter treats a NaN or infinite derivative as 0: the lookup equals
+/// the one with that component zeroed (all four zeroed: magnification), on
+/// the portable path (f32 texels) and the AVX2 path (8-bit RGB), one
+/// lookup at a time and in batches.
+#[test]
+fn non_finite_derivatives_count_as_zero_for_every_filter() {
+    let textures = [
+        box_pyramid(image_fn(64, 32, |x, y| {
+            grey(((x * 7 + y * 13) % 17) as f32 / 16.0)
+        })),
+        random_u8_pyramid(64, 32, 3, ColorSpace::Srgb, 3),
+    ];
+    // An anisotropic footprint, major axis along x (both orders of major
+    // and minor below, via the masks).
+    let base = [0.11f32, 0.02, -0.004, 0.013];
+    let bits = |v: Vec4| v.to_array().map(f32::to_bits);
+    let mut checked = 0;
+    for tex in &textures {
+        for f in Filter::ALL {
+            for w in [Wrap::Repeat, Wrap::ClampToEdge] {
+                let s = Sampler::new(f).with_wrap(w);
+                let mut bad = Vec::new();
+                let mut clean = Vec::new();
+                for x in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+                    for mask in 1..16u32 {
+                        let pick = |i: usize, z: f32| {
+                            if mask & (1 << i) != 0 {
+                                z
+                            } else {
+                                base[i]
+                            }
+                        };
+                        let tc = |z: f32| TexCoord2D {
+                            u: 0.37,
+                            v: 0.61,
+                            dudx: pick(0, z),
+                            dvdx: pick(1, z),
+                            dudy: pick(2, z),
+                            dvdy: pick(3, z),
+                        };
+                        bad.push(tc(x));
+                        clean.push(tc(0.0));
+                    }
+                }
+                let mut got = vec![Vec4::ZERO; bad.len()];
+                let mut want = vec![Vec4::ZERO; bad.len()];
+                s.sample_batch(tex, &bad, &mut got);
+                s.sample_batch(tex, &clean, &mut want);
+                for k in 0..bad.len() {
+                    let one = s.sample(tex, bad[k]);
+                    assert!(one.is_finite(), "{f:?} {w:?} {:?} -> {one}", bad[k]);
+                    assert_eq!(bits(one), bits(want[k]), "{f:?} {w:?} {:?}", bad[k]);
+                    assert_eq!(
+                        bits(got[k]),
+                        bits(want[k]),
+                        "{f:?} {w:?} batch {:?}",
+                        bad[k]
+                    );
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 2 * 5 * 2 * 3 * 15);
+}
+
 fn arb_footprint() -> impl Strategy<Value = TexCoord2D> {
     (
         -3.0f32..3.0,
