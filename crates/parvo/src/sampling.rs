@@ -28,7 +28,8 @@ pub enum Filter {
     Nearest,
     /// Bilinear on level 0, no mip-maps (GL_LINEAR).
     Bilinear,
-    /// Bilinear on the two nearest levels of the footprint's square bound, blended
+    /// Bilinear on the two levels around GL's level of detail log2(rho),
+    /// rho = the length of the footprint's longer edge vector, blended
     /// (GL_LINEAR_MIPMAP_LINEAR).
     #[default]
     Trilinear,
