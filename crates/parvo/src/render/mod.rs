@@ -12,7 +12,10 @@
 //! pixel quads, no differences across triangle edges or across pixels that
 //! belong to other triangles — and cost a few multiplies. With `spp = N`
 //! samples per pixel each sample's footprint is one sub-pixel: the
-//! derivatives are scaled by `1/sqrt(N)`.
+//! derivatives are scaled by `1/sqrt(N)`. The value `u` itself is formed
+//! in f64 and handed on in two parts, an even integer and the rest, so
+//! that coordinates far from the origin keep their fraction (see
+//! [`interp`]).
 //!
 //! # The stages
 //!
@@ -73,6 +76,11 @@ pub struct RenderOptions<'a> {
     pub limits: RenderLimits,
     /// Called after each finished tile with (tiles done, tiles in all).
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    /// Keep the lit colour `i_tot` as it is, above 1 too (HDR light, for
+    /// float output). By default it is clamped to [0, 1] per sample, as the
+    /// lecture's model and classic GL do, before texture modulation,
+    /// transparency and the box filter (docs/texture-modes.md).
+    pub unclamped_light: bool,
 }
 
 /// Where the time of one render went (milliseconds).
@@ -204,6 +212,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         lights,
         eye,
         a_glob: scene.a_glob,
+        clamp_light: !options.unclamped_light,
         debug: options.debug,
         setups: tris.setups,
         lit: tris.lit,

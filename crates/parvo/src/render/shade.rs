@@ -9,13 +9,15 @@ use super::bump::perturb_normals;
 use super::debug::{footprint_color, normal_color, uv_color, DebugView};
 use super::frame::{plane_vec, Frame, A_N, A_P, A_U, A_V, L_AMB, L_DIFF, L_SPEC};
 use super::interp;
-use super::layers::{color_product, layer_color, layer_scalar, lookup_layer, modulated, total};
+use super::layers::{
+    color_product, layer_color, layer_scalar, lookup_layer, modulated, total, whole_uv,
+};
 use super::projector::projector_tint;
 use super::scratch::{run_end, Batch, Scratch};
 use crate::sampler::TexCoord2D;
 use crate::shading::{light_sums_span, ShadingMode, SPAN};
 use crate::texture::TextureEvalContext;
-use glam::Vec3;
+use glam::{DVec2, Vec3};
 
 /// `k as f64` for every lane `k`.
 const LANE_F64: [f64; SPAN] = {
@@ -94,6 +96,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
     let Scratch {
         batch,
         coords,
+        uv_base,
         ctxs,
         tex,
         w: ws,
@@ -113,6 +116,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         let planes = interp::UvPlanes {
             q: &tri.q,
             uv: needs_uv.then_some((&tri.attr[A_U], &tri.attr[A_V])),
+            base: tri.uv_base,
         };
         let r = k0..k1;
         interp::interpolate(
@@ -121,12 +125,13 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             &b.x[r.clone()],
             &b.y[r.clone()],
             &mut ws[r.clone()],
-            &mut coords[r],
+            &mut coords[r.clone()],
+            &mut uv_base[r],
         );
         k0 = k1;
     }
     if plan.needs_context {
-        fill_contexts(frame, b, len, fp, ws, coords, ctxs);
+        fill_contexts(frame, b, len, fp, ws, coords, uv_base, ctxs);
     }
 
     // Texture lookups, one batch per layer
@@ -136,6 +141,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             &textures[layer.texture],
             layer,
             &coords[..len],
+            &uv_base[..len],
             &ctxs[..len],
             &mut tex[li][..len],
         );
@@ -143,6 +149,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
 
     let phong = frame.scene.shading == ShadingMode::Phong;
     let lit = !m.unlit && plan.replace.is_none();
+    let clamp = frame.clamp_light;
 
     // Position and normal for per-pixel lighting: per triangle sub-run, a
     // value at its first sample (f64) and an f32 step.
@@ -171,7 +178,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             k0 = k1;
         }
         if !plan.perturb.is_empty() {
-            perturb_normals(frame, plan, b, len, ws, coords, ctxs, tex, sl);
+            perturb_normals(frame, plan, b, len, ws, coords, uv_base, ctxs, tex, sl);
         }
     }
 
@@ -252,7 +259,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
             let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
             let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
-            let c = total(plan, tex, k, only_diffuse, amb, diff, spec);
+            let c = clamp_lit(total(plan, tex, k, only_diffuse, amb, diff, spec), clamp);
             out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
         }
     } else {
@@ -269,7 +276,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             } else {
                 m.m_emi + m.m_amb * amb + m.m_diff * diff + m.m_spec * spec
             };
-            out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
+            out[k] = modulated(plan, tex, k, clamp_lit(c, clamp)).extend(alpha[k]);
         }
     }
 
@@ -294,8 +301,23 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
     }
 }
 
-/// Full evaluation contexts (world position, its derivatives, normal) for
-/// procedural textures and projectors, from the same plane equations.
+/// The lit colour `i_tot` clamped to [0, 1] (NaN to 0) when `clamp`: the
+/// lecture's model (SCENES.md: `colour = clamp(i_tot, 0, 1)`) clamps each
+/// sample's light, before `modulate` scales it, before transparency
+/// composites it and before the box filter averages the samples.
+#[inline(always)]
+fn clamp_lit(c: Vec3, clamp: bool) -> Vec3 {
+    if clamp {
+        c.clamp(Vec3::ZERO, Vec3::ONE)
+    } else {
+        c
+    }
+}
+
+/// Full evaluation contexts (world position, its derivatives, normal, the
+/// whole uv) for procedural textures and projectors, from the same plane
+/// equations.
+#[allow(clippy::too_many_arguments)]
 fn fill_contexts(
     frame: &Frame,
     b: &Batch,
@@ -303,6 +325,7 @@ fn fill_contexts(
     fp: f32,
     ws: &[f32],
     coords: &[TexCoord2D],
+    uv_base: &[DVec2],
     ctxs: &mut [TextureEvalContext],
 ) {
     for k in 0..len {
@@ -327,7 +350,7 @@ fn fill_contexts(
             dpdx,
             dpdy,
             n: n.normalize_or_zero(),
-            uv: coords[k],
+            uv: whole_uv(coords[k], uv_base[k]),
         };
     }
 }

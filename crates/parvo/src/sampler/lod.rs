@@ -33,7 +33,8 @@ impl Footprint {
         }
     }
 
-    /// Squared side of the lecture's square bounding region (GL's rho^2).
+    /// GL's rho^2: the squared length of the longer of the footprint's two
+    /// edge vectors, max(|a|^2, |b|^2) (not a bounding square of the footprint).
     #[inline]
     pub(super) fn rho2(&self) -> f32 {
         let la = self.ax * self.ax + self.ay * self.ay;

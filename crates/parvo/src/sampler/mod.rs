@@ -1,5 +1,5 @@
 //! Texture sampling: wrap modes, level of detail, and the five filters
-//! (nearest, bilinear, trilinear, footprint assembly, EWA).
+//! (nearest, bilinear, trilinear, footprint assembly, EWA, area).
 //!
 //! Conventions are OpenGL's (SCENES.md): texel (i, j) of an `n x m` level has
 //! its centre at ((i + 0.5)/n, (j + 0.5)/m); row 0 is v = 0. All filtering
@@ -9,8 +9,10 @@
 //! of the Jacobian, a = (du/dx, dv/dx) and b = (du/dy, dv/dy), measured in
 //! texels of level 0.
 //!
-//! - `trilinear`: the lecture's square bounding region of the footprint,
-//!   side rho = max(|a|, |b|); level lambda = log2(rho) (+ bias, clamped),
+//! - `trilinear`: GL's level of detail, rho = max(|a|, |b|), the length of
+//!   the longer of the footprint's two edge vectors (not the lecture's
+//!   square bounding region of the footprint, whose side lies between
+//!   rho/sqrt(2) and 2 rho); level lambda = log2(rho) (+ bias, clamped),
 //!   bilinear on levels floor(lambda) and floor(lambda) + 1, blended by the
 //!   fraction. lambda <= 0 is magnification: bilinear on level 0.
 //! - `fpa` (footprint assembly, Schilling et al. 1996): the parallelogram is
@@ -285,17 +287,19 @@ impl<F: Format> Pyramid<'_, F> {
     }
 }
 
-/// Non-finite coordinates sample at 0 (their footprints are cleaned in `Footprint::new`).
+/// Non-finite coordinates sample at 0; non-finite derivatives count as 0
+/// (all four: magnification), for every filter.
 #[inline(always)]
 fn sanitize(tc: &TexCoord2D) -> TexCoord2D {
-    let mut tc = *tc;
-    if !tc.u.is_finite() {
-        tc.u = 0.0;
+    let f = |x: f32| if x.is_finite() { x } else { 0.0 };
+    TexCoord2D {
+        u: f(tc.u),
+        v: f(tc.v),
+        dudx: f(tc.dudx),
+        dvdx: f(tc.dvdx),
+        dudy: f(tc.dudy),
+        dvdy: f(tc.dvdy),
     }
-    if !tc.v.is_finite() {
-        tc.v = 0.0;
-    }
-    tc
 }
 
 #[cfg(test)]

@@ -1,5 +1,5 @@
 //! Trilinear filtering (GL_LINEAR_MIPMAP_LINEAR): bilinear on the two levels
-//! around the lecture's level log2(rho), blended by the fraction.
+//! around GL's level log2(rho), rho = max(|a|, |b|), blended by the fraction.
 
 use super::formats::Format;
 use super::lod::LookupInfo;
@@ -45,7 +45,7 @@ impl<F: Format> Pyramid<'_, F> {
         c0 + (c1 - c0) * t
     }
 
-    /// Trilinear at the footprint's square level (GL's rho).
+    /// Trilinear at GL's level of the footprint, log2(max(|a|, |b|)).
     #[inline(always)]
     pub(super) fn trilinear<const REP: bool>(
         &self,
