@@ -60,6 +60,7 @@ PARVO_IMAGES = [
     ("trilinear", ["--filter", "trilinear"]),
     ("fpa", ["--filter", "fpa"]),
     ("ewa", ["--filter", "ewa"]),
+    ("area", ["--filter", "area"]),
     ("bilinear 4 spp", ["--filter", "bilinear", "--spp", "4"]),
     ("bilinear 16 spp", ["--filter", "bilinear", "--spp", "16"]),
     ("trilinear 4 spp", ["--filter", "trilinear", "--spp", "4"]),

@@ -54,11 +54,11 @@ from pathlib import Path
 from types import SimpleNamespace
 
 REPO = Path(__file__).resolve().parent.parent
-PARVO_FILTERS = ["nearest", "bilinear", "trilinear", "fpa", "ewa"]
+PARVO_FILTERS = ["nearest", "bilinear", "trilinear", "fpa", "ewa", "area"]
 LLVMPIPE_MODES = ["nearest", "bilinear", "trilinear", "aniso16"]
 # The llvmpipe mode each parvo filter is timed against.
 PEER_OF = {"nearest": "nearest", "bilinear": "bilinear", "trilinear": "trilinear",
-           "fpa": "aniso16", "ewa": "aniso16"}
+           "fpa": "aniso16", "ewa": "aniso16", "area": "aniso16"}
 # Heat maps share one full scale (8-bit codes) per scene, so they compare.
 PLANE_HEAT_SCALE = 64
 PHONG_HEAT_SCALE = 8

@@ -61,10 +61,10 @@ REPO = Path(__file__).resolve().parent.parent
 SCENES = REPO / "scenes" / "bench"
 PLANE = SCENES / "plane_grazing.toml"
 PHONG = SCENES / "phong_spheres.toml"
-FILTERS = ["nearest", "bilinear", "trilinear", "fpa", "ewa"]
+FILTERS = ["nearest", "bilinear", "trilinear", "fpa", "ewa", "area"]
 SHADINGS = ["flat", "gouraud", "gouraud-separate", "phong"]
 PEER_OF = {"nearest": "nearest", "bilinear": "bilinear", "trilinear": "trilinear",
-           "fpa": "aniso16", "ewa": "aniso16"}
+           "fpa": "aniso16", "ewa": "aniso16", "area": "aniso16"}
 PARTS = ["matrix", "resolution", "triangles", "texture", "lights", "aniso"]
 RESOLUTIONS = [(854, 480), (1280, 720), (1920, 1080), (2560, 1440), (3840, 2160)]
 # (slices, stacks) of a UV sphere: 2 * slices * (stacks - 1) triangles.

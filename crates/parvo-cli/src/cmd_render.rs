@@ -44,7 +44,7 @@ pub struct Args {
     /// `filter`, else trilinear; models: trilinear].
     #[arg(long, value_name = "FILTER", value_parser = arg_values::filter_values())]
     pub filter: Option<String>,
-    /// Maximum anisotropy for fpa and ewa, 1 to 1024 [default: each
+    /// Maximum anisotropy for fpa, ewa and area, 1 to 1024 [default: each
     /// texture's own `max_aniso`, else 16].
     #[arg(long, value_name = "RATIO", value_parser = arg_values::max_aniso, allow_negative_numbers = true)]
     pub max_aniso: Option<f32>,

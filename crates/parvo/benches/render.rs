@@ -20,7 +20,13 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("render_640x360");
     g.sample_size(20);
     let mut pg = load("plane_grazing");
-    for f in [Filter::Bilinear, Filter::Trilinear, Filter::Ewa] {
+    for f in [
+        Filter::Bilinear,
+        Filter::Trilinear,
+        Filter::Fpa,
+        Filter::Ewa,
+        Filter::Area,
+    ] {
         pg.set_filter(f);
         g.bench_function(format!("plane_grazing_{}", f.name()), |b| {
             b.iter(|| render(&pg, &RenderOptions::default()).unwrap())

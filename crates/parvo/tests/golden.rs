@@ -41,8 +41,9 @@ fn check_scene(scene: &str) {
             got.save(&path).unwrap();
             continue;
         }
-        let want = Image::open(&path, &Default::default())
-            .unwrap_or_else(|e| panic!("{}: {e} (PARVO_UPDATE_GOLDEN=1 writes it)", path.display()));
+        let want = Image::open(&path, &Default::default()).unwrap_or_else(|e| {
+            panic!("{}: {e} (PARVO_UPDATE_GOLDEN=1 writes it)", path.display())
+        });
         let a = Rgb8View::from_image(&got).unwrap();
         let b = Rgb8View::from_image(&want).unwrap();
         let psnr = psnr_srgb(&a, &b, &Mask::All).unwrap();

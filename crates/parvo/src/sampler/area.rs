@@ -389,6 +389,9 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let at = |yr: f32| {
             let (x0, x1) = chord(yr);
             let (j, f) = floor_frac(lo_y + yr);
+            if REP {
+                return (self.line_pair_repeat::<C>(ln, j, f, x0, x1), x1 - x0);
+            }
             let mut v = self.line::<REP, C>(ln, j, x0, x1, border);
             if f > 0.0 {
                 let next = self.line::<REP, C>(ln, j.wrapping_add(1), x0, x1, border);
@@ -452,6 +455,72 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let p = self.line::<REP, C>(ln, j, x0, x1, border);
         let q = self.line::<REP, C>(ln, j.wrapping_add(1), x0, x1, border);
         p + (q - p) * f
+    }
+
+    /// Repeat in both directions: ∫ from x0 to x1 of the blend of lines j
+    /// and j + 1 by f, the same as two `line` calls blended (the positions'
+    /// arithmetic done once for both lines).
+    #[inline(always)]
+    fn line_pair_repeat<C: Cell>(
+        &self,
+        ln: &Lines<'_, F::S, C>,
+        j: i32,
+        f: f32,
+        x0: f32,
+        x1: f32,
+    ) -> Vec4 {
+        let n = ln.n;
+        let la = wrap_repeat(j, ln.count);
+        let lb = wrap_repeat(j.wrapping_add(1), ln.count);
+        let (i0, f0) = floor_frac(x0);
+        let (i1, f1) = floor_frac(x1);
+        let split = |xi: i32| {
+            if n & (n - 1) == 0 {
+                (xi >> n.trailing_zeros(), xi & (n - 1))
+            } else {
+                (xi.div_euclid(n), xi.rem_euclid(n))
+            }
+        };
+        let (k0, a0) = split(i0);
+        let next = |i: i32| if i + 1 == n { 0 } else { i + 1 };
+        let b0 = next(a0);
+        if i0 == i1 {
+            let m = 0.5 * (f0 + f1);
+            let one = |line: usize| {
+                let t0 = self.texel_of(ln, line, a0);
+                let t1 = self.texel_of(ln, line, b0);
+                t0 + (t1 - t0) * m
+            };
+            let mut v = one(la);
+            if f > 0.0 {
+                v += (one(lb) - v) * f;
+            }
+            return v * (x1 - x0);
+        }
+        let (k1, a1) = split(i1);
+        let b1 = next(a1);
+        let row = n as usize;
+        let one = |line: usize| {
+            let cells = &ln.cells[line * row..line * row + row];
+            let (s0, s1) = (self.texel_of(ln, line, a0), self.texel_of(ln, line, b0));
+            let (u0, u1) = (self.texel_of(ln, line, a1), self.texel_of(ln, line, b1));
+            let e0 = s0 * f0 + (s1 - s0) * (0.5 * f0 * f0);
+            let e1 = u0 * f1 + (u1 - u0) * (0.5 * f1 * f1);
+            let mut v = C::diff(cells[a0 as usize], cells[a1 as usize]) * 0.5 + (e1 - e0);
+            if k1 != k0 {
+                let total = (C::diff(C::ZERO, cells[row - 1])
+                    + self.texel_of(ln, line, n - 1)
+                    + self.texel_of(ln, line, 0))
+                    * 0.5;
+                v += total * k1.wrapping_sub(k0) as f32;
+            }
+            v
+        };
+        let mut v = one(la);
+        if f > 0.0 {
+            v += (one(lb) - v) * f;
+        }
+        v
     }
 
     /// ∫ from x0 to x1 of line j's reconstruction (x0 <= x1).
