@@ -44,6 +44,7 @@
 
 use super::formats::Format;
 use super::lod::{fast_log2, Footprint, LookupInfo};
+use super::prefix::{AreaTables, Cell, Tables, EXACT_MAX_SIDE};
 use super::taps::floor_frac;
 use super::view::Pyramid;
 use crate::sampling::{Sampler, TexCoord2D, Wrap};
@@ -52,90 +53,6 @@ use rayon::prelude::*;
 
 /// The footprint's thickness, in texels of the level the filter reads.
 pub(super) const AREA_TEXELS: f32 = 2.0;
-
-/// One entry of a prefix table: 2 Q_i of a line, per channel, in the
-/// format's stored units.
-pub(super) trait Cell: Copy + Send + Sync + 'static {
-    const ZERO: Self;
-    /// `self + v`, for a `v` of integers when the cells are exact.
-    fn plus(self, v: Vec4) -> Self;
-    /// The value.
-    fn get(self) -> DVec4;
-    /// `b - a`, for a and b of the same line.
-    fn diff(a: Self, b: Self) -> Vec4;
-}
-
-/// Exact cells for integer texels (the 16-bit copy): sums of at most
-/// 2 x 32768 texels of at most 2^15 fit in 31 bits.
-impl Cell for [u32; 4] {
-    const ZERO: Self = [0; 4];
-    #[inline(always)]
-    fn plus(self, v: Vec4) -> Self {
-        let v = v.to_array();
-        std::array::from_fn(|k| self[k].wrapping_add(v[k] as u32))
-    }
-    #[inline(always)]
-    fn get(self) -> DVec4 {
-        DVec4::new(
-            self[0] as f64,
-            self[1] as f64,
-            self[2] as f64,
-            self[3] as f64,
-        )
-    }
-    #[inline(always)]
-    fn diff(a: Self, b: Self) -> Vec4 {
-        let d = |k: usize| b[k].wrapping_sub(a[k]) as i32 as f32;
-        Vec4::new(d(0), d(1), d(2), d(3))
-    }
-}
-
-/// Cells for every other format, in f64.
-impl Cell for [f64; 4] {
-    const ZERO: Self = [0.0; 4];
-    #[inline(always)]
-    fn plus(self, v: Vec4) -> Self {
-        let v = v.to_array();
-        std::array::from_fn(|k| self[k] + v[k] as f64)
-    }
-    #[inline(always)]
-    fn get(self) -> DVec4 {
-        DVec4::from_array(self)
-    }
-    #[inline(always)]
-    fn diff(a: Self, b: Self) -> Vec4 {
-        (DVec4::from_array(b) - DVec4::from_array(a)).as_vec4()
-    }
-}
-
-/// Prefix tables of every level, along rows and along columns.
-pub(super) struct Tables<C> {
-    /// Start of each level's cells in `rows` and `cols`.
-    offsets: Vec<usize>,
-    /// Level d, row j, texel i at `offsets[d] + j w + i`.
-    rows: Vec<C>,
-    /// Level d, column i, texel k at `offsets[d] + i h + k`.
-    cols: Vec<C>,
-}
-
-/// The `area` filter's tables of one pyramid, kept in it
-/// ([`MipPyramid::derived_area`](crate::mipmap::MipPyramid)).
-pub enum AreaTables {
-    /// For the 16-bit copy of 8-bit colour textures: exact integers.
-    Exact(Tables<[u32; 4]>),
-    /// For every other format.
-    Float(Tables<[f64; 4]>),
-}
-
-impl AreaTables {
-    /// Bytes of storage.
-    pub fn byte_size(&self) -> usize {
-        match self {
-            AreaTables::Exact(t) => (t.rows.len() + t.cols.len()) * 16,
-            AreaTables::Float(t) => (t.rows.len() + t.cols.len()) * 32,
-        }
-    }
-}
 
 impl crate::mipmap::MipPyramid {
     /// Bytes the `area` filter's tables of this pyramid take (made or not):
@@ -172,9 +89,6 @@ impl crate::mipmap::MipPyramid {
 
 /// Most spans between breaks of one lookup's Simpson sum (see `chords`).
 const MAX_SPANS: f32 = 1024.0;
-
-/// Largest side whose lines the exact cells hold.
-const EXACT_MAX_SIDE: i32 = 32768;
 
 /// A level's lines in one direction.
 struct Lines<'t, S, C> {

@@ -48,6 +48,7 @@
 //!   textures are filtered from (`Linear16`);
 //! - `view`: a pyramid's levels as slices of one format;
 //! - `lod`: footprints, levels of detail, [`LookupInfo`];
+//! - `prefix`: the `area` filter's prefix tables;
 //! - `taps`: one texel after wrapping, nearest and bilinear;
 //! - `trilinear`, `fpa`, `ewa`, `area`: one filter each;
 //! - `simd`: the AVX2 path for 8-bit RGB(A) textures.
@@ -60,6 +61,7 @@ mod ewa;
 mod formats;
 mod fpa;
 mod lod;
+mod prefix;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 mod taps;

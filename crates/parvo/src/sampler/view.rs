@@ -1,9 +1,9 @@
 //! The specialised pyramid view: a [`MipPyramid`]'s levels as slices of one
 //! texel format, with the sizes the filters need.
 
-use super::area::AreaTables;
 use super::formats::{Format, Lin16, Linear16, Stored};
 use super::lod::Footprint;
+use super::prefix::AreaTables;
 use crate::mipmap::MipPyramid;
 use crate::sampling::TexCoord2D;
 
