@@ -1,10 +1,13 @@
 //! Elliptical weighted average (Heckbert 1989): a Gaussian over the
-//! footprint's ellipse, on the two levels around the one where its minor
-//! standard deviation is one texel.
+//! footprint's ellipse, on the level nearest the one where its minor
+//! standard deviation is 0.6 texel, truncated at two standard deviations
+//! (widened so that the truncated weights keep the target's second
+//! moment), weights from a table, Q by forward differences along the
+//! ellipse's longer image axis.
 
 use super::formats::Format;
 use super::lod::{fast_log2, Footprint, LookupInfo};
-use super::view::Pyramid;
+use super::view::{Level, Pyramid};
 use crate::sampling::{Sampler, TexCoord2D};
 use glam::Vec4;
 
@@ -64,16 +67,12 @@ impl<F: Format> Pyramid<'_, F> {
         }
         let top = (self.n - 1) as f32;
         let lod = lod.clamp(0.0, top);
-        let d0 = lod.floor();
-        let t = lod - d0;
-        let d0 = d0 as usize;
+        // One level, the nearest: the Gaussian is fitted to each level (less
+        // its prefilter), so the filter does not jump where the level does
+        // and a second level would only double the work.
+        let d = floor_i32(lod + 0.5).clamp(0, self.n as i32 - 1) as usize;
         let cov = [l_major, l_minor, ex, ey];
-        let c0 = self.ewa_level::<REP>(d0, cov, s, border, tc);
-        if t == 0.0 || d0 + 1 >= self.n {
-            return (c0, info);
-        }
-        let c1 = self.ewa_level::<REP>(d0 + 1, cov, s, border, tc);
-        (c0 + (c1 - c0) * t, info)
+        (self.ewa_level::<REP>(d, cov, s, border, tc), info)
     }
 
     /// Gaussian-weighted sum over the texels of level `d`; `cov` holds the
@@ -100,9 +99,13 @@ impl<F: Format> Pyramid<'_, F> {
         // (4^d - 1)/12 level-0 texel^2, (1 - 4^-d)/12 of its own.
         let mip_var = MIP_VAR * (1.0 - kx * ky);
         let r2 = EWA_R2;
-        let s00 = ((lmaj * ex * ex + lmin * ey * ey) * kx * kx - mip_var).max(min_var);
-        let s01 = (lmaj - lmin) * ex * ey * kx * ky;
-        let s11 = ((lmaj * ey * ey + lmin * ex * ex) * ky * ky - mip_var).max(min_var);
+        // Truncated at Q = R2 less its tail, the Gaussian of covariance
+        // Sigma has covariance EWA_MOMENT Sigma: widen it by 1/EWA_MOMENT so
+        // that the weights have the target's second moment.
+        let vs = 1.0 / EWA_MOMENT;
+        let s00 = ((lmaj * ex * ex + lmin * ey * ey) * kx * kx - mip_var).max(min_var) * vs;
+        let s01 = (lmaj - lmin) * ex * ey * kx * ky * vs;
+        let s11 = ((lmaj * ey * ey + lmin * ex * ex) * ky * ky - mip_var).max(min_var) * vs;
         let mut det = s00 * s11 - s01 * s01;
         if det.is_nan() || det <= 0.0 {
             return self.bilinear::<REP>(d, s, border, tc.u, tc.v);
@@ -125,11 +128,45 @@ impl<F: Format> Pyramid<'_, F> {
         let qc = s00 / det;
         let cx = tc.u * l.fw - 0.5;
         let cy = tc.v * l.fh - 0.5;
-        let hy = (r2 * s11).sqrt();
-        let y0 = (cy - hy).ceil() as i32;
-        let y1 = (cy + hy).floor() as i32;
-        // Weights fall smoothly to zero at the cut-off.
-        let tail = gauss(r2);
+        // Walk the ellipse along its longer image axis (rows if it is
+        // wider than tall, else columns), so that the spans are long and
+        // the per-span set-up is paid rarely.
+        let (sum, wsum) = if s11 > s00 {
+            self.ewa_spans::<REP, true>(l, s, border, [qc, qb, qa, r2, s00], cy, cx)
+        } else {
+            self.ewa_spans::<REP, false>(l, s, border, [qa, qb, qc, r2, s11], cx, cy)
+        };
+        if wsum > 0.0 {
+            sum / wsum
+        } else {
+            self.bilinear::<REP>(d, s, border, tc.u, tc.v)
+        }
+    }
+
+    /// The weighted sum and the sum of weights over the texels of `l`
+    /// where Q = qa x^2 + qb x y + qc y^2 <= r2 (x, y from the centre
+    /// (cx, cy)); `hspan` is the variance along y. x runs along each span;
+    /// it is the texel column when `TR` is false, the row when true.
+    #[inline(always)]
+    fn ewa_spans<const REP: bool, const TR: bool>(
+        &self,
+        l: &Level<'_, F::S>,
+        s: &Sampler,
+        border: Vec4,
+        [qa, qb, qc, r2, hspan]: [f32; 5],
+        cx: f32,
+        cy: f32,
+    ) -> (Vec4, f32) {
+        let hy = (r2 * hspan).sqrt();
+        let y0 = ceil_i32(cy - hy);
+        let y1 = floor_i32(cy + hy);
+        // Weights fall smoothly to zero at the cut-off: a table of
+        // exp(-Q/2) - exp(-R2/2) over [0, R2], linearly interpolated.
+        let table = &*WEIGHTS;
+        let qscale = WEIGHT_STEPS as f32 / r2;
+        let inv2a = 0.5 / qa;
+        let ddq = 2.0 * qa * qscale;
+        let lw = l.w as usize;
         let mut sum = Vec4::ZERO;
         let mut wsum = 0.0f32;
         for j in y0..=y1 {
@@ -138,27 +175,79 @@ impl<F: Format> Pyramid<'_, F> {
             let bq = qb * dy;
             let cq = qc * dy * dy - r2;
             let disc = bq * bq - 4.0 * qa * cq;
-            if disc < 0.0 {
+            if disc.is_nan() || disc < 0.0 {
                 continue;
             }
             let sq = disc.sqrt();
-            let xa = cx + (-bq - sq) / (2.0 * qa);
-            let xb = cx + (-bq + sq) / (2.0 * qa);
-            let i0 = xa.ceil() as i32;
-            let i1 = xb.floor() as i32;
-            for i in i0..=i1 {
-                let dx = i as f32 - cx;
-                let q = qa * dx * dx + qb * dx * dy + qc * dy * dy;
-                let w = gauss(q) - tail;
-                sum += self.texel(l, s, border, i, j) * w;
-                wsum += w;
+            let i0 = ceil_i32(cx + (-bq - sq) * inv2a);
+            let i1 = floor_i32(cx + (-bq + sq) * inv2a);
+            if i1 < i0 {
+                continue;
             }
+            // Q along the span by forward differences, in table steps:
+            // Q(dx + 1) - Q(dx) = qa (2 dx + 1) + qb dy, whose step is 2 qa.
+            let dx = i0 as f32 - cx;
+            let mut q = (qa * dx * dx + bq * dx + qc * dy * dy) * qscale;
+            let mut dq = (qa * (2.0 * dx + 1.0) + bq) * qscale;
+            let mut row = Vec4::ZERO;
+            let mut rw = 0.0f32;
+            if REP {
+                // Every texel wraps without a border: index the level directly.
+                let (ow, on, om, iw, inn, im) = if TR {
+                    (1, l.w, l.mask_w, lw, l.h, l.mask_h)
+                } else {
+                    (lw, l.h, l.mask_h, 1, l.w, l.mask_w)
+                };
+                let base = repeat_idx(j, on, om) * ow;
+                let at = |i: i32| self.fmt.fetch(l.data, base + repeat_idx(i, inn, im) * iw);
+                // Two texels a step, each with its own Q and sums, so that the
+                // two dependency chains overlap: Q(dx + 2) - Q(dx) =
+                // 2 (Q(dx + 1) - Q(dx)) + 2 qa, whose step is 8 qa.
+                let n = (i1 as i64 - i0 as i64 + 1) as u64;
+                let mut q1 = q + dq;
+                let mut d2 = 2.0 * dq + ddq;
+                let mut d2b = d2 + 2.0 * ddq;
+                let dd2 = 4.0 * ddq;
+                let (mut row1, mut rw1) = (Vec4::ZERO, 0.0f32);
+                let mut i = i0;
+                for _ in 0..n / 2 {
+                    let w0 = weight(table, q);
+                    let w1 = weight(table, q1);
+                    row += at(i) * w0;
+                    row1 += at(i.wrapping_add(1)) * w1;
+                    rw += w0;
+                    rw1 += w1;
+                    q += d2;
+                    d2 += dd2;
+                    q1 += d2b;
+                    d2b += dd2;
+                    i = i.wrapping_add(2);
+                }
+                if n % 2 == 1 {
+                    let w = weight(table, q);
+                    row += at(i) * w;
+                    rw += w;
+                }
+                row += row1;
+                rw += rw1;
+            } else {
+                for i in i0..=i1 {
+                    let w = weight(table, q);
+                    let t = if TR {
+                        self.texel(l, s, border, j, i)
+                    } else {
+                        self.texel(l, s, border, i, j)
+                    };
+                    row += t * w;
+                    rw += w;
+                    q += dq;
+                    dq += ddq;
+                }
+            }
+            sum += row;
+            wsum += rw;
         }
-        if wsum > 0.0 {
-            sum / wsum
-        } else {
-            self.bilinear::<REP>(d, s, border, tc.u, tc.v)
-        }
+        (sum, wsum)
     }
 }
 
@@ -166,20 +255,88 @@ impl<F: Format> Pyramid<'_, F> {
 const RECON_VAR: f32 = 1.0 / 6.0;
 /// Variance of a box over many texels, in units of its width^2.
 const MIP_VAR: f32 = 1.0 / 12.0;
-/// EWA picks the level where the footprint's minor standard deviation is this many texels.
-const EWA_MINOR_SIGMA: f32 = 1.0;
 /// Below this major variance (level-0 texel^2), EWA is magnification: bilinear.
 const EWA_MAGNIFY_VAR: f32 = 0.25;
-/// EWA truncates its Gaussian at Q = r^2 = this (3 standard deviations).
-const EWA_R2: f32 = 9.0;
+/// EWA picks the level nearest the one where the footprint's minor
+/// standard deviation is this many texels.
+const EWA_MINOR_SIGMA: f32 = 0.6;
+/// EWA truncates its Gaussian at Q = r^2 = this (2 standard deviations).
+const EWA_R2: f32 = 4.0;
+/// Second moment of exp(-r^2/2) - exp(-R2/2) on r^2 <= R2 over that of
+/// exp(-r^2/2), per axis (R2 = 4; numerically integrated).
+const EWA_MOMENT: f32 = 0.544_321_2;
 /// Smallest Gaussian variance EWA applies on a level (texel^2).
 const EWA_MIN_VAR: f32 = 0.25;
 
 /// Most texels one EWA level may visit (see `ewa_level`).
 const EWA_MAX_TEXELS: f32 = 4096.0;
 
-/// exp(-q/2), for q in [0, 4] (and beyond), accurate to about 1e-6 relative.
+/// Steps of the weight table over [0, R2].
+const WEIGHT_STEPS: usize = 1024;
+
+/// exp(-Q/2) - exp(-R2/2) at Q = k R2 / WEIGHT_STEPS, k = 0..=WEIGHT_STEPS,
+/// and one more 0 so that interpolation at the end needs no test.
+static WEIGHTS: std::sync::LazyLock<[f32; WEIGHT_STEPS + 2]> = std::sync::LazyLock::new(|| {
+    let mut table = [0.0; WEIGHT_STEPS + 2];
+    for (k, t) in table.iter_mut().enumerate().take(WEIGHT_STEPS + 1) {
+        *t = exact_weight(k as f64 * EWA_R2 as f64 / WEIGHT_STEPS as f64) as f32;
+    }
+    table
+});
+
+/// The weight at Q, exp(-Q/2) - exp(-R2/2) (0 beyond R2), in f64.
+fn exact_weight(q: f64) -> f64 {
+    let r2 = EWA_R2 as f64;
+    if q >= r2 {
+        0.0
+    } else {
+        (-0.5 * q).exp() - (-0.5 * r2).exp()
+    }
+}
+
+/// The weight EWA applies at Q: the table, linearly interpolated (tests).
+#[cfg(test)]
+pub(super) fn ewa_weight(q: f32) -> f32 {
+    weight(&WEIGHTS, q * (WEIGHT_STEPS as f32 / EWA_R2))
+}
+
+/// The exact weight at Q (tests).
+#[cfg(test)]
+pub(super) fn ewa_exact_weight(q: f32) -> f32 {
+    exact_weight(q as f64) as f32
+}
+
+/// The weight at `q` table steps (clamped to the table).
 #[inline(always)]
-fn gauss(q: f32) -> f32 {
-    (-0.5 * q).exp()
+fn weight(table: &[f32; WEIGHT_STEPS + 2], q: f32) -> f32 {
+    // max, min: NaN gives 0.
+    let q = q.max(0.0).min(WEIGHT_STEPS as f32);
+    let k = q as usize;
+    let f = q - k as f32;
+    let a = table[k];
+    let b = table[k + 1];
+    a + (b - a) * f
+}
+
+#[inline(always)]
+fn repeat_idx(i: i32, n: i32, mask: i32) -> usize {
+    if mask >= 0 {
+        (i & mask) as usize
+    } else {
+        i.rem_euclid(n) as usize
+    }
+}
+
+/// ceil(x) as an integer, saturating (NaN gives 0), without a libm call.
+#[inline(always)]
+fn ceil_i32(x: f32) -> i32 {
+    let i = x as i32;
+    i.saturating_add(((i as f32) < x) as i32)
+}
+
+/// floor(x) as an integer, saturating (NaN gives 0), without a libm call.
+#[inline(always)]
+fn floor_i32(x: f32) -> i32 {
+    let i = x as i32;
+    i.saturating_sub(((i as f32) > x) as i32)
 }

@@ -28,12 +28,14 @@
 //!   Jacobian (J diag(1/12, 1/12) J^T, so it matches a box pixel filter in
 //!   its second moment) plus the bilinear reconstruction (1/6 texel^2 per
 //!   axis); the axis ratio is capped at `max_aniso` by widening the minor
-//!   axis. It is evaluated on the texels of the two levels around the one
-//!   where the minor standard deviation is one texel, blended like
-//!   trilinear; on each level the variance the level's box prefilter already
-//!   applied ((1 - 4^-d)/12) is subtracted, with a floor of 1/4 texel^2 so
-//!   that the grid resolves the Gaussian. Weights are exp(-Q/2) - exp(-9/2),
-//!   cut off at three standard deviations (Q = 9) where they reach zero.
+//!   axis. It is evaluated on the texels of one level, the nearest to the
+//!   one where the minor standard deviation is 0.6 texel; on level d the
+//!   variance the level's box prefilter already applied ((1 - 4^-d)/12) is
+//!   subtracted, with a floor of 1/4 texel^2 so that the grid resolves the
+//!   Gaussian. Weights are exp(-Q/2) - exp(-2), cut off at two standard
+//!   deviations (Q = 4) where they reach zero, from a table; the covariance
+//!   is widened by 1/0.5443 so that the truncated weights keep the target's
+//!   second moment.
 //!   Footprints smaller than a texel (major variance < 1/4) are
 //!   magnification: bilinear.
 //! - `area`: the exact box integral of the bilinear texture over the

@@ -955,3 +955,24 @@ fn fpa_covers_a_sheared_footprint_along_its_principal_axis() {
         "rms fpa {fpa}, trilinear {tri}"
     );
 }
+
+// ---------------------------------------------------------------------------
+// EWA's fast weights (issue 17): the table against the exact evaluation.
+// ---------------------------------------------------------------------------
+
+#[test]
+fn ewa_weight_table_matches_the_exact_truncated_gaussian() {
+    use super::ewa::{ewa_exact_weight, ewa_weight};
+    let mut worst = 0.0f32;
+    for k in 0..=40_000 {
+        let q = k as f32 * 1e-4; // 0..4 = R2, in steps finer than the table's
+        worst = worst.max((ewa_weight(q) - ewa_exact_weight(q)).abs());
+    }
+    assert!(worst < 1e-5, "table error {worst}");
+    // At and beyond the cut-off, and for garbage, the weight is 0, never negative.
+    for q in [4.0, 4.5, 1e9, f32::INFINITY] {
+        assert_eq!(ewa_weight(q), 0.0, "q = {q}");
+    }
+    assert!(ewa_weight(f32::NAN).is_finite());
+    assert!((ewa_weight(0.0) - (1.0 - (-2.0f32).exp())).abs() < 1e-6);
+}
