@@ -395,7 +395,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
                 (xi.div_euclid(n), xi.rem_euclid(n))
             }
         };
-        let (k0, a0) = split(i0);
+        let (_, a0) = split(i0);
         let next = |i: i32| if i + 1 == n { 0 } else { i + 1 };
         let b0 = next(a0);
         if i0 == i1 {
@@ -413,22 +413,27 @@ impl<'a, F: Format> Pyramid<'a, F> {
         }
         let (k1, a1) = split(i1);
         let b1 = next(a1);
+        // From x0 to the next centre, the centres between, the last centre
+        // to x1: no difference of two large antiderivatives.
+        let (kb, ab) = split(i0.wrapping_add(1));
         let row = n as usize;
         let one = |line: usize| {
             let cells = &ln.cells[line * row..line * row + row];
             let (s0, s1) = (self.texel_of(ln, line, a0), self.texel_of(ln, line, b0));
             let (u0, u1) = (self.texel_of(ln, line, a1), self.texel_of(ln, line, b1));
-            let e0 = s0 * f0 + (s1 - s0) * (0.5 * f0 * f0);
+            let r0 = (s0 + (s1 - s0) * (0.5 * (1.0 + f0))) * (1.0 - f0);
             let e1 = u0 * f1 + (u1 - u0) * (0.5 * f1 * f1);
-            let mut v = C::diff(cells[a0 as usize], cells[a1 as usize]) * 0.5 + (e1 - e0);
-            if k1 != k0 {
-                let total = (C::diff(C::ZERO, cells[row - 1])
-                    + self.texel_of(ln, line, n - 1)
-                    + self.texel_of(ln, line, 0))
-                    * 0.5;
-                v += total * k1.wrapping_sub(k0) as f32;
+            if k1 == kb {
+                return r0 + C::diff(cells[ab as usize], cells[a1 as usize]) * 0.5 + e1;
             }
-            v
+            // Across k periods: k times the line's total, 2 Q_{n-1} plus the
+            // wrapping trapezoid (t_{n-1} + t_0), the prefix part exact.
+            let k = k1.wrapping_sub(kb);
+            let edge = self.texel_of(ln, line, n - 1) + self.texel_of(ln, line, 0);
+            r0 + (C::wrapped_diff(cells[ab as usize], cells[a1 as usize], cells[row - 1], k)
+                + edge * k as f32)
+                * 0.5
+                + e1
         };
         let mut v = one(la);
         if f > 0.0 {
@@ -448,31 +453,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         border: Vec4,
     ) -> Vec4 {
         if REP {
-            let line = wrap_repeat(j, ln.count);
-            let (i0, f0) = floor_frac(x0);
-            let (i1, f1) = floor_frac(x1);
-            if i0 == i1 {
-                // Within one texel interval: the ramp's mean times the
-                // length (no difference of two large antiderivatives).
-                let i = wrap_repeat(i0, ln.n) as i32;
-                let next = if i + 1 == ln.n { 0 } else { i + 1 };
-                let t0 = self.texel_of(ln, line, i);
-                let t1 = self.texel_of(ln, line, next);
-                return (t0 + (t1 - t0) * (0.5 * (f0 + f1))) * (x1 - x0);
-            }
-            let (k0, p0, e0) = self.repeat_at(ln, line, x0);
-            let (k1, p1, e1) = self.repeat_at(ln, line, x1);
-            let mut v = C::diff(p0, p1) * 0.5 + (e1 - e0);
-            if k1 != k0 {
-                let n = ln.n as usize;
-                let last = ln.cells[line * n + n - 1];
-                let total = (C::diff(C::ZERO, last)
-                    + self.texel_of(ln, line, ln.n - 1)
-                    + self.texel_of(ln, line, 0))
-                    * 0.5;
-                v += total * k1.wrapping_sub(k0) as f32;
-            }
-            v
+            self.line_pair_repeat::<C>(ln, j, 0.0, x0, x1)
         } else {
             let Some(line) = ln.wrap_across.texel_index(j, ln.count) else {
                 return border * (x1 - x0);
@@ -488,23 +469,6 @@ impl<'a, F: Format> Pyramid<'a, F> {
     fn texel_of<C>(&self, ln: &Lines<'_, F::S, C>, line: usize, i: i32) -> Vec4 {
         self.fmt
             .fetch(ln.data, line * ln.stride + i as usize * ln.along)
-    }
-
-    /// Repeat along: x = k n + i + f with 0 <= i < n, as (k, 2 Q_i, the
-    /// partial texel ∫ from centre i to x).
-    #[inline(always)]
-    fn repeat_at<C: Cell>(&self, ln: &Lines<'_, F::S, C>, line: usize, x: f32) -> (i32, C, Vec4) {
-        let (xi, f) = floor_frac(x);
-        let (k, i) = if ln.n & (ln.n - 1) == 0 {
-            (xi >> ln.n.trailing_zeros(), xi & (ln.n - 1))
-        } else {
-            (xi.div_euclid(ln.n), xi.rem_euclid(ln.n))
-        };
-        let next = if i + 1 == ln.n { 0 } else { i + 1 };
-        let t0 = self.texel_of(ln, line, i);
-        let t1 = self.texel_of(ln, line, next);
-        let p = ln.cells[line * ln.n as usize + i as usize];
-        (k, p, t0 * f + (t1 - t0) * (0.5 * f * f))
     }
 
     /// The antiderivative of line `line` at x (0 at texel centre 0), any wrap

@@ -14,6 +14,9 @@ pub(super) trait Cell: Copy + Send + Sync + 'static {
     fn get(self) -> DVec4;
     /// `b - a`, for a and b of the same line.
     fn diff(a: Self, b: Self) -> Vec4;
+    /// `b - a + k last`, computed exactly before the conversion to f32 (a
+    /// chord across k periods of a repeated line, `last` its last cell).
+    fn wrapped_diff(a: Self, b: Self, last: Self, k: i32) -> Vec4;
 }
 
 /// Exact cells for integer texels (the 16-bit copy): sums of at most
@@ -39,6 +42,11 @@ impl Cell for [u32; 4] {
         let d = |k: usize| b[k].wrapping_sub(a[k]) as i32 as f32;
         Vec4::new(d(0), d(1), d(2), d(3))
     }
+    #[inline(always)]
+    fn wrapped_diff(a: Self, b: Self, last: Self, k: i32) -> Vec4 {
+        let d = |c: usize| (b[c] as i64 - a[c] as i64 + k as i64 * last[c] as i64) as f32;
+        Vec4::new(d(0), d(1), d(2), d(3))
+    }
 }
 
 /// Cells for every other format, in f64.
@@ -56,6 +64,10 @@ impl Cell for [f64; 4] {
     #[inline(always)]
     fn diff(a: Self, b: Self) -> Vec4 {
         (DVec4::from_array(b) - DVec4::from_array(a)).as_vec4()
+    }
+    #[inline(always)]
+    fn wrapped_diff(a: Self, b: Self, last: Self, k: i32) -> Vec4 {
+        (DVec4::from_array(b) - DVec4::from_array(a) + DVec4::from_array(last) * k as f64).as_vec4()
     }
 }
 
