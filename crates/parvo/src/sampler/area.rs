@@ -13,16 +13,18 @@
 //! Q_i = ∫ from centre 0 to centre i = sum_{k < i} (t_k + t_{k+1}) / 2,
 //! plus the partial texels at both ends (`Cell`, `Tables`).
 //!
-//! Across the lines, f blends two neighbouring lines linearly. The integral
-//! across is a sum over nodes spaced [`AREA_STEP`] apart, centred on the
-//! footprint; each node takes the exact integral over the parallelogram's
-//! chord at its position of the blend of the two lines around it. With
-//! nodes one line apart, such a sum integrates the blend exactly (the
-//! lines' tents sum to one at any offset) wherever the chord's ends do not
-//! move; the error is second order in the chord's slope, at the
-//! parallelogram's ends and slanted sides. The result is divided by the
-//! summed chord lengths, not by |P|, so that a constant texture returns its
-//! constant exactly.
+//! Across the lines, f blends two neighbouring lines linearly. Let G(y) be
+//! the exact integral, over the parallelogram's chord at height y, of that
+//! blend. The integral across is Simpson's rule on G between breaks: every
+//! line (where the blend has a kink) and the two middle vertices (where the
+//! chord's ends turn). Between breaks G is a cubic in y (a blend linear in
+//! y of integrals quadratic in y), which Simpson integrates exactly, but
+//! where a chord's end crosses a texel centre (a kink of the line's
+//! reconstruction): the error is there, second order in the span and in
+//! the contrast of the texels the end crosses. A chord on a line reads that
+//! line alone, so a span costs three line integrals. The result is divided
+//! by the same rule's integral of the chord lengths, not by |P|, so that a
+//! constant texture returns its constant exactly.
 //!
 //! Lines run along whichever texture axis the footprint is longer in
 //! (rows for a footprint wider than tall, else columns), so the number of
@@ -32,15 +34,21 @@
 //!
 //! Level 0 is exact up to the quadrature across lines. It costs one node
 //! per texel of extent, too many for long footprints, so the filter reads
-//! the level where the footprint's thickness (its area over its longer
-//! side: the smallest width of a parallelogram) spans [`AREA_TEXELS`]
-//! texels, blended with the next one by the fraction like trilinear. A
-//! level-d texel is the box average of 2^d x 2^d texels of level 0, so
-//! reading level d blurs P's edges by about 2^d texels of level 0: an
-//! error of order 1 / AREA_TEXELS of the contrast at the footprint's edges,
-//! against the thickness. The thickness is at least the longer side over
-//! `max_aniso`, which bounds the nodes of one lookup by about
-//! 1.5 (max_aniso + 1) AREA_TEXELS / AREA_STEP (two levels).
+//! the finest level on which the footprint's thickness (its area over its
+//! longer side: the smallest width of a parallelogram) spans at most
+//! 2 [`AREA_TEXELS`] texels: between AREA_TEXELS and twice that, but on
+//! level 0 and the top level. A level-d texel is the box average of
+//! 2^d x 2^d texels of level 0, so reading level d blurs P's edges by
+//! about 2^d texels of level 0: an error of order 1 / AREA_TEXELS of the
+//! contrast at the footprint's edges, against the thickness. One level,
+//! not two blended like trilinear: the blend's coarser level carries that
+//! error doubled, so on plane_grazing the single finer level scores
+//! 51.5 dB against the blend's 48.2, at about 2/3 of its cost. The result
+//! jumps where the level changes, by the difference of two integrals that
+//! are both within that error of the exact one. The thickness is at
+//! least the longer side over `max_aniso`, which bounds the nodes of one
+//! lookup by about 2 (2 max_aniso + 1) AREA_TEXELS (a node per line and
+//! two per span).
 
 use super::formats::Format;
 use super::lod::{fast_log2, Footprint, LookupInfo};
@@ -191,26 +199,22 @@ impl<'a, F: Format> Pyramid<'a, F> {
             return self.fpa::<REP>(fp, s, border, tc);
         }
         let thick = (cross / longest).max(longest / s.aniso_cap());
+        // The finest level on which the thickness spans at most
+        // 2 AREA_TEXELS texels (at least AREA_TEXELS unless level 0 or the
+        // top): one level, not two blended (see the module's docs).
         let lod = s.clamp_lod(fast_log2(thick * (1.0 / AREA_TEXELS)));
         let top = self.n - 1;
-        let (d0, frac) = if lod <= 0.0 {
-            (0, 0.0)
-        } else if lod >= top as f32 {
-            (top, 0.0)
+        let d = if lod <= 0.0 {
+            0
         } else {
-            let (d, f) = floor_frac(lod);
-            (d as usize, f)
+            (lod as usize).min(top)
         };
-        let (c0, nodes) = self.area_level::<REP, C>(t, d0, fp, s, border, tc);
+        let (c, nodes) = self.area_level::<REP, C>(t, d, fp, s, border, tc);
         let info = LookupInfo {
-            lod: lod.clamp(0.0, top as f32),
+            lod: d as f32,
             probes: nodes as f32,
         };
-        if frac == 0.0 {
-            return (c0, info);
-        }
-        let (c1, _) = self.area_level::<REP, C>(t, d0 + 1, fp, s, border, tc);
-        (c0 + (c1 - c0) * frac, info)
+        (c, info)
     }
 
     /// The integral on level `d`, and the number of nodes it took.
@@ -299,10 +303,9 @@ impl<'a, F: Format> Pyramid<'a, F> {
             };
             (lo_x + x1.min(x2), lo_x + x1.max(x2))
         };
-        // ∫ over the chord at yr of the blend of the lines around it.
-        let at = |yr: f32| {
+        // ∫ over the chord at yr of the blend of lines j and j + 1 by f.
+        let blend = |yr: f32, j: i32, f: f32| {
             let (x0, x1) = chord(yr);
-            let (j, f) = floor_frac(lo_y + yr);
             if REP {
                 return (self.line_pair_repeat::<C>(ln, j, f, x0, x1), x1 - x0);
             }
@@ -312,6 +315,11 @@ impl<'a, F: Format> Pyramid<'a, F> {
                 v += (next - v) * f;
             }
             (v, x1 - x0)
+        };
+        // ... of the lines around yr.
+        let at = |yr: f32| {
+            let (j, f) = floor_frac(lo_y + yr);
+            blend(yr, j, f)
         };
         // Simpson's rule between consecutive breaks: the lines (where the
         // blend has its kinks) and the two middle vertices (where the
@@ -328,6 +336,8 @@ impl<'a, F: Format> Pyramid<'a, F> {
         // (max_lod) leaves more than MAX_SPANS of them.
         let step = (ext * (1.0 / MAX_SPANS)).ceil().max(1.0);
         let mut line = (lo_y.floor() + 1.0) - lo_y;
+        // Its index: a chord on a line reads that line alone.
+        let mut line_j = (lo_y.floor() as i32).wrapping_add(1);
         while y < ext {
             let mut next = ext.min(line);
             if y < m0 && m0 < next {
@@ -336,13 +346,20 @@ impl<'a, F: Format> Pyramid<'a, F> {
             if y < m1 && m1 < next {
                 next = m1;
             }
-            if next == line {
+            let on_line = next == line;
+            let j = line_j;
+            if on_line {
                 line += step;
+                line_j = line_j.wrapping_add(step as i32);
             }
             let h = next - y;
             if h > 0.0 {
                 let mid = at(y + 0.5 * h);
-                let end = at(next);
+                let end = if on_line {
+                    blend(next, j, 0.0)
+                } else {
+                    at(next)
+                };
                 sum += (g.0 + mid.0 * 4.0 + end.0) * (h * (1.0 / 6.0));
                 len += (g.1 + mid.1 * 4.0 + end.1) * (h * (1.0 / 6.0));
                 g = end;
@@ -413,33 +430,51 @@ impl<'a, F: Format> Pyramid<'a, F> {
         }
         let (k1, a1) = split(i1);
         let b1 = next(a1);
-        // From x0 to the next centre, the centres between, the last centre
-        // to x1: no difference of two large antiderivatives.
         let (kb, ab) = split(i0.wrapping_add(1));
-        let row = n as usize;
-        let one = |line: usize| {
-            let cells = &ln.cells[line * row..line * row + row];
-            let (s0, s1) = (self.texel_of(ln, line, a0), self.texel_of(ln, line, b0));
-            let (u0, u1) = (self.texel_of(ln, line, a1), self.texel_of(ln, line, b1));
-            let r0 = (s0 + (s1 - s0) * (0.5 * (1.0 + f0))) * (1.0 - f0);
-            let e1 = u0 * f1 + (u1 - u0) * (0.5 * f1 * f1);
-            if k1 == kb {
-                return r0 + C::diff(cells[ab as usize], cells[a1 as usize]) * 0.5 + e1;
-            }
-            // Across k periods: k times the line's total, 2 Q_{n-1} plus the
-            // wrapping trapezoid (t_{n-1} + t_0), the prefix part exact.
-            let k = k1.wrapping_sub(kb);
-            let edge = self.texel_of(ln, line, n - 1) + self.texel_of(ln, line, 0);
-            r0 + (C::wrapped_diff(cells[ab as usize], cells[a1 as usize], cells[row - 1], k)
-                + edge * k as f32)
-                * 0.5
-                + e1
+        let ends = ChordEnds {
+            a0,
+            b0,
+            f0,
+            a1,
+            b1,
+            f1,
+            ab,
+            periods: k1.wrapping_sub(kb),
         };
-        let mut v = one(la);
+        let mut v = self.repeat_chord::<C>(ln, la, &ends);
         if f > 0.0 {
-            v += (one(lb) - v) * f;
+            v += (self.repeat_chord::<C>(ln, lb, &ends) - v) * f;
         }
         v
+    }
+
+    /// ∫ over one line of a chord that spans texel centres (repeat).
+    #[inline(always)]
+    fn repeat_chord<C: Cell>(&self, ln: &Lines<'_, F::S, C>, line: usize, e: &ChordEnds) -> Vec4 {
+        let row = ln.n as usize;
+        let cells = &ln.cells[line * row..line * row + row];
+        let (s0, s1) = (self.texel_of(ln, line, e.a0), self.texel_of(ln, line, e.b0));
+        let (u0, u1) = (self.texel_of(ln, line, e.a1), self.texel_of(ln, line, e.b1));
+        let (f0, f1) = (e.f0, e.f1);
+        // From x0 to the next centre, the centres between, the last centre
+        // to x1: no difference of two large antiderivatives.
+        let r0 = (s0 + (s1 - s0) * (0.5 * (1.0 + f0))) * (1.0 - f0);
+        let e1 = u0 * f1 + (u1 - u0) * (0.5 * f1 * f1);
+        if e.periods == 0 {
+            return r0 + C::diff(cells[e.ab as usize], cells[e.a1 as usize]) * 0.5 + e1;
+        }
+        // Across k periods: k times the line's total, 2 Q_{n-1} plus the
+        // wrapping trapezoid (t_{n-1} + t_0), the prefix part exact.
+        let k = e.periods;
+        let edge = self.texel_of(ln, line, ln.n - 1) + self.texel_of(ln, line, 0);
+        r0 + (C::wrapped_diff(
+            cells[e.ab as usize],
+            cells[e.a1 as usize],
+            cells[row - 1],
+            k,
+        ) + edge * k as f32)
+            * 0.5
+            + e1
     }
 
     /// ∫ from x0 to x1 of line j's reconstruction (x0 <= x1).
@@ -545,6 +580,20 @@ impl<'a, F: Format> Pyramid<'a, F> {
             }
         }
     }
+}
+
+/// A chord's ends on a line (repeat): texels a and b = a + 1 around each end
+/// at fractions f, the texel after the first end, and the whole periods
+/// between that texel and the last end's.
+struct ChordEnds {
+    a0: i32,
+    b0: i32,
+    f0: f32,
+    a1: i32,
+    b1: i32,
+    f1: f32,
+    ab: i32,
+    periods: i32,
 }
 
 /// i wrapped into 0..n (repeat).
