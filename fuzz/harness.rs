@@ -98,6 +98,7 @@ fn render_small(mut scene: Scene, pick: usize) {
             max_bytes: MAX_BYTES,
         },
         progress: None,
+        cancel: None,
         unclamped_light: false,
     };
     if let Ok(r) = parvo::render(&scene, &options) {

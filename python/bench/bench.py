@@ -66,7 +66,7 @@ def render_overhead(n=3000):
     obj = median_ms(lambda: parvo.render(scene), n)
     obj8 = median_ms(lambda: parvo.render(scene, srgb8=True), n)
     threads = median_ms(lambda: parvo.render(scene, threads=1), n)
-    text = median_ms(lambda: parvo.render(TINY), n // 3)
+    text = median_ms(lambda: parvo.render(parvo.Scene.from_toml(TINY)), n // 3)
     return {
         "scene": "8x8, 2 triangles, 1 light",
         "library_render_ms": round(lib, 4),

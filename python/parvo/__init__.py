@@ -19,12 +19,14 @@ CLI prints): ``OSError`` for files that cannot be read or written,
 from __future__ import annotations
 
 # What is where: _common (argument normalisation), _names (the library's
-# name lists), _image (image files, Image), _texture (Texture), _procedural
+# name lists), _image (image files, Image, to_srgb8, to_pil), _compare
+# (compare), _texture (Texture), _procedural
 # (procedural), _mesh (Mesh), _scene (Scene, layer), _render (render);
 # _parvo is the native module (crates/parvo-py).
 from . import _parvo
 from ._common import PathLike, Vec
-from ._image import Image, read_image, save_image
+from ._compare import Comparison, compare
+from ._image import Image, read_image, save_image, to_pil, to_srgb8
 from ._mesh import Mesh
 from ._names import DEBUG_VIEWS, FILTERS, PROCEDURAL_KINDS, TEXTURE_MODES, WRAPS
 from ._procedural import procedural
@@ -33,6 +35,7 @@ from ._scene import ResolvedScene, Scene, layer
 from ._texture import Texture
 
 __all__ = [
+    "Comparison",
     "DEBUG_VIEWS",
     "FILTERS",
     "Image",
@@ -43,11 +46,14 @@ __all__ = [
     "TEXTURE_MODES",
     "Texture",
     "WRAPS",
+    "compare",
     "layer",
     "procedural",
     "read_image",
     "render",
     "save_image",
+    "to_pil",
+    "to_srgb8",
 ]
 
 __version__: str = _parvo.__version__
@@ -55,6 +61,9 @@ __version__: str = _parvo.__version__
 # The public classes and functions belong to the package: their reprs,
 # pickles and documentation say `parvo.X`, as before the package was split
 # into modules.
-for _public in (Image, Mesh, Scene, Texture, layer, procedural, read_image, render, save_image):
+for _public in (
+    Comparison, Image, Mesh, Scene, Texture, compare, layer, procedural, read_image, render,
+    save_image, to_pil, to_srgb8,
+):
     _public.__module__ = __name__
 del _public

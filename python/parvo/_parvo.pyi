@@ -6,7 +6,8 @@ arguments (dtypes, contiguous 1-D coordinate arrays, explicit wrap modes).
 """
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
+from pathlib import Path
+from typing import Any, Dict, List, NoReturn, Optional, Sequence, Tuple, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -16,6 +17,13 @@ _Texels = Union[
     npt.NDArray[np.uint8], npt.NDArray[np.uint16], npt.NDArray[np.float32], npt.NDArray[np.float64]
 ]
 
+__all__ = [
+    "compare_images", "to_srgb8", "parse_toml", "scene_from_doc", "to_toml_text", "png_bytes",
+    "read_image", "save_image", "Mesh", "procedural", "render", "render_stats", "load_scene",
+    "scene_from_toml", "ResolvedScene", "stage_model", "texture_from_state", "Texture",
+    "TEXTURE_MODES", "FILTERS", "WRAPS", "PROCEDURAL_KINDS", "DEBUG_VIEWS", "__version__",
+]
+
 __version__: str
 TEXTURE_MODES: List[str]
 FILTERS: List[str]
@@ -23,6 +31,7 @@ WRAPS: List[str]
 PROCEDURAL_KINDS: List[str]
 DEBUG_VIEWS: List[str]
 
+@final
 class Texture:
     @staticmethod
     def from_array(
@@ -56,6 +65,8 @@ class Texture:
     def level_count(self) -> int: ...
     @property
     def nbytes(self) -> int: ...
+    @property
+    def build_options(self) -> Tuple[str, str, str, Optional[float]]: ...
     def to_array(self, level: int = 0) -> npt.NDArray[Any]: ...
     def mipmap(
         self,
@@ -79,22 +90,25 @@ class Texture:
         lod_bias: float = 0.0,
         min_lod: float = 0.0,
         max_lod: float = 1000.0,
-        border: Tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+        border: Tuple[float, float, float, float] = ...,
+        threads: Optional[int] = None,
     ) -> npt.NDArray[np.float32]: ...
 
+@final
 class Mesh:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         positions: npt.NDArray[np.float64],
         indices: npt.NDArray[np.uint32],
         normals: Optional[npt.NDArray[np.float64]] = None,
         uvs: Optional[npt.NDArray[np.float64]] = None,
-    ) -> None: ...
+    ) -> Mesh: ...
     @property
     def vertex_count(self) -> int: ...
     @property
     def triangle_count(self) -> int: ...
 
+@final
 class ResolvedScene:
     @property
     def width(self) -> int: ...
@@ -113,9 +127,10 @@ class ResolvedScene:
     @property
     def light_count(self) -> int: ...
     @property
-    def input_files(self) -> List[str]: ...
+    def input_files(self) -> List[Path]: ...
     @property
     def warnings(self) -> List[str]: ...
+    def __reduce__(self) -> NoReturn: ...
 
 def load_scene(path: _Path) -> ResolvedScene: ...
 def scene_from_toml(text: str, path: _Path, base_dir: _Path) -> ResolvedScene: ...
@@ -149,3 +164,13 @@ def procedural(
 def png_bytes(array: _Texels) -> bytes: ...
 def save_image(array: _Texels, path: _Path, color_space: Optional[str] = None) -> None: ...
 def read_image(path: _Path, color_space: Optional[str] = None) -> Tuple[npt.NDArray[Any], str]: ...
+def texture_from_state(
+    array: _Texels,
+    color_space: str,
+    kernel: str,
+    wrap_u: str,
+    wrap_v: str,
+    alpha_coverage: Optional[float],
+) -> Texture: ...
+def to_srgb8(array: npt.NDArray[np.float32], alpha: bool = False) -> npt.NDArray[np.uint8]: ...
+def compare_images(a: _Texels, b: _Texels, window: str = "gaussian11") -> Dict[str, Any]: ...

@@ -11,7 +11,7 @@ from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
 import numpy as np
 
 from . import _parvo
-from ._common import PathLike, Vec, _clean, _count, _u32
+from ._common import PathLike, Vec, _clean, _count, _is_array, _pil_array, _u32
 from ._mesh import Mesh
 from ._names import TEXTURE_MODES
 from ._texture import Texture
@@ -82,11 +82,23 @@ class Scene:
         self._name = name
         self._base_dir = os.fspath(base_dir) if base_dir is not None else None
         self._file: Optional[str] = None
-        self._resolved: Optional[Any] = None
+        self._resolved: Optional[ResolvedScene] = None
         self.set_image(
             width=width, height=height, spp=spp, background=background, encoding=encoding
         )
         self.set_options(shading=shading, ambient=ambient, cull_backfaces=cull_backfaces)
+
+    # -- pickling -------------------------------------------------------------
+
+    def __getstate__(self) -> Dict[str, Any]:
+        # The document, the array textures and meshes (they pickle their
+        # arrays); the resolved scene is made again on the first render.
+        state = dict(self.__dict__)
+        state["_resolved"] = None
+        return state
+
+    def __setstate__(self, state: Dict[str, Any]) -> None:
+        self.__dict__.update(state)
 
     # -- loading --------------------------------------------------------------
 
@@ -237,7 +249,7 @@ class Scene:
         ``lod_bias``, ``color_space`` (files). Returns the name."""
         if not isinstance(name, str) or not name:
             raise ValueError("a texture needs a non-empty name")
-        if isinstance(source, np.ndarray):
+        if _is_array(source) or _pil_array(source) is not None:
             source = Texture.from_array(source)
         self._textures.pop(name, None)
         entry = _clean(**fields)
@@ -419,7 +431,7 @@ class Scene:
         """The scene as scene-file text (array textures and meshes appear as placeholders)."""
         return _parvo.to_toml_text(self._doc)
 
-    def resolve(self) -> Any:
+    def resolve(self) -> ResolvedScene:
         """The resolved scene (decoded textures, world-space meshes), made
         once and kept until the scene changes. Raises the loader's errors."""
         if self._resolved is None:
@@ -442,12 +454,26 @@ class Scene:
         """Triangles over all objects."""
         return int(self.resolve().triangle_count)
 
-    def render(self, **options: Any) -> np.ndarray:
-        """``parvo.render(self, **options)``."""
+    def render(
+        self,
+        width: Optional[int] = None,
+        height: Optional[int] = None,
+        spp: Optional[int] = None,
+        threads: Optional[int] = None,
+        srgb8: bool = False,
+        *,
+        filter: Optional[str] = None,
+        max_aniso: Optional[float] = None,
+        debug: Optional[str] = None,
+    ) -> np.ndarray:
+        """``parvo.render(self, ...)``, see :func:`parvo.render`."""
         # Imported here: parvo.render takes Scenes, so its module imports this one.
         from ._render import render
 
-        return render(self, **options)
+        return render(
+            self, width, height, spp, threads, srgb8,
+            filter=filter, max_aniso=max_aniso, debug=debug,
+        )
 
     def __repr__(self) -> str:
         d = self._doc

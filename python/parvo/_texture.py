@@ -10,7 +10,7 @@ from typing import Any, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _parvo
-from ._common import PathLike, _texels, _wraps
+from ._common import PathLike, _texels, _threads, _wraps
 
 
 class Texture:
@@ -40,7 +40,10 @@ class Texture:
         alpha_coverage: Optional[float] = None,
     ) -> "Texture":
         """A texture from an (H, W) or (H, W, C) array, C = 1 (grey), 2
-        (grey + alpha), 3 (RGB) or 4 (RGBA); row 0 is v = 0.
+        (grey + alpha), 3 (RGB) or 4 (RGBA); row 0 is v = 0. A PIL image or
+        any object with ``__array__`` works as well. Float samples must be
+        finite (a ValueError names the first bad index); arrays over 4 GiB
+        are refused before anything is allocated, as image files are.
 
         ``color_space``: ``"srgb"`` or ``"linear"``; by default uint8 and
         uint16 arrays are sRGB codes and float arrays linear, as for files.
@@ -159,6 +162,7 @@ class Texture:
         min_lod: float = 0.0,
         max_lod: float = 1000.0,
         border: Sequence[float] = (0.0, 0.0, 0.0, 0.0),
+        threads: Optional[int] = None,
     ) -> np.ndarray:
         """Samples the texture at texture coordinates (u, v) with their
         screen derivatives (the pixel footprint), vectorised.
@@ -168,8 +172,15 @@ class Texture:
         premultiplied alpha, float32. Coordinates are normalised (the
         texture spans [0, 1]²; texel (i, j) has its centre at
         ((i + ½)/w, (j + ½)/h)); derivatives are in the same units. Runs
-        the library's batch sampler with the GIL released.
+        the library's batch sampler with the GIL released, on ``threads``
+        workers (default: all cores; batches under 32768 samples run on the
+        calling thread); the result does not depend on ``threads``.
+
+        Coordinates and settings must be finite (a ValueError names the
+        argument, and the first bad index of an array); ``max_aniso`` is 1
+        to 1024, ``min_lod`` 0 to ``max_lod``.
         """
+        threads = _threads(threads)
         cols = [
             np.asarray(x, dtype=np.float32) for x in (u, v, dudx, dvdx, dudy, dvdy)
         ]
@@ -192,7 +203,7 @@ class Texture:
         out = self._native.sample(
             flat[0], flat[1], flat[2], flat[3], flat[4], flat[5], filter, wu, wv,
             float(max_aniso), float(lod_bias), float(min_lod), float(max_lod),
-            (b[0], b[1], b[2], b[3]),
+            (b[0], b[1], b[2], b[3]), threads,
         )
         return out.reshape(shape + (4,))
 

@@ -95,5 +95,7 @@ def test_save_errors(tmp_path):
 
 
 def test_rendered_image_displays():
-    img = parvo.render("[image]\nwidth = 4\nheight = 2\nbackground = [0.5, 0.5, 0.5]\n")
+    img = parvo.render(
+        parvo.Scene.from_toml("[image]\nwidth = 4\nheight = 2\nbackground = [0.5, 0.5, 0.5]\n")
+    )
     np.testing.assert_array_equal(png_pixels(parvo.Image(img)._repr_png_()), np.full((2, 4, 3), 188))

@@ -54,7 +54,7 @@ def test_array_mesh_after_a_model_is_placed_by_its_tag(models):
     r = s.resolve()
     assert "floor" in r.object_names
     assert len(r.object_names) == 3 and r.object_names[2] == "floor"
-    np.testing.assert_array_equal(parvo.render(s), parvo.render(text))
+    np.testing.assert_array_equal(parvo.render(s), parvo.render(parvo.Scene.from_toml(text)))
 
 
 def test_model_errors(models):
@@ -62,7 +62,7 @@ def test_model_errors(models):
         parvo.Scene.from_model(models.glb, "north")
     with pytest.raises(ValueError, match="no perspective camera"):
         parvo.Scene.from_model(models.obj, "camera")
-    with pytest.raises((OSError, ValueError), match="missing.glb"):
+    with pytest.raises(FileNotFoundError, match="missing.glb"):
         parvo.render("missing.glb")
     assert models.empty_obj.is_file()
     with pytest.raises(ValueError, match="empty.obj"):

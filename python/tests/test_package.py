@@ -29,7 +29,10 @@ def test_native_class_members_are_in_the_stubs():
     tree = ast.parse(Path(_parvo.__file__).with_name("_parvo.pyi").read_text())
     for node in tree.body:
         if isinstance(node, ast.ClassDef):
-            stubbed = {f.name for f in node.body if isinstance(f, ast.FunctionDef)} - {"__init__"}
+            stubbed = {
+                f.name for f in node.body
+                if isinstance(f, ast.FunctionDef) and not f.name.startswith("_")
+            }
             actual = {n for n in dir(getattr(_parvo, node.name)) if not n.startswith("_")}
             assert stubbed == actual, node.name
 

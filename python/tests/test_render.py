@@ -53,14 +53,14 @@ def test_file_path_text_and_scene_objects_render_the_same():
         np.testing.assert_array_equal(a, x)
 
 
-def test_toml_text_is_accepted():
+def test_toml_text_goes_through_from_toml():
     text = """
 [image]
 width = 8
 height = 4
 background = [0.25, 0.5, 1.0]
 """
-    img = parvo.render(text)
+    img = parvo.render(parvo.Scene.from_toml(text))
     assert img.shape == (4, 8, 3)
     np.testing.assert_array_equal(img, np.broadcast_to(np.float32([0.25, 0.5, 1.0]), img.shape))
 
@@ -132,7 +132,7 @@ def test_render_releases_the_gil():
         (dict(width=100000), ValueError, "limit exceeded: image 100000x"),
         (dict(spp=100000), ValueError, "limit exceeded: 100000 samples per pixel"),
         (dict(width=-3), ValueError, "width -3"),
-        (dict(threads=0), ValueError, "threads must be at least 1"),
+        (dict(threads=0), ValueError, "threads 0: must be at least 1"),
         (dict(filter="cubic"), ValueError, "filter `cubic`: expected one of nearest"),
         (dict(max_aniso=0.5), ValueError, "max_aniso 0.5: expected 1 to 1024"),
     ],
@@ -143,14 +143,14 @@ def test_bad_options_raise(kwargs, exc, message):
 
 
 def test_bad_scenes_raise_with_file_and_place(tmp_path):
-    with pytest.raises(OSError, match="no_such_scene.toml"):
+    with pytest.raises(FileNotFoundError, match="no_such_scene.toml"):
         parvo.render(tmp_path / "no_such_scene.toml")
     bad = tmp_path / "bad.toml"
     bad.write_text("[image]\nwidht = 10\n")
     with pytest.raises(ValueError, match=r"bad.toml:line 2, column 1 \(`widht = 10`\): unknown field `widht`"):
         parvo.render(bad)
     with pytest.raises(ValueError, match="expected a finite number, found NaN"):
-        parvo.render("[camera]\nfov_y = nan\n")
+        parvo.render(parvo.Scene.from_toml("[camera]\nfov_y = nan\n"))
     with pytest.raises(TypeError):
         parvo.render(42)
 

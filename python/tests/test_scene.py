@@ -48,7 +48,7 @@ rotate = [10, 20, 5]
 scale = [1.5, 1, 0.75]
 mesh = { positions = [[-1, 0, -1], [-1, 0, 1], [1, 0, 1], [1, 0, -1]], uvs = [[0, 0], [0, 1], [1, 1], [1, 0]], indices = [[0, 1, 2], [0, 2, 3]] }
 """
-    ours, theirs = parvo.render(s), parvo.render(text)
+    ours, theirs = parvo.render(s), parvo.render(parvo.Scene.from_toml(text))
     assert ours.max() > 0.1
     np.testing.assert_array_equal(ours, theirs)
     assert s.triangle_count == 2
@@ -105,7 +105,7 @@ def test_primitives_procedurals_and_every_light_kind():
     img = parvo.render(s)
     assert img.shape == (40, 48, 3) and img.max() > 0.2
     # The scene round-trips through its scene-file text.
-    np.testing.assert_array_equal(img, parvo.render(s.to_toml()))
+    np.testing.assert_array_equal(img, parvo.render(parvo.Scene.from_toml(s.to_toml())))
 
 
 def test_every_texture_mode_name_is_accepted():

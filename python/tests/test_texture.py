@@ -186,12 +186,17 @@ def test_bad_inputs_raise():
         parvo.Texture(None)
 
 
-def test_nan_and_huge_coordinates_do_not_crash():
+def test_huge_coordinates_do_not_crash_and_non_finite_ones_are_named():
     t = parvo.Texture.from_array(ramp(8, 8))
-    vals = np.float32([np.nan, np.inf, -np.inf, 1e30, -1e30, 0.5])
+    vals = np.float32([1e30, -1e30, 0.5, 3e38])
     for f in parvo.FILTERS:
         out = t.sample(vals, vals[::-1], vals, 0, 0, vals, filter=f)
-        assert out.shape == (6, 4)
+        assert out.shape == (4, 4)
+    bad = np.float32([0.5, 0.5, np.nan, np.inf])
+    with pytest.raises(ValueError, match=r"v\[2\] is NaN"):
+        t.sample(0.5, bad)
+    with pytest.raises(ValueError, match=r"dvdy\[3\] is inf"):
+        t.sample(0.5, 0.5, dvdy=np.float32([0, 0, 0, np.inf]))
 
 
 def test_open_errors(tmp_path):

@@ -4,7 +4,8 @@
 use crate::errors::{py_err, value_err};
 use numpy::ndarray::ArrayViewD;
 use numpy::{Element, PyArray1, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
-use parvo::{ColorSpace, Image, SampleFormat, TexelData};
+use parvo::{ColorSpace, Image, LoadOptions, SampleFormat, TexelData};
+use pyo3::exceptions::PyMemoryError;
 use pyo3::prelude::*;
 
 /// The sample arrays the bindings accept: (H, W) or (H, W, C), C = 1..4.
@@ -16,12 +17,64 @@ pub(crate) enum Texels<'py> {
     F64(PyReadonlyArrayDyn<'py, f64>),
 }
 
-/// The samples of `a` in row-major order (copied; any strides).
-fn samples<T: Copy>(a: ArrayViewD<'_, T>) -> Vec<T> {
+/// The samples of `a` in row-major order (copied; any strides); a
+/// `MemoryError` if the copy cannot be allocated.
+fn samples<T: Copy, U>(a: ArrayViewD<'_, T>, f: impl Fn(T) -> U) -> PyResult<Vec<U>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(a.len()).map_err(|_| {
+        PyMemoryError::new_err(format!(
+            "cannot allocate {} MiB for the texels",
+            (a.len() * std::mem::size_of::<U>()) >> 20
+        ))
+    })?;
     match a.as_slice() {
-        Some(s) => s.to_vec(),
-        None => a.iter().copied().collect(),
+        Some(s) => v.extend(s.iter().map(|&x| f(x))),
+        None => v.extend(a.iter().map(|&x| f(x))),
     }
+    Ok(v)
+}
+
+/// The largest array accepted as an image, in bytes of stored samples: the
+/// limit of image files ([`LoadOptions::DEFAULT_MAX_BYTES`], 4 GiB).
+const MAX_BYTES: u64 = LoadOptions::DEFAULT_MAX_BYTES;
+
+/// Refuses an image array over [`MAX_BYTES`], before anything is allocated.
+fn check_size(shape: &[usize], bytes_per_sample: usize) -> PyResult<()> {
+    let bytes = shape
+        .iter()
+        .try_fold(bytes_per_sample as u64, |a, &n| a.checked_mul(n as u64))
+        .unwrap_or(u64::MAX);
+    if bytes > MAX_BYTES {
+        return Err(value_err(format!(
+            "limit exceeded: an image array of shape {shape:?} needs {} MiB, more than the \
+             limit of {} MiB of image files",
+            bytes >> 20,
+            MAX_BYTES >> 20
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses NaN and infinite samples, naming the first one's index.
+fn check_finite<T: Copy + Into<f64>>(a: &ArrayViewD<'_, T>, what: &str) -> PyResult<()> {
+    let bad = match a.as_slice() {
+        Some(s) => s.iter().position(|&x| !x.into().is_finite()),
+        None => a.iter().position(|&x| !x.into().is_finite()),
+    };
+    if let Some(k) = bad {
+        // The index of the k-th sample in row-major order.
+        let mut index = vec![0usize; a.ndim()];
+        let mut rest = k;
+        for (i, &n) in a.shape().iter().enumerate().rev() {
+            index[i] = rest % n;
+            rest /= n;
+        }
+        let v: f64 = a[index.as_slice()].into();
+        return Err(value_err(format!(
+            "{what}: sample {index:?} is {v}: expected finite numbers (no NaN or infinity)"
+        )));
+    }
+    Ok(())
 }
 
 /// (height, width, channels) of an image-shaped array.
@@ -52,17 +105,44 @@ fn image_shape(shape: &[usize]) -> PyResult<(u32, u32, u8)> {
 
 /// An image from an array; `space = None` follows the file rule (integer
 /// samples are sRGB, float samples linear).
+/// Shapes, sizes and (for float arrays) finite samples are checked before
+/// the copy is made.
 pub(crate) fn image_from_array(a: &Texels<'_>, space: Option<ColorSpace>) -> PyResult<Image> {
-    let (shape, data) = match a {
-        Texels::U8(a) => (a.shape().to_vec(), TexelData::U8(samples(a.as_array()))),
-        Texels::U16(a) => (a.shape().to_vec(), TexelData::U16(samples(a.as_array()))),
-        Texels::F32(a) => (a.shape().to_vec(), TexelData::F32(samples(a.as_array()))),
-        Texels::F64(a) => (
-            a.shape().to_vec(),
-            TexelData::F32(a.as_array().iter().map(|&v| v as f32).collect()),
-        ),
+    let shape = match a {
+        Texels::U8(a) => a.shape().to_vec(),
+        Texels::U16(a) => a.shape().to_vec(),
+        Texels::F32(a) => a.shape().to_vec(),
+        Texels::F64(a) => a.shape().to_vec(),
     };
     let (h, w, c) = image_shape(&shape)?;
+    let what = "array";
+    let data = match a {
+        Texels::U8(a) => {
+            check_size(&shape, 1)?;
+            TexelData::U8(samples(a.as_array(), |x| x)?)
+        }
+        Texels::U16(a) => {
+            check_size(&shape, 2)?;
+            TexelData::U16(samples(a.as_array(), |x| x)?)
+        }
+        Texels::F32(a) => {
+            check_size(&shape, 4)?;
+            check_finite(&a.as_array(), what)?;
+            TexelData::F32(samples(a.as_array(), |x| x)?)
+        }
+        Texels::F64(a) => {
+            check_size(&shape, 4)?;
+            check_finite(&a.as_array(), what)?;
+            let d = samples(a.as_array(), |x| x as f32)?;
+            // Finite float64 values beyond float32's range become infinite.
+            if let Some(k) = d.iter().position(|x| !x.is_finite()) {
+                return Err(value_err(format!(
+                    "{what}: sample {k} (row-major) is beyond the float32 range"
+                )));
+            }
+            TexelData::F32(d)
+        }
+    };
     let space = space.unwrap_or(match data.format() {
         SampleFormat::F32 => ColorSpace::Linear,
         _ => ColorSpace::Srgb,

@@ -15,6 +15,7 @@
 //! - `names`: the library's enums by name, and the name lists;
 //! - `arrays`: NumPy arrays <-> images;
 //! - `io`: reading and writing image files, PNG bytes for display;
+//!   `compare`: the sRGB encoder and `parvo compare`'s metrics;
 //! - `texture`: `Texture` (a mip pyramid) and its sampling API;
 //!   `sampling` feeds the library's batch sampler from NumPy columns;
 //! - `procedural`: baking procedural textures;
@@ -22,9 +23,11 @@
 //! - `pyvalue`: Python values <-> TOML values;
 //!   `document`: scene documents built in Python -> scene-file text and
 //!   resolved scenes; `stage`: a model on stage as a scene document;
-//! - `render`: rendering a resolved scene.
+//! - `render`: rendering a resolved scene; `run`: pools of the requested
+//!   size, one a call, and work that Ctrl-C interrupts.
 
 mod arrays;
+mod compare;
 mod document;
 mod errors;
 mod io;
@@ -33,6 +36,7 @@ mod names;
 mod procedural;
 mod pyvalue;
 mod render;
+mod run;
 mod sampling;
 mod scene;
 mod stage;
@@ -43,6 +47,8 @@ use pyo3::prelude::*;
 /// The native module.
 #[pymodule]
 mod _parvo {
+    #[pymodule_export]
+    use super::compare::{compare_images, to_srgb8};
     #[pymodule_export]
     use super::document::{parse_toml, scene_from_doc, to_toml_text};
     #[pymodule_export]
@@ -58,7 +64,7 @@ mod _parvo {
     #[pymodule_export]
     use super::stage::stage_model;
     #[pymodule_export]
-    use super::texture::PyTexture;
+    use super::texture::{texture_from_state, PyTexture};
 
     /// Name lists of the library's enums, so that Python never hard-codes them.
     #[pymodule_init]
@@ -67,6 +73,11 @@ mod _parvo {
         use pyo3::prelude::*;
         // `PARVO_SIMD=0` selects the portable paths (bit-identical, for A/B timing).
         parvo::set_simd(std::env::var("PARVO_SIMD").map_or(true, |v| v != "0"));
+        // NumPy's C API now, while importing: made lazily by the first
+        // array, an import interrupted by a pending Ctrl-C would make the
+        // numpy crate panic (PanicException instead of KeyboardInterrupt).
+        numpy::get_array_module(m.py())?;
+        let _ = numpy::PyArray1::<u8>::zeros(m.py(), 0, false);
         m.add(
             "TEXTURE_MODES",
             names(&parvo::TextureMode::ALL, parvo::TextureMode::name),

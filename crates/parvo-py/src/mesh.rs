@@ -1,7 +1,7 @@
 //! `Mesh`: a triangle mesh from NumPy arrays, in object space, validated.
 
 use crate::errors::value_err;
-use numpy::PyReadonlyArray2;
+use numpy::{PyArrayMethods, PyReadonlyArray2};
 use parvo::glam::{DVec2, DVec3};
 use parvo::MeshData;
 use pyo3::prelude::*;
@@ -44,6 +44,18 @@ fn rows_or_none<const N: usize, P>(
     }
 }
 
+/// An (n, N) array of `n` rows.
+fn array2<'py, T: numpy::Element + Copy, const N: usize>(
+    py: Python<'py>,
+    rows: impl Iterator<Item = [T; N]>,
+    n: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let flat: Vec<T> = rows.flatten().collect();
+    Ok(numpy::PyArray1::from_vec(py, flat)
+        .reshape([n, N])?
+        .into_any())
+}
+
 #[pymethods]
 impl PyMesh {
     /// positions (n, 3) float64, indices (m, 3) uint32, normals (n, 3) or
@@ -73,6 +85,37 @@ impl PyMesh {
         Ok(PyMesh {
             data: Arc::new(data),
         })
+    }
+
+    /// Pickling: the arrays it was made from (normals and uvs None when
+    /// they were not given).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let py = slf.py();
+        let d = &slf.get().data;
+        let positions = array2(
+            py,
+            d.positions.iter().map(|p| p.to_array()),
+            d.positions.len(),
+        )?;
+        let indices = array2(py, d.indices.iter().copied(), d.indices.len())?;
+        let normals = if d.normals.is_empty() {
+            None
+        } else {
+            Some(array2(
+                py,
+                d.normals.iter().map(|p| p.to_array()),
+                d.normals.len(),
+            )?)
+        };
+        let uvs = if d.uvs.is_empty() {
+            None
+        } else {
+            Some(array2(py, d.uvs.iter().map(|p| p.to_array()), d.uvs.len())?)
+        };
+        let args = (positions, indices, normals, uvs)
+            .into_pyobject(py)?
+            .into_any();
+        Ok((slf.get_type().into_any(), args))
     }
 
     /// Number of vertices.

@@ -69,6 +69,15 @@ pub(crate) fn kernel_of(name: &str) -> PyResult<MipKernel> {
     }
 }
 
+/// The name of a mip kernel (as [`kernel_of`] takes it).
+pub(crate) fn kernel_name(k: MipKernel) -> &'static str {
+    match k {
+        MipKernel::Box => "box",
+        MipKernel::Kaiser => "kaiser",
+        MipKernel::Lanczos => "lanczos",
+    }
+}
+
 /// A colour space by name; `None` leaves the choice to the library.
 pub(crate) fn color_space_of(name: Option<&str>) -> PyResult<Option<ColorSpace>> {
     match name {

@@ -4,29 +4,16 @@
 use crate::arrays::image_into_array;
 use crate::errors::{py_err, value_err};
 use crate::names::{debug_view_of, filter_of};
+use crate::run::{interruptible, on_pool, Pool};
 use crate::scene::PyScene;
 use parvo::{PixelFormat, RenderOptions};
-use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::AtomicBool;
 
-/// Thread pools by size, made once (a pool costs a thread start per worker).
-static POOLS: Mutex<Vec<(usize, Arc<rayon::ThreadPool>)>> = Mutex::new(Vec::new());
-
-fn pool(threads: usize) -> PyResult<Arc<rayon::ThreadPool>> {
-    let mut pools = POOLS.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((_, p)) = pools.iter().find(|(n, _)| *n == threads) {
-        return Ok(p.clone());
-    }
-    let p = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| PyOSError::new_err(format!("cannot start worker threads: {e}")))?;
-    let p = Arc::new(p);
-    pools.push((threads, p.clone()));
-    Ok(p)
-}
+/// Renders of fewer samples than this run on the calling thread; larger
+/// ones on a thread of their own, interruptible by Ctrl-C.
+const SMALL_RENDER: u64 = 1 << 16;
 
 /// Renders a resolved scene. Overrides as `parvo render`'s options; the GIL
 /// is released while rendering. Returns (H, W, 3): float32 linear, or uint8
@@ -56,7 +43,7 @@ pub(crate) fn render<'py>(
     let pool = match threads {
         None => None,
         Some(0) => return Err(value_err("threads must be at least 1")),
-        Some(n) => Some(pool(n)?),
+        Some(n) => Some(Pool::take(n)?),
     };
     let base = &scene.get().scene;
     let changed = width.is_some_and(|w| w != base.image.width)
@@ -64,45 +51,54 @@ pub(crate) fn render<'py>(
         || spp.is_some_and(|s| s != base.image.spp)
         || filter.is_some()
         || max_aniso.is_some();
-    let options = RenderOptions {
-        debug,
-        format: if srgb8 {
-            PixelFormat::U8
-        } else {
-            PixelFormat::F32
-        },
-        ..Default::default()
+    let format = if srgb8 {
+        PixelFormat::U8
+    } else {
+        PixelFormat::F32
     };
-    let rendered = py
-        .detach(|| {
-            let run = || -> parvo::Result<parvo::Rendered> {
-                if !changed {
-                    return parvo::render(base, &options);
-                }
-                let mut s = base.clone();
-                if let Some(w) = width {
-                    s.image.width = w;
-                }
-                if let Some(h) = height {
-                    s.image.height = h;
-                }
-                if let Some(n) = spp {
-                    s.image.spp = n;
-                }
-                if let Some(f) = filter {
-                    s.set_filter(f);
-                }
-                if let Some(a) = max_aniso {
-                    s.set_max_aniso(a);
-                }
-                parvo::render(&s, &options)
-            };
-            match &pool {
-                Some(p) => p.install(run),
-                None => run(),
+    let work = |cancel: &AtomicBool| {
+        let options = RenderOptions {
+            debug,
+            format,
+            cancel: Some(cancel),
+            ..Default::default()
+        };
+        let run = || -> parvo::Result<parvo::Rendered> {
+            if !changed {
+                return parvo::render(base, &options);
             }
-        })
-        .map_err(py_err)?;
+            let mut s = base.clone();
+            if let Some(w) = width {
+                s.image.width = w;
+            }
+            if let Some(h) = height {
+                s.image.height = h;
+            }
+            if let Some(n) = spp {
+                s.image.spp = n;
+            }
+            if let Some(f) = filter {
+                s.set_filter(f);
+            }
+            if let Some(a) = max_aniso {
+                s.set_max_aniso(a);
+            }
+            parvo::render(&s, &options)
+        };
+        on_pool(pool.as_ref(), run)
+    };
+    let samples = u64::from(width.unwrap_or(base.image.width))
+        * u64::from(height.unwrap_or(base.image.height))
+        * u64::from(spp.unwrap_or(base.image.spp));
+    let rendered = if samples < SMALL_RENDER {
+        // A few milliseconds at most: no thread of its own (its start
+        // would be most of the call's cost), Ctrl-C is seen at the end.
+        let never = AtomicBool::new(false);
+        py.detach(|| work(&never))
+    } else {
+        interruptible(py, work)?
+    }
+    .map_err(py_err)?;
     // The rendered image is RGB: (H, W, 3).
     image_into_array(py, rendered.image)
 }

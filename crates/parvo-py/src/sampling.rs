@@ -23,6 +23,12 @@ pub(crate) fn columns<'a>(
         let s = a
             .as_slice()
             .map_err(|_| value_err(format!("{name}: expected a contiguous array")))?;
+        if let Some(k) = s.iter().position(|x| !x.is_finite()) {
+            return Err(value_err(format!(
+                "{name}[{k}] is {}: expected finite numbers",
+                s[k]
+            )));
+        }
         if s.len() != n && s.len() != 1 {
             return Err(value_err(format!(
                 "{name}: {} values, expected {n} or 1",
@@ -37,14 +43,31 @@ pub(crate) fn columns<'a>(
 // The aligned path of `sample_into` reads four f32s as one Vec4.
 const _: () = assert!(std::mem::size_of::<Vec4>() == 16);
 
-/// Samples `n = out.len() / 4` coordinates whose columns are `cols` (each of
-/// length n or 1), in batches of the library's batch API. The texels are
+/// [`sample_into`] in parallel, in chunks of `chunk` samples (each sample
+/// is computed alone, so the result is the same for any chunking).
+pub(crate) fn sample_par(
+    pyramid: &MipPyramid,
+    sampler: &Sampler,
+    cols: &[&[f32]],
+    out: &mut [f32],
+    chunk: usize,
+) {
+    use rayon::prelude::*;
+    out.par_chunks_mut(4 * chunk)
+        .enumerate()
+        .for_each(|(k, o)| sample_into(pyramid, sampler, cols, k * chunk, o));
+}
+
+/// Samples `n = out.len() / 4` coordinates, those from `first` of the
+/// columns `cols` (each of length N or 1), in batches of the library's
+/// batch API. The texels are
 /// written straight into `out` when it is aligned for [`Vec4`] (NumPy's
 /// allocations are), else through a buffer.
 pub(crate) fn sample_into(
     pyramid: &MipPyramid,
     sampler: &Sampler,
     cols: &[&[f32]],
+    first: usize,
     out: &mut [f32],
 ) {
     const BATCH: usize = 1024;
@@ -60,7 +83,7 @@ pub(crate) fn sample_into(
             if cols[k].len() == 1 {
                 &cols[k][..1]
             } else {
-                &cols[k][start..start + len]
+                &cols[k][first + start..first + start + len]
             }
         };
         if cols.iter().all(|col| col.len() != 1) {

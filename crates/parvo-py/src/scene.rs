@@ -3,6 +3,7 @@
 
 use crate::errors::py_err;
 use parvo::{Scene, SceneLimits};
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -63,6 +64,14 @@ impl PyScene {
     #[getter]
     fn warnings(&self) -> Vec<String> {
         self.scene.warnings.clone()
+    }
+    /// Not picklable (decoded textures and world-space meshes): the scene
+    /// it came from is.
+    fn __reduce__(&self) -> PyResult<()> {
+        Err(PyTypeError::new_err(
+            "cannot pickle a ResolvedScene (decoded textures, world-space meshes): \
+             pickle the parvo.Scene it came from (Scene.load(path) for a file)",
+        ))
     }
 }
 

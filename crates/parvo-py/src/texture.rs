@@ -4,9 +4,11 @@
 use crate::arrays::{image_from_array, image_to_array, Texels};
 use crate::errors::{py_err, value_err};
 use crate::names::{
-    color_space_name, color_space_of, filter_of, format_name, kernel_of, load_options, wrap_of,
+    color_space_name, color_space_of, filter_of, format_name, kernel_name, kernel_of, load_options,
+    wrap_of,
 };
-use crate::sampling::{columns, sample_into};
+use crate::run::{on_pool, Pool};
+use crate::sampling::{columns, sample_into, sample_par};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray1};
 use parvo::glam::Vec4;
 use parvo::{Image, MipOptions, MipPyramid, Sampler};
@@ -18,6 +20,9 @@ use std::sync::Arc;
 #[pyclass(frozen, module = "parvo._parvo", name = "Texture")]
 pub(crate) struct PyTexture {
     pub(crate) pyramid: Arc<MipPyramid>,
+    /// How the pyramid was built (kept for pickling: level 0 and these
+    /// options rebuild the same pyramid).
+    options: MipOptions,
 }
 
 fn mip_options(
@@ -44,11 +49,52 @@ fn build(
 }
 
 impl PyTexture {
-    fn from_pyramid(pyramid: MipPyramid) -> PyTexture {
+    fn from_pyramid(pyramid: MipPyramid, options: MipOptions) -> PyTexture {
         PyTexture {
             pyramid: Arc::new(pyramid),
+            options,
         }
     }
+}
+
+/// Refuses a sampler setting that is NaN or out of its range, naming it.
+fn check_setting(name: &str, v: f32, range: std::ops::RangeInclusive<f32>) -> PyResult<f32> {
+    if range.contains(&v) {
+        Ok(v)
+    } else {
+        Err(value_err(format!(
+            "{name} {v}: expected {} to {}",
+            range.start(),
+            range.end()
+        )))
+    }
+}
+
+/// Below this many samples, `sample` runs on the calling thread only.
+const PARALLEL_SAMPLES: usize = 1 << 15;
+
+/// Rebuilds a pickled texture: level 0 and the options its pyramid was
+/// built with (the same pyramid, the build being deterministic).
+#[pyfunction]
+#[pyo3(signature = (array, color_space, kernel, wrap_u, wrap_v, alpha_coverage))]
+pub(crate) fn texture_from_state(
+    py: Python<'_>,
+    array: Texels<'_>,
+    color_space: &str,
+    kernel: &str,
+    wrap_u: &str,
+    wrap_v: &str,
+    alpha_coverage: Option<f32>,
+) -> PyResult<PyTexture> {
+    PyTexture::from_array(
+        py,
+        array,
+        Some(color_space),
+        kernel,
+        wrap_u,
+        wrap_v,
+        alpha_coverage,
+    )
 }
 
 #[pymethods]
@@ -68,7 +114,7 @@ impl PyTexture {
     ) -> PyResult<PyTexture> {
         let image = image_from_array(&array, color_space_of(color_space)?)?;
         let opts = mip_options(kernel, wrap_u, wrap_v, alpha_coverage)?;
-        build(py, &opts, || Ok(image)).map(PyTexture::from_pyramid)
+        build(py, &opts, || Ok(image)).map(|p| PyTexture::from_pyramid(p, opts))
     }
 
     /// A texture from an image file (PNG, JPEG, EXR, HDR).
@@ -85,7 +131,7 @@ impl PyTexture {
     ) -> PyResult<PyTexture> {
         let load = load_options(color_space)?;
         let opts = mip_options(kernel, wrap_u, wrap_v, alpha_coverage)?;
-        build(py, &opts, || Image::open(&path, &load)).map(PyTexture::from_pyramid)
+        build(py, &opts, || Image::open(&path, &load)).map(|p| PyTexture::from_pyramid(p, opts))
     }
 
     /// Width of level 0.
@@ -165,8 +211,9 @@ impl PyTexture {
 
     /// Samples at N coordinates: each of the six arrays is 1-D float32 of
     /// length N or 1 (a length-1 array applies to every sample). Returns an
-    /// (N, 4) float32 array of linear, premultiplied RGBA.
-    #[pyo3(signature = (u, v, dudx, dvdx, dudy, dvdy, filter="trilinear", wrap_u="repeat", wrap_v="repeat", max_aniso=16.0, lod_bias=0.0, min_lod=0.0, max_lod=1000.0, border=(0.0, 0.0, 0.0, 0.0)))]
+    /// (N, 4) float32 array of linear, premultiplied RGBA. `threads`: that
+    /// many workers (None: all cores); the result does not depend on it.
+    #[pyo3(signature = (u, v, dudx, dvdx, dudy, dvdy, filter="trilinear", wrap_u="repeat", wrap_v="repeat", max_aniso=16.0, lod_bias=0.0, min_lod=0.0, max_lod=1000.0, border=(0.0, 0.0, 0.0, 0.0), threads=None))]
     #[allow(clippy::too_many_arguments)]
     fn sample<'py>(
         &self,
@@ -185,16 +232,30 @@ impl PyTexture {
         min_lod: f32,
         max_lod: f32,
         border: (f32, f32, f32, f32),
+        threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let border = Vec4::new(border.0, border.1, border.2, border.3);
+        if !border.is_finite() {
+            return Err(value_err(format!(
+                "border {:?}: expected finite numbers",
+                border.to_array()
+            )));
+        }
+        let max_lod = check_setting("max_lod", max_lod, 0.0..=f32::MAX)?;
         let sampler = Sampler {
             filter: filter_of(filter)?,
             wrap_u: wrap_of(wrap_u)?,
             wrap_v: wrap_of(wrap_v)?,
-            border: Vec4::new(border.0, border.1, border.2, border.3),
-            max_aniso,
-            lod_bias,
-            min_lod,
+            border,
+            max_aniso: check_setting("max_aniso", max_aniso, 1.0..=1024.0)?,
+            lod_bias: check_setting("lod_bias", lod_bias, -f32::MAX..=f32::MAX)?,
+            min_lod: check_setting("min_lod", min_lod, 0.0..=max_lod)?,
             max_lod,
+        };
+        let pool = match threads {
+            None => None,
+            Some(0) => return Err(value_err("threads must be at least 1")),
+            Some(n) => Some(Pool::take(n)?),
         };
         let (n, cols) = columns([&u, &v, &dudx, &dvdx, &dudy, &dvdy])?;
         // SAFETY: uninitialised memory of n x 4 f32s; `sample_into` writes
@@ -206,9 +267,49 @@ impl PyTexture {
                 .as_slice_mut()
                 .map_err(|_| value_err("output array is not contiguous"))?;
             let pyramid = &*self.pyramid;
-            py.detach(|| sample_into(pyramid, &sampler, &cols, o));
+            let single = n < PARALLEL_SAMPLES || threads == Some(1);
+            py.detach(|| {
+                if single {
+                    sample_into(pyramid, &sampler, &cols, 0, o)
+                } else {
+                    on_pool(pool.as_ref(), || {
+                        sample_par(pyramid, &sampler, &cols, o, PARALLEL_SAMPLES)
+                    })
+                }
+            });
         }
         Ok(out)
+    }
+
+    /// How the pyramid was built: (kernel, wrap_u, wrap_v, alpha_coverage).
+    #[getter]
+    fn build_options(&self) -> (&'static str, &'static str, &'static str, Option<f32>) {
+        let o = &self.options;
+        (
+            kernel_name(o.kernel),
+            o.wrap[0].name(),
+            o.wrap[1].name(),
+            o.alpha_coverage,
+        )
+    }
+
+    /// Pickling: level 0, its colour space and the build options.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let py = slf.py();
+        let t = slf.get();
+        let (kernel, wu, wv, cov) = t.build_options();
+        let f = py.import("parvo._parvo")?.getattr("texture_from_state")?;
+        let args = (
+            image_to_array(py, t.pyramid.base())?,
+            color_space_name(t.pyramid.base().color_space()),
+            kernel,
+            wu,
+            wv,
+            cov,
+        )
+            .into_pyobject(py)?
+            .into_any();
+        Ok((f, args))
     }
 
     fn __repr__(&self) -> String {

@@ -40,6 +40,9 @@ pub enum Error {
     /// A feature or format that parvo does not support.
     #[error("unsupported: {0}")]
     Unsupported(String),
+    /// The caller cancelled the work (see `RenderOptions::cancel`).
+    #[error("cancelled")]
+    Cancelled,
     /// A scene, material or asset description is invalid.
     #[error("{}{}: {message}", path.display(), location.as_deref().map(|l| format!(":{l}")).unwrap_or_default())]
     Scene {

@@ -2,6 +2,7 @@
 
 use parvo::{render, Error, RenderOptions, Scene, SceneLimits, TexelData};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes")
@@ -81,6 +82,28 @@ fn showcase_scene_parses_and_renders() {
     s.image.spp = 1;
     let px = render_rgb8(&s);
     assert!(px.iter().any(|&b| b > 100));
+}
+
+#[test]
+fn a_cancelled_render_stops_before_the_tiles_and_says_so() {
+    let mut s = Scene::load(&scenes_dir().join("bench/plane_grazing.toml")).unwrap();
+    s.image.width = 64;
+    s.image.height = 36;
+    let cancel = AtomicBool::new(true);
+    let tiles = AtomicUsize::new(0);
+    let progress = |_: usize, _: usize| {
+        tiles.fetch_add(1, Ordering::Relaxed);
+    };
+    let options = RenderOptions {
+        cancel: Some(&cancel),
+        progress: Some(&progress),
+        ..Default::default()
+    };
+    assert!(matches!(render(&s, &options), Err(Error::Cancelled)));
+    assert_eq!(tiles.load(Ordering::Relaxed), 0, "no tile is rendered");
+    // Not set: the same options render.
+    cancel.store(false, Ordering::Relaxed);
+    assert!(render(&s, &options).is_ok());
 }
 
 fn parse(text: &str) -> Result<Scene, Error> {
@@ -206,4 +229,19 @@ cutoff = 30
     let (loc, msg) = scene_error("[materials.m]\n[[objects]]\nmaterial = \"m\"\nmesh = { positions = [[0, 0, 0]], indices = [[0, 1, 2]] }\n");
     assert!(loc.contains("objects[0]"), "{loc}");
     assert!(msg.contains("vertex 1"), "{msg}");
+}
+
+#[test]
+fn radii_and_heights_must_be_positive() {
+    let base = "[materials.m]\ndiffuse = [1, 1, 1]\n\n[[objects]]\nmaterial = \"m\"\n";
+    for (shape, field) in [
+        ("sphere = { radius = -1 }", "sphere.radius"),
+        ("sphere = { radius = 0 }", "sphere.radius"),
+        ("cylinder = { height = -2 }", "cylinder.height"),
+        ("torus = { minor_radius = -0.5 }", "torus.minor_radius"),
+    ] {
+        let (loc, msg) = scene_error(&format!("{base}{shape}\n"));
+        assert!(loc.contains(field), "{shape}: location {loc}");
+        assert!(msg.contains("positive"), "{shape}: message {msg}");
+    }
 }

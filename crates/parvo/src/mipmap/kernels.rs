@@ -16,60 +16,113 @@ pub enum MipKernel {
     Lanczos,
 }
 
-/// For each output texel, `n` (input index, weight) pairs, flattened.
+/// For each output texel of a range of outputs, `n` (input, weight) pairs,
+/// flattened. The inputs are positions in `sources`, the sorted input
+/// indices that the range reads, so that a caller decodes just those: the
+/// tables and the decoded inputs of a range are as long as the range, never
+/// as long as the side of the image.
 pub(super) struct Taps {
     n: usize,
+    first: u32,
     index: Vec<u32>,
     weight: Vec<f32>,
+    sources: Vec<u32>,
 }
 
 impl Taps {
+    /// The taps of every output (`n_in` inputs to `n_out` outputs).
+    #[cfg(test)]
     pub(super) fn new(kernel: MipKernel, n_in: u32, n_out: u32, wrap: Wrap) -> Taps {
-        if n_in == 1 || n_in == n_out {
-            return Taps {
-                n: 1,
-                index: (0..n_out).collect(),
-                weight: vec![1.0; n_out as usize],
-            };
-        }
-        match kernel {
-            MipKernel::Box => Taps::box_filter(n_in, n_out),
-            MipKernel::Kaiser => Taps::windowed_sinc(n_in, n_out, wrap, kaiser),
-            MipKernel::Lanczos => Taps::windowed_sinc(n_in, n_out, wrap, lanczos3),
+        Taps::range(kernel, n_in, n_out, wrap, 0..n_out)
+    }
+
+    /// The taps of the outputs `outputs` (a range within `0..n_out`).
+    pub(super) fn range(
+        kernel: MipKernel,
+        n_in: u32,
+        n_out: u32,
+        wrap: Wrap,
+        outputs: std::ops::Range<u32>,
+    ) -> Taps {
+        let (n, index, weight) = if n_in == 1 || n_in == n_out {
+            (1, outputs.clone().collect(), vec![1.0; outputs.len()])
+        } else {
+            match kernel {
+                MipKernel::Box => Taps::box_filter(n_in, n_out, outputs.clone()),
+                MipKernel::Kaiser => {
+                    Taps::windowed_sinc(n_in, n_out, wrap, kaiser, outputs.clone())
+                }
+                MipKernel::Lanczos => {
+                    Taps::windowed_sinc(n_in, n_out, wrap, lanczos3, outputs.clone())
+                }
+            }
+        };
+        // The inputs read, sorted and once each; the taps point into them.
+        let mut sources = index.clone();
+        sources.sort_unstable();
+        sources.dedup();
+        let contiguous =
+            sources.last().map_or(0, |&l| l + 1 - sources[0]) as usize == sources.len();
+        let index = index
+            .iter()
+            .map(|j| {
+                if contiguous {
+                    j - sources[0]
+                } else {
+                    sources.binary_search(j).expect("a listed input") as u32
+                }
+            })
+            .collect();
+        Taps {
+            n,
+            first: outputs.start,
+            index,
+            weight,
+            sources,
         }
     }
 
     /// Even: (2i, 2i+1) with 1/2 each. Odd 2m+1: (2i, 2i+1, 2i+2) with
     /// ((m - i), m, (i + 1)) / (2m + 1).
-    fn box_filter(n_in: u32, n_out: u32) -> Taps {
+    fn box_filter(
+        n_in: u32,
+        n_out: u32,
+        outputs: std::ops::Range<u32>,
+    ) -> (usize, Vec<u32>, Vec<f32>) {
         if n_in.is_multiple_of(2) {
             debug_assert_eq!(n_out, n_in / 2);
-            return Taps {
-                n: 2,
-                index: (0..n_in).collect(),
-                weight: vec![0.5; n_in as usize],
-            };
+            return (
+                2,
+                (2 * outputs.start..2 * outputs.end).collect(),
+                vec![0.5; 2 * outputs.len()],
+            );
         }
         let m = n_in / 2;
         debug_assert_eq!(n_out, m);
         let d = (2 * m + 1) as f32;
-        let mut index = Vec::with_capacity(3 * m as usize);
-        let mut weight = Vec::with_capacity(3 * m as usize);
-        for i in 0..m {
+        let mut index = Vec::with_capacity(3 * outputs.len());
+        let mut weight = Vec::with_capacity(3 * outputs.len());
+        for i in outputs {
             index.extend_from_slice(&[2 * i, 2 * i + 1, 2 * i + 2]);
             weight.extend_from_slice(&[(m - i) as f32 / d, m as f32 / d, (i + 1) as f32 / d]);
         }
-        Taps {
-            n: 3,
-            index,
-            weight,
-        }
+        (3, index, weight)
     }
 
-    fn windowed_sinc(n_in: u32, n_out: u32, wrap: Wrap, k: fn(f64) -> f64) -> Taps {
+    /// The taps of each output, padded with zero weights to the longest
+    /// list of the range (a padded tap adds 0 · v to a sum of finite
+    /// values: no change, so the result does not depend on the range).
+    fn windowed_sinc(
+        n_in: u32,
+        n_out: u32,
+        wrap: Wrap,
+        k: fn(f64) -> f64,
+        outputs: std::ops::Range<u32>,
+    ) -> (usize, Vec<u32>, Vec<f32>) {
         let s = n_in as f64 / n_out as f64;
         let support = SINC_RADIUS * s;
-        let lists: Vec<Vec<(u32, f64)>> = (0..n_out)
+        let lists: Vec<Vec<(u32, f64)>> = outputs
+            .clone()
             .map(|i| {
                 let centre = (i as f64 + 0.5) * s - 0.5;
                 let lo = (centre - support).floor() as i64;
@@ -86,8 +139,8 @@ impl Taps {
             })
             .collect();
         let n = lists.iter().map(Vec::len).max().unwrap_or(1);
-        let mut index = Vec::with_capacity(n * n_out as usize);
-        let mut weight = Vec::with_capacity(n * n_out as usize);
+        let mut index = Vec::with_capacity(n * outputs.len());
+        let mut weight = Vec::with_capacity(n * outputs.len());
         for list in &lists {
             for t in 0..n {
                 let (j, w) = list.get(t).copied().unwrap_or((list[0].0, 0.0));
@@ -95,13 +148,28 @@ impl Taps {
                 weight.push(w as f32);
             }
         }
-        Taps { n, index, weight }
+        (n, index, weight)
     }
 
+    /// The taps of output `i` (of the range): positions in [`Taps::sources`]
+    /// and weights.
     #[inline]
     pub(super) fn of(&self, i: usize) -> (&[u32], &[f32]) {
+        let i = i - self.first as usize;
         let r = i * self.n..(i + 1) * self.n;
         (&self.index[r.clone()], &self.weight[r])
+    }
+
+    /// The inputs that the range reads, sorted.
+    pub(super) fn sources(&self) -> &[u32] {
+        &self.sources
+    }
+
+    /// Whether [`Taps::sources`] is a run of consecutive inputs.
+    pub(super) fn contiguous(&self) -> bool {
+        self.sources
+            .last()
+            .is_none_or(|&l| (l + 1 - self.sources[0]) as usize == self.sources.len())
     }
 }
 
@@ -174,13 +242,13 @@ mod tests {
 
     #[test]
     fn box_taps_for_odd_sizes_use_every_texel_equally() {
-        let taps = Taps::box_filter(7, 3);
+        let taps = Taps::new(MipKernel::Box, 7, 3, Wrap::Repeat);
         let mut total = [0.0f32; 7];
         for i in 0..3 {
             let (index, weight) = taps.of(i);
             assert!((weight.iter().sum::<f32>() - 1.0).abs() < 1e-6);
             for (&j, &w) in index.iter().zip(weight) {
-                total[j as usize] += w;
+                total[taps.sources()[j as usize] as usize] += w;
             }
         }
         for t in total {
@@ -197,7 +265,7 @@ mod tests {
                     for i in 0..n_out as usize {
                         let (index, weight) = taps.of(i);
                         assert!((weight.iter().sum::<f32>() - 1.0).abs() < 1e-5);
-                        assert!(index.iter().all(|&j| j < n_in));
+                        assert!(index.iter().all(|&j| taps.sources()[j as usize] < n_in));
                     }
                 }
             }

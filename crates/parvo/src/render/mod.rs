@@ -63,6 +63,7 @@ use crate::texture::Texture;
 use checks::{check_references, check_shading_rules};
 use frame::Frame;
 use plan::MaterialPlan;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 /// Per-render options that are not part of the scene.
@@ -76,6 +77,12 @@ pub struct RenderOptions<'a> {
     pub limits: RenderLimits,
     /// Called after each finished tile with (tiles done, tiles in all).
     pub progress: Option<&'a (dyn Fn(usize, usize) + Sync)>,
+    /// Checked before each tile: once it is true, the tiles not yet started
+    /// are skipped and [`render`] returns [`Error::Cancelled`] (set it from
+    /// another thread, e.g. on Ctrl-C; a tile takes milliseconds).
+    ///
+    /// [`Error::Cancelled`]: crate::Error::Cancelled
+    pub cancel: Option<&'a AtomicBool>,
     /// Keep the lit colour `i_tot` as it is, above 1 too (HDR light, for
     /// float output). By default it is clamped to [0, 1] per sample, as the
     /// lecture's model and classic GL do, before texture modulation,
@@ -226,7 +233,10 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
 
     // Tiles in parallel
     let t1 = Instant::now();
-    let tiles = tile::render_tiles(&frame, options.format, options.progress);
+    let tiles = tile::render_tiles(&frame, options.format, options.progress, options.cancel);
+    if options.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        return Err(crate::Error::Cancelled);
+    }
     let tile_ms = ms(t1);
     let (raster_ns, shade_ns) = (tiles.raster_ns, tiles.shade_ns);
     let space = match (options.format, img.encoding) {

@@ -17,7 +17,7 @@ use crate::shading::SPAN;
 use crate::texture::TextureEvalContext;
 use glam::{DVec2, Vec3, Vec4};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// The finished image's samples and the time the tiles took.
@@ -37,10 +37,13 @@ pub(super) struct Tiles {
 
 /// Renders all tiles of `frame` in parallel into a `format` image, calling
 /// `progress` after each finished tile with (tiles done, tiles in all).
+/// Once `cancel` is true, the tiles not yet started are skipped (their
+/// pixels stay zero).
 pub(super) fn render_tiles(
     frame: &Frame,
     format: PixelFormat,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
+    cancel: Option<&AtomicBool>,
 ) -> Tiles {
     let tiles = (frame.bins.tiles_x * frame.bins.tiles_y) as usize;
     let done = AtomicUsize::new(0);
@@ -63,6 +66,9 @@ pub(super) fn render_tiles(
     (0..tiles)
         .into_par_iter()
         .for_each_init(Scratch::default, |scratch, t| {
+            if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                return;
+            }
             let (r, sh, c) = render_tile(frame, t, scratch, &target);
             raster_ns.fetch_add(r, Ordering::Relaxed);
             shade_ns.fetch_add(sh, Ordering::Relaxed);

@@ -53,6 +53,19 @@ impl Resolver<'_> {
                 Ok(v)
             }
         };
+        // A radius or height of 0, below 0 or NaN is a mistake, not a shape
+        // (a negative radius would turn the surface inside out).
+        let positive = |what: &str, v: f64| -> Result<f64> {
+            if v > 0.0 && v.is_finite() {
+                Ok(v)
+            } else {
+                Err(self.err(
+                    Some(at),
+                    &format!("{field}.{what}"),
+                    format!("{v}: expected a positive number"),
+                ))
+            }
+        };
         let data = if let Some(p) = &o.plane {
             geometry::plane(
                 DVec2::new(p.size[0].0, p.size[1].0),
@@ -63,21 +76,21 @@ impl Resolver<'_> {
         } else if let Some(s) = &o.sphere {
             geometry::uv_sphere(
                 dv3(&s.center),
-                s.radius.0,
+                positive("sphere.radius", s.radius.0)?,
                 tess("sphere.slices", s.slices, 3)?,
                 tess("sphere.stacks", s.stacks, 2)?,
             )
         } else if let Some(c) = &o.cylinder {
             geometry::cylinder(
-                c.radius.0,
-                c.height.0,
+                positive("cylinder.radius", c.radius.0)?,
+                positive("cylinder.height", c.height.0)?,
                 tess("cylinder.slices", c.slices, 3)?,
                 c.caps,
             )
         } else if let Some(t) = &o.torus {
             geometry::torus(
-                t.major_radius.0,
-                t.minor_radius.0,
+                positive("torus.major_radius", t.major_radius.0)?,
+                positive("torus.minor_radius", t.minor_radius.0)?,
                 tess("torus.slices", t.slices, 3)?,
                 tess("torus.sides", t.sides, 3)?,
             )
