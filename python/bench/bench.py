@@ -11,6 +11,8 @@
    crates/parvo-py/examples/sample_timing.rs, built and run here
    (`cargo run --release --example sample_timing`), single-threaded; best
    of `--rounds` interleaved rounds of `--repeat` runs on both sides.
+3. Concurrency: two Python threads each calling `render(threads=1)`
+   against one such call (phong_spheres, 640x480, 4 spp), best of 5.
 """
 
 import argparse
@@ -134,6 +136,31 @@ def sample_throughput(n, repeat, rounds):
     return res
 
 
+def concurrency(rounds=5):
+    import threading
+
+    scene = parvo.Scene.load(REPO / "scenes" / "bench" / "phong_spheres.toml")
+    kw = dict(width=640, height=480, spp=4, threads=1)
+    parvo.render(scene, **kw)
+    ones, twos = [], []
+    for _ in range(rounds):
+        t = time.perf_counter()
+        parvo.render(scene, **kw)
+        ones.append(time.perf_counter() - t)
+        ths = [threading.Thread(target=parvo.render, args=(scene,), kwargs=kw) for _ in range(2)]
+        t = time.perf_counter()
+        for th in ths:
+            th.start()
+        for th in ths:
+            th.join()
+        twos.append(time.perf_counter() - t)
+    return {
+        "one_call_ms": round(min(ones) * 1000, 1),
+        "two_threads_ms": round(min(twos) * 1000, 1),
+        "ratio": round(min(twos) / min(ones), 2),
+    }
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, default=1_000_000)
@@ -147,6 +174,7 @@ def main():
         "render_overhead": render_overhead(),
         "load_average": os.getloadavg(),
         "sample": sample_throughput(a.n, a.repeat, a.rounds),
+        "concurrency": concurrency(),
     }
     text = json.dumps(report, indent=2)
     print(text)

@@ -50,7 +50,15 @@ def test_snippets_run_as_written(doc, tmp_path, monkeypatch):
     write_box_glb(tmp_path / "model.glb")
     monkeypatch.chdir(tmp_path)
     ns = reader_inputs()
+    try:
+        import PIL  # noqa: F401
+
+        have_pil = True
+    except ImportError:
+        have_pil = False
     for k, block in enumerate(blocks):
+        if "to_pil" in block and not have_pil:
+            continue  # Pillow is optional; CI installs it, so there the block runs
         try:
             exec(compile(block, f"{doc} block {k + 1}", "exec"), ns)
         except Exception as e:  # pragma: no cover - the failure message
