@@ -62,5 +62,12 @@ class Mesh:
         """Number of triangles."""
         return self._native.triangle_count
 
+    # Immutable: a copy is the object itself (pickling rebuilds it).
+    def __copy__(self) -> "Mesh":
+        return self
+
+    def __deepcopy__(self, memo: Any) -> "Mesh":
+        return self
+
     def __repr__(self) -> str:
         return f"parvo.Mesh({self.vertex_count} vertices, {self.triangle_count} triangles)"

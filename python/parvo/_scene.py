@@ -4,6 +4,7 @@ vocabulary of the scene format that goes through the library's loader, and
 
 from __future__ import annotations
 
+import copy
 import os
 import warnings
 from typing import Any, Dict, Iterable, List, Optional, Tuple, Union
@@ -99,6 +100,19 @@ class Scene:
 
     def __setstate__(self, state: Dict[str, Any]) -> None:
         self.__dict__.update(state)
+
+    def __copy__(self) -> "Scene":
+        # The document is copied (editing the copy leaves this scene as it
+        # is); textures, meshes and the resolved scene are immutable and shared.
+        c = Scene.__new__(Scene)
+        c.__dict__.update(self.__dict__)
+        c._doc = copy.deepcopy(self._doc)
+        c._textures = dict(self._textures)
+        c._meshes = dict(self._meshes)
+        return c
+
+    def __deepcopy__(self, memo: Dict[int, Any]) -> "Scene":
+        return self.__copy__()
 
     # -- loading --------------------------------------------------------------
 

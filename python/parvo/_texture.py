@@ -214,5 +214,12 @@ class Texture:
             a = a.astype(np.uint8)
         return bytes(_parvo.png_bytes(a))
 
+    # Immutable: a copy is the object itself (pickling rebuilds it).
+    def __copy__(self) -> "Texture":
+        return self
+
+    def __deepcopy__(self, memo: Any) -> "Texture":
+        return self
+
     def __repr__(self) -> str:
         return "parvo." + repr(self._native)

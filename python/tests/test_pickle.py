@@ -84,3 +84,13 @@ def test_images_pickle_and_resolved_scenes_say_what_to_pickle():
         np.testing.assert_array_equal(np.asarray(c), np.asarray(img))
     with pytest.raises(TypeError, match="pickle the parvo.Scene"):
         pickle.dumps(scene_in_code().resolve())
+
+
+def test_a_copied_scene_is_edited_on_its_own():
+    s = scene_in_code()
+    before = s.render(srgb8=True)
+    for c in (copy.copy(s), copy.deepcopy(s)):
+        c.add_sphere("m", radius=0.3, center=[0, 0.5, 1])
+        assert c.triangle_count > s.triangle_count
+    np.testing.assert_array_equal(s.render(srgb8=True), before)
+    assert "sphere" not in s.to_toml()
