@@ -362,7 +362,7 @@ mod tests {
             (3, 2 * BLOCK_TEXELS + 5),
         ] {
             let img = Image::from_fn(w, h, 2, SampleFormat::U16, ColorSpace::Srgb, |x, y| {
-                let v = ((x * 7919 + y * 104_729) % 1000) as f32 / 999.0;
+                let v = ((x as u64 * 7919 + y as u64 * 104_729) % 1000) as f32 / 999.0;
                 [v, 1.0 - v, 0.0, ((x + y) % 5) as f32 / 4.0]
             })
             .unwrap();
