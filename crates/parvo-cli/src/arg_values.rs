@@ -35,6 +35,31 @@ pub fn spp(s: &str) -> Result<u32, String> {
     whole(s, "a sample count", 1, max).map(|n| n as u32)
 }
 
+/// `--background`: `transparent`, or a linear RGB colour `R,G,B`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Background {
+    /// Alpha holds coverage.
+    Transparent,
+    /// An opaque colour.
+    Color([f32; 3]),
+}
+
+/// `--background`.
+pub fn background(s: &str) -> Result<Background, String> {
+    let expected = "expected `transparent` or a linear RGB colour R,G,B (e.g. 0.1,0.1,0.1)";
+    if s.trim() == "transparent" {
+        return Ok(Background::Transparent);
+    }
+    let parts: Vec<Option<f32>> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>().ok().filter(|v| v.is_finite()))
+        .collect();
+    match parts[..] {
+        [Some(r), Some(g), Some(b)] => Ok(Background::Color([r, g, b])),
+        _ => Err(format!("{s}: {expected}")),
+    }
+}
+
 /// `--threads`.
 pub fn threads(s: &str) -> Result<usize, String> {
     whole(s, "a thread count", 1, MAX_THREADS).map(|n| n as usize)

@@ -37,6 +37,12 @@ pub struct Args {
     /// scene's [image] spp, else 1; models: 1].
     #[arg(long, value_name = "N", value_parser = arg_values::spp, allow_negative_numbers = true)]
     pub spp: Option<u32>,
+    /// Background: `transparent` (PNG and EXR get an alpha channel holding
+    /// coverage; straight colour in PNG, premultiplied in EXR) or a linear
+    /// RGB colour R,G,B [default: the scene's [image] background, else
+    /// black; models: 0.05,0.05,0.05].
+    #[arg(long, value_name = "transparent|R,G,B", value_parser = arg_values::background, allow_hyphen_values = true)]
+    pub background: Option<arg_values::Background>,
     /// Worker threads, 1 to 1024 [default: all cores].
     #[arg(long, value_name = "N", value_parser = arg_values::threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
@@ -139,6 +145,9 @@ pub fn run(args: Args) -> CliResult {
         }
         if let Some(s) = args.spp {
             scene.image.spp = s;
+        }
+        if let Some(b) = args.background {
+            set_background(&mut scene, b);
         }
         if let Some(f) = filter {
             scene.set_filter(f);
@@ -248,6 +257,9 @@ fn run_model(
         if let Some(a) = args.max_aniso {
             scene.set_max_aniso(a);
         }
+        if let Some(b) = args.background {
+            set_background(&mut scene, b);
+        }
         let out = if args.turntable.is_some() {
             frame_path(&args.output, i, frames)
         } else {
@@ -271,6 +283,17 @@ fn run_model(
         )?;
     }
     Ok(())
+}
+
+/// `--background`: transparent, or an opaque colour.
+fn set_background(scene: &mut Scene, b: arg_values::Background) {
+    match b {
+        arg_values::Background::Transparent => scene.image.transparent = true,
+        arg_values::Background::Color(c) => {
+            scene.image.transparent = false;
+            scene.image.background = c.into();
+        }
+    }
 }
 
 /// `out.png` → `out_007.png` for frame 7 (at least three digits).

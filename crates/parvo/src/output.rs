@@ -33,8 +33,15 @@ pub struct ImageSettings {
     pub width: u32,
     /// Height in pixels.
     pub height: u32,
-    /// Colour where no geometry is (linear RGB).
+    /// Colour where no geometry is (linear RGB); unused when
+    /// [`ImageSettings::transparent`].
     pub background: Vec3,
+    /// A transparent background: the image gets a fourth channel, alpha,
+    /// holding each pixel's coverage (the fraction of its samples covered,
+    /// transparent surfaces counting by their opacity). 8-bit output holds
+    /// straight (unassociated) colour, as PNG expects; float output holds
+    /// premultiplied colour, as EXR expects.
+    pub transparent: bool,
     /// 8-bit output encoding.
     pub encoding: Encoding,
     /// Samples per pixel (stratified, box filter).
@@ -47,6 +54,7 @@ impl Default for ImageSettings {
             width: 640,
             height: 360,
             background: Vec3::ZERO,
+            transparent: false,
             encoding: Encoding::Srgb,
             spp: 1,
         }
@@ -99,7 +107,7 @@ impl RenderLimits {
                 self.max_spp
             )));
         }
-        let bytes = frame_bytes(w, h);
+        let bytes = frame_bytes(image);
         if bytes > self.max_bytes {
             return Err(Error::Limits(format!(
                 "image {w}x{h} needs about {} MiB of frame memory, more than the limit of {} MiB \
@@ -112,8 +120,9 @@ impl RenderLimits {
     }
 }
 
-/// Upper bound of the frame memory: float RGB output, plus the per-tile
-/// results before assembly.
-pub(crate) fn frame_bytes(w: u32, h: u32) -> u64 {
-    w as u64 * h as u64 * 12 * 2
+/// Upper bound of the frame memory: float RGB (RGBA with a transparent
+/// background) output, plus the per-tile results before assembly.
+pub(crate) fn frame_bytes(image: &ImageSettings) -> u64 {
+    let texel = if image.transparent { 16 } else { 12 };
+    image.width as u64 * image.height as u64 * texel * 2
 }

@@ -42,13 +42,26 @@ pub(super) fn shade_fragments(frame: &Frame, rect: Rect, sx: f64, sy: f64, s: &m
         s.frag_rgba[i..j].copy_from_slice(&s.batch.out[..j - i]);
         i = j;
     }
-    composite(&s.frags, &s.frag_rgba, &mut s.order, &mut s.color);
+    let alpha = if frame.scene.image.transparent {
+        &mut s.color_a[..]
+    } else {
+        &mut []
+    };
+    composite(&s.frags, &s.frag_rgba, &mut s.order, &mut s.color, alpha);
 }
 
 /// Composites each sample's fragments `frags` (shaded colour and coverage
 /// `rgba`, parallel to `frags`) front to back over the colours `color`,
-/// indexed by [`Fragment::at`]; `order` is scratch space.
-fn composite(frags: &[Fragment], rgba: &[Vec4], order: &mut Vec<u32>, color: &mut [Vec3]) {
+/// indexed by [`Fragment::at`]; `order` is scratch space. When `alpha`
+/// (the coverage behind the fragments, parallel to `color`) is not empty it
+/// is composited the same way: `a = (1 − T_n) + T_n a_opaque`.
+fn composite(
+    frags: &[Fragment],
+    rgba: &[Vec4],
+    order: &mut Vec<u32>,
+    color: &mut [Vec3],
+    alpha: &mut [f32],
+) {
     let nf = frags.len();
     order.clear();
     order.extend(0..nf as u32);
@@ -70,6 +83,9 @@ fn composite(frags: &[Fragment], rgba: &[Vec4], order: &mut Vec<u32>, color: &mu
         }
         let o = &mut color[at as usize];
         *o = c + transmit * *o;
+        if let Some(a) = alpha.get_mut(at as usize) {
+            *a = (1.0 - transmit) + transmit * *a;
+        }
     }
 }
 
@@ -87,7 +103,7 @@ mod tests {
         let frags: Vec<Fragment> = list.iter().map(|f| f.0).collect();
         let rgba: Vec<Vec4> = list.iter().map(|f| f.1).collect();
         let mut color = vec![Vec3::Z; 3];
-        composite(&frags, &rgba, &mut Vec::new(), &mut color);
+        composite(&frags, &rgba, &mut Vec::new(), &mut color, &mut []);
         color
     }
 

@@ -117,7 +117,8 @@ impl RenderStats {
 /// A rendered image and its statistics.
 #[derive(Clone, Debug)]
 pub struct Rendered {
-    /// RGB image: 8-bit (sRGB or linear codes) or linear float.
+    /// RGB image: 8-bit (sRGB or linear codes) or linear float; RGBA with a
+    /// transparent background ([`crate::ImageSettings::transparent`]).
     pub image: Image,
     /// Timings.
     pub stats: RenderStats,
@@ -166,7 +167,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
             }
         }
     }
-    let frame = crate::output::frame_bytes(width, height);
+    let frame = crate::output::frame_bytes(&img);
     if area_bytes > 0 && frame + area_bytes > options.limits.max_bytes {
         return Err(crate::Error::Limits(format!(
             "the area filter's prefix tables need {} MiB (with {} MiB of frame memory), \
@@ -233,7 +234,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         (PixelFormat::U8, Encoding::Srgb) => ColorSpace::Srgb,
         _ => ColorSpace::Linear,
     };
-    let image = Image::new(width, height, 3, space, tiles.data)?;
+    let channels = if img.transparent { 4 } else { 3 };
+    let image = Image::new(width, height, channels, space, tiles.data)?;
     let total_ns = (raster_ns + shade_ns).max(1) as f64;
     let stats = RenderStats {
         setup_ms,

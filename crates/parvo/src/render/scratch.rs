@@ -38,6 +38,11 @@ pub(super) struct Scratch {
     pub(super) accum: Vec<Vec3>,
     /// This sample position's colour per pixel of the tile.
     pub(super) color: Vec<Vec3>,
+    /// With a transparent background: the sums of the samples' coverage
+    /// per pixel (`accum` is then premultiplied), and this sample
+    /// position's coverage (beside `color`).
+    pub(super) accum_a: Vec<f32>,
+    pub(super) color_a: Vec<f32>,
     pub(super) frags: Vec<Fragment>,
     pub(super) frag_rgba: Vec<Vec4>,
     pub(super) order: Vec<u32>,

@@ -45,15 +45,16 @@ pub(super) fn render_tiles(
     let tiles = (frame.bins.tiles_x * frame.bins.tiles_y) as usize;
     let done = AtomicUsize::new(0);
     let (w, h) = (frame.width as usize, frame.height as usize);
+    let c = if frame.scene.image.transparent { 4 } else { 3 };
     let mut out8 = Vec::new();
     let mut out32 = Vec::new();
     let target = match format {
         PixelFormat::U8 => {
-            out8 = vec![0u8; w * h * 3];
+            out8 = vec![0u8; w * h * c];
             Target::U8(SharedPtr(out8.as_mut_ptr()))
         }
         PixelFormat::F32 => {
-            out32 = vec![0f32; w * h * 3];
+            out32 = vec![0f32; w * h * c];
             Target::F32(SharedPtr(out32.as_mut_ptr()))
         }
     };
@@ -137,7 +138,17 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     }
     let bin = &frame.bins.bins[t];
     let bin_t = &frame.bins_t.bins[t];
-    let background = frame.scene.image.background;
+    // A transparent background is black with coverage 0 (premultiplied).
+    let transparent = frame.scene.image.transparent;
+    let background = if transparent {
+        Vec3::ZERO
+    } else {
+        frame.scene.image.background
+    };
+    if transparent {
+        s.accum_a.resize(n, 0.0);
+        s.color_a.resize(n, 0.0);
+    }
     let (mut raster_ns, mut shade_ns) = (0u128, 0u128);
     let mut covered = 0u64;
 
@@ -190,14 +201,18 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                 let mut end;
                 if id == NO_TRIANGLE {
                     end = run_end(ids, x + 1, NO_TRIANGLE);
+                    let r = row * tw + x..row * tw + end;
                     if direct && first {
-                        s.accum[row * tw + x..row * tw + end].fill(background);
+                        s.accum[r.clone()].fill(background);
                     } else if direct {
-                        for a in &mut s.accum[row * tw + x..row * tw + end] {
+                        for a in &mut s.accum[r.clone()] {
                             *a += background;
                         }
                     } else {
-                        s.color[row * tw + x..row * tw + end].fill(background);
+                        s.color[r.clone()].fill(background);
+                    }
+                    if transparent {
+                        coverage_run(s, r, direct, first, 0.0);
                     }
                 } else {
                     // A run of samples with one material (any triangles).
@@ -219,6 +234,9 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                     };
                     shade_run(frame, mat, row * tw + x, x0, y, end - x, dest, s);
                     covered += (end - x) as u64;
+                    if transparent {
+                        coverage_run(s, row * tw + x..row * tw + end, direct, first, 1.0);
+                    }
                 }
                 x = end;
             }
@@ -233,6 +251,13 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                 s.accum[..n].copy_from_slice(&s.color[..n]);
             } else {
                 for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
+                    *a += *c;
+                }
+            }
+            if transparent && first {
+                s.accum_a[..n].copy_from_slice(&s.color_a[..n]);
+            } else if transparent {
+                for (a, c) in s.accum_a[..n].iter_mut().zip(&s.color_a[..n]) {
                     *a += *c;
                 }
             }
@@ -253,6 +278,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             frame.spp,
             rect,
             &s.accum[..n],
+            transparent.then(|| &s.accum_a[..n]),
         )
     };
     (
@@ -260,6 +286,21 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
         (shade_ns + ta.elapsed().as_nanos()) as u64,
         covered,
     )
+}
+
+/// The coverage `a` (0 background, 1 opaque) of the samples `r` of this
+/// sample position: into the accumulator without fragments (written at the
+/// first position, else added), else beside `s.color` for compositing.
+fn coverage_run(s: &mut Scratch, r: std::ops::Range<usize>, direct: bool, first: bool, a: f32) {
+    if !direct {
+        s.color_a[r].fill(a);
+    } else if first {
+        s.accum_a[r].fill(a);
+    } else {
+        for v in &mut s.accum_a[r] {
+            *v += a;
+        }
+    }
 }
 
 #[cfg(test)]

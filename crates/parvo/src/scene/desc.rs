@@ -26,6 +26,41 @@ impl<'de> Deserialize<'de> for F {
     }
 }
 
+/// `[image] background`: a linear RGB colour, or the word `"transparent"`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BackgroundDesc {
+    Color(V3),
+    Transparent,
+}
+
+impl<'de> Deserialize<'de> for BackgroundDesc {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<BackgroundDesc, D::Error> {
+        struct Visit;
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = BackgroundDesc;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a linear RGB colour [r, g, b] or \"transparent\"")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<BackgroundDesc, E> {
+                match v {
+                    "transparent" => Ok(BackgroundDesc::Transparent),
+                    other => Err(E::custom(format!(
+                        "expected a linear RGB colour [r, g, b] or \"transparent\", found \"{other}\""
+                    ))),
+                }
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                a: A,
+            ) -> Result<BackgroundDesc, A::Error> {
+                V3::deserialize(serde::de::value::SeqAccessDeserializer::new(a))
+                    .map(BackgroundDesc::Color)
+            }
+        }
+        d.deserialize_any(Visit)
+    }
+}
+
 pub type V2 = [F; 2];
 pub type V3 = [F; 3];
 
@@ -134,7 +169,7 @@ pub enum EncodingName {
 pub struct ImageDesc {
     pub width: u32,
     pub height: u32,
-    pub background: V3,
+    pub background: BackgroundDesc,
     pub encoding: EncodingName,
     pub spp: u32,
 }
@@ -144,7 +179,7 @@ impl Default for ImageDesc {
         ImageDesc {
             width: 640,
             height: 360,
-            background: f(0.0),
+            background: BackgroundDesc::Color(f(0.0)),
             encoding: EncodingName::Srgb,
             spp: 1,
         }

@@ -2,7 +2,7 @@
 //! document of [`super::desc`], and the resolution of its sections in
 //! order (camera, image, shading; textures, materials, objects, lights).
 
-use super::desc::{dv3, fv3, EncodingName, SceneFile, ShadingName};
+use super::desc::{dv3, fv3, BackgroundDesc, EncodingName, SceneFile, ShadingName};
 use super::limits::SceneLimits;
 use super::resolved::Scene;
 use super::resolver::{location, Resolver};
@@ -10,6 +10,7 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::output::{Encoding, ImageSettings};
 use crate::shading::ShadingMode;
+use glam::Vec3;
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -125,7 +126,11 @@ impl Resolver<'_> {
         scene.image = ImageSettings {
             width: i.width,
             height: i.height,
-            background: fv3(&i.background),
+            background: match &i.background {
+                BackgroundDesc::Color(c) => fv3(c),
+                BackgroundDesc::Transparent => Vec3::ZERO,
+            },
+            transparent: i.background == BackgroundDesc::Transparent,
             encoding: match i.encoding {
                 EncodingName::Srgb => Encoding::Srgb,
                 EncodingName::Linear => Encoding::Linear,

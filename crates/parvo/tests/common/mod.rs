@@ -54,6 +54,7 @@ pub fn scene(w: u32, h: u32, objects: Vec<(Mesh, Material)>, lights: Vec<Light>)
             background: Vec3::ZERO,
             encoding: Encoding::Linear,
             spp: 1,
+            ..Default::default()
         },
         a_glob: Vec3::splat(0.2),
         shading: ShadingMode::Phong,
