@@ -60,6 +60,14 @@ pub fn background(s: &str) -> Result<Background, String> {
     }
 }
 
+/// `--up`: the model's up axis.
+pub fn up_values() -> PossibleValuesParser {
+    PossibleValuesParser::new([
+        PossibleValue::new("y").help("Y up (glTF, most OBJ exporters)"),
+        PossibleValue::new("z").help("Z up (CAD, many OBJ and STL exporters)"),
+    ])
+}
+
 /// `--threads`.
 pub fn threads(s: &str) -> Result<usize, String> {
     whole(s, "a thread count", 1, MAX_THREADS).map(|n| n as usize)

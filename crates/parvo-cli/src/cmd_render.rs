@@ -9,7 +9,7 @@ use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
     orbit_cameras, Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat,
-    RenderOptions, Scene, SceneLimits, StageOptions,
+    RenderOptions, Scene, SceneLimits, StageOptions, UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -65,6 +65,10 @@ pub struct Args {
     /// first camera) [default: iso].
     #[arg(long, value_name = "VIEW", allow_hyphen_values = true)]
     pub view: Option<String>,
+    /// Models only: the model's up axis, y or z (Z-up models from CAD and
+    /// many OBJ exporters are turned upright) [default: y, glTF's axis].
+    #[arg(long, value_name = "AXIS", value_parser = arg_values::up_values())]
+    pub up: Option<String>,
     /// Models only: write N frames around the model (OUT_000.png, ...),
     /// starting from --view [default: one frame].
     #[arg(long, value_name = "N", value_parser = arg_values::frames, allow_negative_numbers = true)]
@@ -106,6 +110,11 @@ impl Args {
     fn asset_options(&self) -> AssetOptions {
         AssetOptions {
             max_texture_bytes: self.max_texture_mib.saturating_mul(1 << 20),
+            up: self
+                .up
+                .as_deref()
+                .and_then(UpAxis::from_name)
+                .unwrap_or_default(),
             ..AssetOptions::default()
         }
     }
@@ -125,6 +134,12 @@ pub fn run(args: Args) -> CliResult {
     let pool = thread_pool(args.threads)?;
     if input == Input::Model {
         return pool.install(|| run_model(&args, filter, debug, format, t0));
+    }
+    if args.up.is_some() {
+        return Err(CliError::Msg(format!(
+            "{}: --up needs a model file (.obj, .gltf, .glb); in a scene file, give `up = \"z\"` to the object with `file`",
+            args.scene.display()
+        )));
     }
     if args.view.is_some() || args.turntable.is_some() {
         return Err(CliError::Msg(format!(

@@ -243,3 +243,60 @@ fn warnings_and_errors_name_the_file() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("overwrite an input"));
 }
+
+/// The rows and columns of `img` whose alpha is not 0: (width, height).
+fn alpha_extent(img: &image::RgbaImage) -> (u32, u32) {
+    let (mut x0, mut x1, mut y0, mut y1) = (u32::MAX, 0, u32::MAX, 0);
+    for (x, y, p) in img.enumerate_pixels() {
+        if p.0[3] > 0 {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x + 1), y0.min(y), y1.max(y + 1));
+        }
+    }
+    assert!(x1 > x0, "nothing covered");
+    (x1 - x0, y1 - y0)
+}
+
+#[test]
+fn up_z_stands_a_z_up_model_upright_and_the_background_can_be_transparent() {
+    let dir = temp_dir("up");
+    let obj = dir.join("tower.obj");
+    let text = fixtures::obj_text(
+        &fixtures::box_mesh([0.5, 0.5, 1.5]),
+        &fixtures::ObjStyle {
+            header: "",
+            materials: &[],
+            quads: false,
+            normal_scale: 1.0,
+        },
+    );
+    std::fs::write(&obj, text).unwrap();
+    let run = |up: &str, out: &Path| {
+        let o = parvo()
+            .arg("render")
+            .arg(&obj)
+            .arg("-o")
+            .arg(out)
+            .args(["--width", "64", "--height", "64", "--view", "front"])
+            .args(["--background", "transparent", "--up", up])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let img = image::open(out).unwrap();
+        assert!(img.color().has_alpha(), "{:?}", img.color());
+        img.to_rgba8()
+    };
+    let (w, h) = alpha_extent(&run("z", &dir.join("z.png")));
+    assert!(h > 2 * w, "--up z: {w} x {h}");
+    let (w, h) = alpha_extent(&run("y", &dir.join("y.png")));
+    assert!(w.abs_diff(h) <= 1, "--up y: {w} x {h}");
+    // A bad value is a usage error naming the choices.
+    let o = parvo()
+        .arg("render")
+        .arg(&obj)
+        .args(["-o", "x.png", "--up", "x"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--up") && e.contains('z'), "{e}");
+}

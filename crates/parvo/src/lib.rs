@@ -35,6 +35,7 @@ mod tangent;
 
 pub use assets::{
     light_rig, orbit_cameras, Asset, AssetFormat, AssetOptions, AssetPart, Orbit, StageOptions,
+    UpAxis,
 };
 pub use color::{
     heat_ramp, linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,

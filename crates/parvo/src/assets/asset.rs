@@ -23,6 +23,32 @@ pub struct AssetOptions {
     pub max_texture_bytes: u64,
     /// Largest number of triangles over the whole asset.
     pub max_triangles: usize,
+    /// The model's up axis: [`UpAxis::Z`] turns a Z-up model (CAD, many
+    /// OBJ and STL exporters) to parvo's Y-up world at load. glTF is Y-up
+    /// by its specification, so the default is right for it.
+    pub up: UpAxis,
+}
+
+/// Which axis of a model file points up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum UpAxis {
+    /// +Y up (glTF, most OBJ exporters): kept as it is.
+    #[default]
+    Y,
+    /// +Z up, −Y the front: turned by −90° about +X, `(x, y, z) → (x, z, −y)`
+    /// (+Z becomes +Y, the front −Y becomes +Z, glTF's front).
+    Z,
+}
+
+impl UpAxis {
+    /// `y` or `z`.
+    pub fn from_name(s: &str) -> Option<UpAxis> {
+        match s {
+            "y" => Some(UpAxis::Y),
+            "z" => Some(UpAxis::Z),
+            _ => None,
+        }
+    }
 }
 
 impl Default for AssetOptions {
@@ -32,6 +58,7 @@ impl Default for AssetOptions {
             max_file_bytes: 2 << 30,
             max_texture_bytes: crate::io::LoadOptions::DEFAULT_MAX_BYTES,
             max_triangles: 50_000_000,
+            up: UpAxis::Y,
         }
     }
 }

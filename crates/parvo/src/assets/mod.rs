@@ -24,7 +24,7 @@ mod place;
 mod stage;
 mod texture;
 
-pub use asset::{Asset, AssetFormat, AssetOptions, AssetPart};
+pub use asset::{Asset, AssetFormat, AssetOptions, AssetPart, UpAxis};
 pub use stage::{light_rig, orbit_cameras, Orbit, StageOptions};
 
 pub(crate) use files::file_name;
@@ -47,6 +47,7 @@ impl Asset {
             AssetFormat::Gltf => gltf::load(path, options)?,
         };
         asset.path = path.to_path_buf();
+        place::make_y_up(&mut asset, options.up);
         crate::material::ignore_unused_alpha(
             &mut asset.materials,
             &mut asset.textures,

@@ -1,7 +1,7 @@
 //! Placing an asset in the world: positions by the matrix, normals by its
 //! inverse transpose, tangents by the matrix, winding kept front-facing.
 
-use super::asset::{Asset, AssetPart};
+use super::asset::{Asset, AssetPart, UpAxis};
 use crate::geometry::{Mesh, MeshData};
 use glam::{DMat4, Vec4};
 
@@ -12,6 +12,57 @@ impl Asset {
             .iter()
             .map(|p| (p.name.clone(), place_part(p, world_from_asset), p.material))
             .collect()
+    }
+}
+
+/// `y_up_from_z_up`: the exact rotation `(x, y, z) → (x, z, −y)`.
+const Y_UP_FROM_Z_UP: DMat4 = DMat4::from_cols(
+    glam::DVec4::X,
+    glam::DVec4::NEG_Z,
+    glam::DVec4::Y,
+    glam::DVec4::W,
+);
+
+/// Turns the asset loaded with up axis `up` into parvo's Y-up space:
+/// parts, lights and cameras.
+pub(super) fn make_y_up(asset: &mut Asset, up: UpAxis) {
+    if up == UpAxis::Y {
+        return;
+    }
+    let m = Y_UP_FROM_Z_UP;
+    for p in &mut asset.parts {
+        transform_mesh(&mut p.mesh, &mut p.tangents, &m);
+    }
+    let v = |d: glam::Vec3| m.transform_vector3(d.as_dvec3()).as_vec3();
+    for l in &mut asset.lights {
+        use crate::light::LightKind;
+        l.kind = match l.kind {
+            LightKind::Point { position } => LightKind::Point {
+                position: v(position),
+            },
+            LightKind::Directional { direction } => LightKind::Directional {
+                direction: v(direction),
+            },
+            LightKind::Spot {
+                position,
+                direction,
+                cutoff_deg,
+                exponent,
+            } => LightKind::Spot {
+                position: v(position),
+                direction: v(direction),
+                cutoff_deg,
+                exponent,
+            },
+        };
+        if let Some(pr) = &mut l.projector {
+            pr.up = v(pr.up);
+        }
+    }
+    for c in &mut asset.cameras {
+        c.eye = m.transform_point3(c.eye);
+        c.target = m.transform_point3(c.target);
+        c.up = m.transform_vector3(c.up);
     }
 }
 

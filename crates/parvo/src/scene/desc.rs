@@ -458,6 +458,15 @@ pub struct ObjectDesc {
     pub mesh: Option<MeshDesc>,
     /// An asset (OBJ, glTF, GLB) with its own materials.
     pub file: Option<String>,
+    /// The up axis of `file`'s model (default y).
+    pub up: Option<UpName>,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum UpName {
+    Y,
+    Z,
 }
 
 #[derive(Deserialize, Debug)]

@@ -2,11 +2,11 @@
 //! its parts, materials, textures and lights added to the scene under the
 //! object's transform.
 
-use super::desc::ObjectDesc;
+use super::desc::{ObjectDesc, UpName};
 use super::object::object_transform;
 use super::resolved::{Object, Scene};
 use super::resolver::Resolver;
-use crate::assets::{file_name, Asset, AssetOptions};
+use crate::assets::{file_name, Asset, AssetOptions, UpAxis};
 use crate::error::{Error, Result};
 use crate::light::LightKind;
 use std::collections::BTreeMap;
@@ -33,6 +33,10 @@ impl Resolver<'_> {
         let path = self.base.join(file);
         let options = AssetOptions {
             max_texture_bytes: self.limits.max_texture_bytes,
+            up: match o.up {
+                Some(UpName::Z) => UpAxis::Z,
+                Some(UpName::Y) | None => UpAxis::Y,
+            },
             ..AssetOptions::default()
         };
         let asset = Asset::load(&path, &options).map_err(|e| match e {

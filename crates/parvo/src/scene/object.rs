@@ -110,6 +110,13 @@ impl Resolver<'_> {
                 "an object needs exactly one shape: plane, box, sphere, cylinder, torus, mesh or file",
             ));
         }
+        if o.up.is_some() && o.file.is_none() {
+            return Err(self.err(
+                Some(at),
+                &format!("{field}.up"),
+                "`up` says which axis of a model file is up: only objects with `file` have one",
+            ));
+        }
         Ok(())
     }
 
