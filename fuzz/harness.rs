@@ -96,6 +96,9 @@ fn render_small(mut scene: Scene, pick: usize) {
             max_side: RENDER_SIDE,
             max_spp: RENDER_SPP,
             max_bytes: MAX_BYTES,
+            // A small A-buffer (512 KiB a thread) within the 4 MiB, peeling
+            // deep stacks in more passes.
+            max_fragments: 4,
         },
         progress: None,
         unclamped_light: false,

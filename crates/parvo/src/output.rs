@@ -68,8 +68,15 @@ pub struct RenderLimits {
     pub max_side: u32,
     /// Largest samples per pixel.
     pub max_spp: u32,
-    /// Largest frame memory (output image + per-tile buffers), bytes.
+    /// Largest frame memory (output image + per-tile buffers, the
+    /// A-buffer's fragments, the shadow maps), bytes.
     pub max_bytes: u64,
+    /// Fragments of transparent surfaces kept per sample in one A-buffer
+    /// pass (at least 1). Where more layers stack up, the tile is
+    /// rasterized again for the layers behind (depth peeling): the image
+    /// is the same, only slower. The A-buffer's memory, per worker thread,
+    /// is `64² · max_fragments · 32` bytes, counted in `max_bytes`.
+    pub max_fragments: u32,
 }
 
 impl Default for RenderLimits {
@@ -78,6 +85,7 @@ impl Default for RenderLimits {
             max_side: 32768,
             max_spp: 4096,
             max_bytes: 4 << 30,
+            max_fragments: 32,
         }
     }
 }

@@ -356,6 +356,68 @@ pub fn rasterize_fragments(
     });
 }
 
+/// The order of fragments within a sample, front to back: window depth
+/// (its bits, as the compositing sorts), then triangle; plus 1, so that 0
+/// is before every fragment.
+#[inline(always)]
+pub fn fragment_key(z: f32, tri: u32) -> u64 {
+    ((z.to_bits() as u64) << 32 | tri as u64) + 1
+}
+
+/// One pass of a bounded A-buffer (depth peeling `cap` layers at a time):
+/// of the fragments in front of `depth` whose [`fragment_key`] is above
+/// `after[at]`, the `cap` nearest of each sample are kept, in
+/// `slots[at * cap..][..counts[at]]` (`counts` is set here). Which ones are
+/// kept depends only on their keys, not on the order the triangles come in.
+#[allow(clippy::too_many_arguments)]
+pub fn rasterize_fragments_peel(
+    rect: Rect,
+    tris: &[RasterTri],
+    bin: &[u32],
+    depth_planes: &[Plane],
+    offset: [i64; 2],
+    depth: &[f32],
+    after: &[u64],
+    cap: usize,
+    slots: &mut [Fragment],
+    counts: &mut [u32],
+) {
+    counts.fill(0);
+    walk_tile(rect, tris, bin, depth_planes, offset, |sp| {
+        for i in 0..sp.len {
+            let (at, z) = (sp.at + i, sp.z(i));
+            let key = fragment_key(z, sp.tri);
+            // The depth test as `rasterize_fragments` (false for NaN).
+            let in_front = z < depth[at];
+            if !in_front || key <= after[at] {
+                continue;
+            }
+            let f = Fragment {
+                at: at as u32,
+                z,
+                tri: sp.tri,
+            };
+            let mine = &mut slots[at * cap..(at + 1) * cap];
+            let c = counts[at] as usize;
+            if c < cap {
+                mine[c] = f;
+                counts[at] += 1;
+            } else {
+                // Full: replace the farthest kept one if this one is nearer.
+                let (far, far_key) = mine
+                    .iter()
+                    .enumerate()
+                    .map(|(k, g)| (k, fragment_key(g.z, g.tri)))
+                    .max_by_key(|&(_, k)| k)
+                    .expect("cap >= 1");
+                if key < far_key {
+                    mine[far] = f;
+                }
+            }
+        }
+    });
+}
+
 /// The covered samples of one triangle on one row of a tile.
 #[derive(Clone, Copy, Debug)]
 struct Span {

@@ -77,6 +77,8 @@ pub(super) struct Frame<'a> {
     /// Transparent and cut-out triangles, rasterized into fragment lists.
     pub(super) raster_t: Vec<RasterTri>,
     pub(super) bins_t: Bins,
+    /// Fragments per sample of one A-buffer pass (at least 1).
+    pub(super) max_fragments: usize,
 }
 
 /// A 3-vector attribute of planes `planes[i..i + 3]` at (x, y), times `w`.

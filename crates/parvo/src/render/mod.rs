@@ -102,6 +102,10 @@ pub struct RenderStats {
     /// transparent over the background): 0 is a blank frame, the
     /// background only (see [`RenderStats::looks_blank`]).
     pub coverage: f64,
+    /// The most A-buffer passes any tile needed at one sample position:
+    /// 0 without transparent fragments, 1 while no sample has more than
+    /// [`RenderLimits::max_fragments`] layers (see docs/performance.md).
+    pub fragment_passes: u32,
 }
 
 impl RenderStats {
@@ -198,6 +202,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
 
     // Vertex stage, triangle setup and binning
     let tris = setup::setup(scene, &plans, &lights, clip_from_world, eye)?;
+    let max_fragments = abuffer_check(&tris.raster_t, &img, &options.limits)?;
     let setup_ms = ms(t0);
 
     let materials = tris.setups.iter().map(|t| t.material).collect();
@@ -223,6 +228,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         bins: tris.bins,
         raster_t: tris.raster_t,
         bins_t: tris.bins_t,
+        max_fragments,
     };
 
     // Tiles in parallel
@@ -245,8 +251,40 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         triangles: frame.setups.len(),
         tiles: tiles.count,
         coverage: tiles.covered as f64 / (width as f64 * height as f64 * img.spp as f64),
+        fragment_passes: tiles.passes,
     };
     Ok(Rendered { image, stats })
+}
+
+/// The A-buffer's fragments per sample and pass, after checking that its
+/// scratch memory (per worker thread, when any triangle is transparent)
+/// fits in the memory limit with the frame.
+fn abuffer_check(
+    transparent: &[crate::raster::RasterTri],
+    img: &crate::output::ImageSettings,
+    limits: &RenderLimits,
+) -> Result<usize> {
+    let cap = limits.max_fragments.max(1) as usize;
+    if transparent.is_empty() {
+        return Ok(cap);
+    }
+    let tile = (crate::raster::TILE_SIZE as u64).pow(2);
+    let threads = rayon::current_num_threads() as u64;
+    let per_thread = tile * cap as u64 * composite::BYTES_PER_FRAGMENT;
+    let frame = crate::output::frame_bytes(img);
+    let bytes = per_thread.saturating_mul(threads).saturating_add(frame);
+    if bytes > limits.max_bytes {
+        return Err(crate::Error::Limits(format!(
+            "the A-buffer of transparent surfaces needs {} MiB ({} fragments per sample, \
+             {threads} threads) with {} MiB of frame memory, more than the limit of {} MiB \
+             (lower RenderLimits::max_fragments; more layers are then peeled in more passes)",
+            (per_thread * threads) >> 20,
+            cap,
+            frame >> 20,
+            limits.max_bytes >> 20
+        )));
+    }
+    Ok(cap)
 }
 
 fn ms(t: Instant) -> f64 {

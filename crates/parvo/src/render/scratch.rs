@@ -43,7 +43,14 @@ pub(super) struct Scratch {
     /// position's coverage (beside `color`).
     pub(super) accum_a: Vec<f32>,
     pub(super) color_a: Vec<f32>,
+    /// This peeling pass's fragments (see [`super::composite`]).
     pub(super) frags: Vec<Fragment>,
+    /// Per sample, `max_fragments` slots, their count, the key after which
+    /// the next pass looks, and the front-to-back sums (colour, `T`).
+    pub(super) slots: Vec<Fragment>,
+    pub(super) counts: Vec<u32>,
+    pub(super) after: Vec<u64>,
+    pub(super) front: Vec<Vec4>,
     pub(super) frag_rgba: Vec<Vec4>,
     pub(super) order: Vec<u32>,
     pub(super) batch: Box<Batch>,

@@ -4,7 +4,7 @@
 //! the runs of one material per row, the compositing of the fragments, and
 //! the accumulation of the sample positions for the box filter.
 
-use super::composite::shade_fragments;
+use super::composite::{peel, resolve, shade_fragments};
 use super::frame::Frame;
 use super::scratch::{fragments_over_background, run_end, Scratch};
 use super::shade::{shade_run, RunDest};
@@ -17,7 +17,7 @@ use crate::shading::SPAN;
 use crate::texture::TextureEvalContext;
 use glam::{DVec2, Vec3, Vec4};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// The finished image's samples and the time the tiles took.
@@ -33,6 +33,9 @@ pub(super) struct Tiles {
     /// Samples (over all sample positions) on which a surface was drawn:
     /// an opaque triangle, or at least one transparent fragment.
     pub(super) covered: u64,
+    /// The most A-buffer (depth peeling) passes of any tile and sample
+    /// position.
+    pub(super) passes: u32,
 }
 
 /// Renders all tiles of `frame` in parallel into a `format` image, calling
@@ -61,13 +64,15 @@ pub(super) fn render_tiles(
     let raster_ns = AtomicU64::new(0);
     let shade_ns = AtomicU64::new(0);
     let covered = AtomicU64::new(0);
+    let passes = AtomicU32::new(0);
     (0..tiles)
         .into_par_iter()
         .for_each_init(Scratch::default, |scratch, t| {
-            let (r, sh, c) = render_tile(frame, t, scratch, &target);
-            raster_ns.fetch_add(r, Ordering::Relaxed);
-            shade_ns.fetch_add(sh, Ordering::Relaxed);
-            covered.fetch_add(c, Ordering::Relaxed);
+            let st = render_tile(frame, t, scratch, &target);
+            raster_ns.fetch_add(st.raster_ns, Ordering::Relaxed);
+            shade_ns.fetch_add(st.shade_ns, Ordering::Relaxed);
+            covered.fetch_add(st.covered, Ordering::Relaxed);
+            passes.fetch_max(st.passes, Ordering::Relaxed);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(d, tiles);
@@ -83,6 +88,7 @@ pub(super) fn render_tiles(
         raster_ns: raster_ns.into_inner(),
         shade_ns: shade_ns.into_inner(),
         covered: covered.into_inner(),
+        passes: passes.into_inner(),
     }
 }
 
@@ -106,9 +112,9 @@ fn tile_rect(tiles_x: u32, width: u32, height: u32, t: usize) -> Rect {
 /// Renders tile `t` into `target`: per sample position, the visibility
 /// pass (depth buffer and fragment lists), then the shading of the runs of
 /// each row and the compositing of the fragments; then the box filter.
-/// Returns the nanoseconds of the visibility and of the shading passes, and
-/// the samples covered by a surface.
-fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u64, u64, u64) {
+/// Returns the nanoseconds of the visibility and of the shading passes, the
+/// samples covered by a surface and the A-buffer passes.
+fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> TileStats {
     let rect = tile_rect(frame.bins.tiles_x, frame.width, frame.height, t);
     let (tw, th) = (rect.width() as usize, rect.height() as usize);
     let n = tw * th;
@@ -151,6 +157,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     }
     let (mut raster_ns, mut shade_ns) = (0u128, 0u128);
     let mut covered = 0u64;
+    let mut passes = 0u32;
 
     for (pass, off) in frame.offsets.iter().enumerate() {
         // The first sample position writes the accumulator instead of adding
@@ -174,16 +181,11 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             );
         }
         s.frags.clear();
+        let mut more = false;
         if !bin_t.is_empty() {
-            raster::rasterize_fragments(
-                rect,
-                &frame.raster_t,
-                bin_t,
-                &frame.depth_planes,
-                *off,
-                &s.depth[..n],
-                &mut s.frags,
-            );
+            s.after.clear();
+            s.after.resize(n, 0);
+            more = peel(frame, rect, bin_t, *off, s);
         }
         let tb = Instant::now();
         // Without fragments, colours go straight into the accumulator.
@@ -245,7 +247,27 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             // Samples with fragments in front of the background.
             covered += fragments_over_background(&s.frags, &s.ids[..n]);
             if !s.frags.is_empty() {
-                shade_fragments(frame, rect, sx, sy, s);
+                s.front.clear();
+                s.front.resize(n, Vec4::W);
+                let mut pass = 1;
+                loop {
+                    shade_fragments(frame, rect, sx, sy, s);
+                    if !more {
+                        break;
+                    }
+                    more = peel(frame, rect, bin_t, *off, s);
+                    if s.frags.is_empty() {
+                        break;
+                    }
+                    pass += 1;
+                }
+                passes = passes.max(pass);
+                let alpha = if transparent {
+                    &mut s.color_a[..n]
+                } else {
+                    &mut []
+                };
+                resolve(&s.front[..n], &mut s.color[..n], alpha);
             }
             if first {
                 s.accum[..n].copy_from_slice(&s.color[..n]);
@@ -281,11 +303,21 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             transparent.then(|| &s.accum_a[..n]),
         )
     };
-    (
-        raster_ns as u64,
-        (shade_ns + ta.elapsed().as_nanos()) as u64,
+    TileStats {
+        raster_ns: raster_ns as u64,
+        shade_ns: (shade_ns + ta.elapsed().as_nanos()) as u64,
         covered,
-    )
+        passes,
+    }
+}
+
+/// What [`render_tile`] reports.
+struct TileStats {
+    raster_ns: u64,
+    shade_ns: u64,
+    covered: u64,
+    /// The most A-buffer passes of one sample position (0 without fragments).
+    passes: u32,
 }
 
 /// The coverage `a` (0 background, 1 opaque) of the samples `r` of this
