@@ -60,7 +60,7 @@ pub use texture::{Texture, TextureEvalContext};
 pub use camera::Camera;
 pub use displace::{displace, View};
 pub use geometry::{Mesh, MeshData};
-pub use light::{Exponent, Light, LightKind, PreparedLight, Projector};
+pub use light::{Exponent, Light, LightKind, PreparedLight, Projector, Shadow};
 pub use material::{
     AlphaMode, Channel, GreenAxis, LengthSpace, Material, Tessellation, TextureLayer, TextureMode,
     UvTransform,

@@ -51,6 +51,38 @@ pub struct Light {
     /// A texture projected through the light's own frustum (the lecture's
     /// mode 7, "Modulation einer Lichtquelle"); spot lights only.
     pub projector: Option<Projector>,
+    /// Shadow mapping: `None` (the default) casts no shadows.
+    pub shadow: Option<Shadow>,
+}
+
+/// A light's shadow map: a depth map from the light (perspective for spot
+/// lights and projectors, six faces of a cube for point lights,
+/// orthographic over the scene's bounds for directional lights), looked up
+/// with a bias and a filtered edge (docs/scene-format.md, "Shadows").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shadow {
+    /// Texels per side of the map (of each cube face).
+    pub map_size: u32,
+    /// Constant depth bias, world units.
+    pub bias: f32,
+    /// Slope-scaled bias, in map texels: the bias grows by
+    /// `slope_bias · texel size · tan θ` (θ between normal and light).
+    pub slope_bias: f32,
+    /// Percentage-closer filter radius in texels: the depth comparisons of
+    /// the texels within `pcf` of the lookup, weighted by a tent
+    /// `(1 − |dx|/pcf)(1 − |dy|/pcf)`; 0 compares the nearest texel only.
+    pub pcf: f32,
+}
+
+impl Default for Shadow {
+    fn default() -> Self {
+        Shadow {
+            map_size: 1024,
+            bias: 0.005,
+            slope_bias: 1.5,
+            pcf: 1.5,
+        }
+    }
 }
 
 /// A slide projector: the light's colours are multiplied by the texture
@@ -84,6 +116,7 @@ impl Default for Light {
             kl: 0.0,
             kq: 0.0,
             projector: None,
+            shadow: None,
         }
     }
 }
@@ -160,6 +193,9 @@ pub struct PreparedLight {
     pub kq: f32,
     /// The projected texture, if any.
     pub projector: Option<PreparedProjector>,
+    /// Whether the light casts shadows (its diffuse and specular terms are
+    /// scaled by the shadow map's visibility).
+    pub shadowed: bool,
 }
 
 /// A projector ready for lookups: rows 0, 1 and 3 of its
@@ -221,6 +257,7 @@ impl Light {
             kl: self.kl,
             kq: self.kq,
             projector: None,
+            shadowed: self.shadow.is_some(),
         };
         match self.kind {
             LightKind::Point { position } => p.position = position,

@@ -178,6 +178,8 @@ pub(crate) struct SpanLighting {
     pub shi: [f32; SPAN],
     /// Per light (by index), the RGB tint of projector lights.
     pub tint: Vec<[[f32; SPAN]; 3]>,
+    /// Per light (by index), the shadow maps' visibility of shadowed lights.
+    pub vis: Vec<[f32; SPAN]>,
     v: [[f32; SPAN]; 3],
     l: [[f32; SPAN]; 3],
     att: [f32; SPAN],
@@ -197,6 +199,7 @@ impl Default for SpanLighting {
             spec: z,
             shi: [0.0; SPAN],
             tint: Vec::new(),
+            vis: Vec::new(),
             v: z,
             l: z,
             att: [0.0; SPAN],
@@ -359,6 +362,14 @@ fn light_sums_span_impl(
             s.att[..len].fill(1.0);
             s.spot[..len].fill(1.0);
         }
+        // Shadows scale the attenuated (diffuse and specular) terms only.
+        if l.shadowed {
+            if let Some(vis) = s.vis.get(li) {
+                for k in 0..len {
+                    s.att[k] *= vis[k];
+                }
+            }
+        }
         // n·l and n·h
         {
             let [lx, ly, lz] = &s.l;
@@ -436,6 +447,7 @@ mod tests {
             kl: 0.5,
             kq: 0.25,
             projector: None,
+            shadow: None,
         }
         .prepare();
         let s = light_sums(

@@ -39,6 +39,7 @@ fn head_on_point_light_gives_the_hand_computed_value() {
         kl: 0.5,
         kq: 0.25,
         projector: None,
+        shadow: None,
     };
     let s = scene(5, 5, vec![(square(0.0, 10.0), m)], vec![light]);
     // Pixel (2, 2) has its centre at NDC (0, 0): the ray hits (0, 0, 0).

@@ -5,6 +5,7 @@
 
 use super::debug::DebugView;
 use super::plan::MaterialPlan;
+use super::shadow::ShadowMap;
 use crate::light::PreparedLight;
 use crate::raster::{Bins, Plane, RasterTri};
 use crate::scene::Scene;
@@ -79,6 +80,8 @@ pub(super) struct Frame<'a> {
     pub(super) bins_t: Bins,
     /// Fragments per sample of one A-buffer pass (at least 1).
     pub(super) max_fragments: usize,
+    /// Per light, its shadow maps (`None`: no shadows).
+    pub(super) shadows: Vec<Option<ShadowMap>>,
 }
 
 /// A 3-vector attribute of planes `planes[i..i + 3]` at (x, y), times `w`.

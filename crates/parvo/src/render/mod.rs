@@ -46,6 +46,7 @@ mod samples;
 mod scratch;
 mod setup;
 mod shade;
+mod shadow;
 mod target;
 mod tile;
 
@@ -193,6 +194,20 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let clip_from_world = proj * view;
     let eye = scene.camera.eye.as_vec3();
     let lights: Vec<PreparedLight> = scene.lights.iter().map(|l| l.prepare()).collect();
+    let shadow_bytes = shadow::shadow_bytes(&scene.lights);
+    if shadow_bytes > 0 {
+        let frame = crate::output::frame_bytes(&img);
+        if frame.saturating_add(shadow_bytes) > options.limits.max_bytes {
+            return Err(crate::Error::Limits(format!(
+                "the shadow maps need {} MiB (with {} MiB of frame memory), more than the limit \
+                 of {} MiB (lower the lights' shadow_map_size)",
+                shadow_bytes >> 20,
+                frame >> 20,
+                options.limits.max_bytes >> 20
+            )));
+        }
+    }
+    let shadows = shadow::build(scene);
     let projectors = lights.iter().any(|l| l.projector.is_some());
     let plans: Vec<MaterialPlan> = scene
         .materials
@@ -229,6 +244,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         raster_t: tris.raster_t,
         bins_t: tris.bins_t,
         max_fragments,
+        shadows,
     };
 
     // Tiles in parallel

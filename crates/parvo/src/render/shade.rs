@@ -247,6 +247,21 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
                 }
             }
         }
+        for (li, map) in frame.shadows.iter().enumerate() {
+            let (Some(map), Some(l)) = (map, frame.lights.get(li)) else {
+                continue;
+            };
+            for k in 0..len {
+                let p = Vec3::new(sl.p[0][k], sl.p[1][k], sl.p[2][k]);
+                let n = Vec3::new(sl.n[0][k], sl.n[1][k], sl.n[2][k]).normalize_or_zero();
+                let to_light = if l.positional {
+                    (l.position - p).normalize_or_zero()
+                } else {
+                    l.to_light
+                };
+                sl.vis[li][k] = map.visibility(p, n, to_light);
+            }
+        }
         light_sums_span(
             &frame.lights,
             frame.a_glob,

@@ -142,6 +142,9 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
     if s.light.tint.len() < frame.lights.len() {
         s.light.tint.resize(frame.lights.len(), [[1.0; SPAN]; 3]);
     }
+    if s.light.vis.len() < frame.lights.len() {
+        s.light.vis.resize(frame.lights.len(), [1.0; SPAN]);
+    }
     let bin = &frame.bins.bins[t];
     let bin_t = &frame.bins_t.bins[t];
     // A transparent background is black with coverage 0 (premultiplied).

@@ -600,6 +600,13 @@ pub struct LightDesc {
     #[serde(default = "zero1")]
     pub exponent: F,
     pub projector: Option<ProjectorDesc>,
+    /// Shadow mapping (default false) and its settings.
+    #[serde(default)]
+    pub shadows: bool,
+    pub shadow_map_size: Option<u32>,
+    pub shadow_bias: Option<F>,
+    pub shadow_slope_bias: Option<F>,
+    pub shadow_pcf: Option<F>,
 }
 
 #[derive(Deserialize, Debug)]

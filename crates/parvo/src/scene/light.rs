@@ -1,15 +1,64 @@
 //! Scene lights: point, directional and spot lights with their
 //! attenuation, and the texture a spot light may project.
 
-use super::desc::{filter_of, fv3, wrap_of, LightDesc, LightType, WrapName, V3};
+use super::desc::{filter_of, fv3, wrap_of, LightDesc, LightType, WrapName, F, V3};
 use super::resolver::Resolver;
 use crate::error::Result;
-use crate::light::{Light, LightKind, Projector};
+use crate::light::{Light, LightKind, Projector, Shadow};
 use crate::texture::Texture;
 use glam::Vec3;
 use std::collections::BTreeMap;
 
 impl Resolver<'_> {
+    /// The shadow settings of `lights[{k}]` (`field`), checked.
+    fn shadow(&self, field: &str, at: usize, l: &LightDesc) -> Result<Option<Shadow>> {
+        let given = l.shadow_map_size.is_some()
+            || l.shadow_bias.is_some()
+            || l.shadow_slope_bias.is_some()
+            || l.shadow_pcf.is_some();
+        if !l.shadows {
+            if given {
+                return Err(self.err(
+                    Some(at),
+                    &format!("{field}.shadows"),
+                    "shadow_map_size, shadow_bias, shadow_slope_bias and shadow_pcf need `shadows = true`",
+                ));
+            }
+            return Ok(None);
+        }
+        let d = Shadow::default();
+        let map_size = l.shadow_map_size.unwrap_or(d.map_size);
+        if !(16..=8192).contains(&map_size) {
+            return Err(self.err(
+                Some(at),
+                &format!("{field}.shadow_map_size"),
+                "expected 16 to 8192 texels",
+            ));
+        }
+        let ranged = |v: Option<F>, def: f32, name: &str, hi: f64| -> Result<f32> {
+            match v {
+                None => Ok(def),
+                Some(F(x)) if (0.0..=hi).contains(&x) => Ok(x as f32),
+                Some(_) => Err(self.err(
+                    Some(at),
+                    &format!("{field}.{name}"),
+                    format!("expected 0 to {hi}"),
+                )),
+            }
+        };
+        Ok(Some(Shadow {
+            map_size,
+            bias: ranged(l.shadow_bias, d.bias, "shadow_bias", 1e6)?,
+            slope_bias: ranged(
+                l.shadow_slope_bias,
+                d.slope_bias,
+                "shadow_slope_bias",
+                100.0,
+            )?,
+            pcf: ranged(l.shadow_pcf, d.pcf, "shadow_pcf", 8.0)?,
+        }))
+    }
+
     /// The light `lights[{k}]`; a projector names a texture of `tex_index`.
     pub(super) fn light(
         &self,
@@ -111,8 +160,10 @@ impl Resolver<'_> {
                 })
             }
         };
+        let shadow = self.shadow(&field, at, l)?;
         Ok(Light {
             projector,
+            shadow,
             kind,
             s_amb: fv3(&l.s_amb),
             s_diff: fv3(&l.s_diff),

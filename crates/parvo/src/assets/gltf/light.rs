@@ -26,6 +26,7 @@ impl Loader<'_> {
             kl: 0.0,
             kq: 1.0,
             projector: None,
+            shadow: None,
         };
         let l = match light.kind() {
             gl::khr_lights_punctual::Kind::Directional => Light {
