@@ -9,7 +9,7 @@ use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
     orbit_cameras, Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat,
-    RenderOptions, Scene, SceneLimits, StageOptions, UpAxis,
+    RenderOptions, Scene, SceneLimits, Shadow, StageOptions, UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -69,6 +69,14 @@ pub struct Args {
     /// many OBJ exporters are turned upright) [default: y, glTF's axis].
     #[arg(long, value_name = "AXIS", value_parser = arg_values::up_values())]
     pub up: Option<String>,
+    /// Models only: the key light of the rig casts a soft shadow (a
+    /// 2048² shadow map, PCF radius 2.5 texels).
+    #[arg(long)]
+    pub shadows: bool,
+    /// Models only: a grey ground plane under the model (at the bottom of
+    /// its bounding box), to catch the --shadows shadow.
+    #[arg(long)]
+    pub ground: bool,
     /// Models only: write N frames around the model (OUT_000.png, ...),
     /// starting from --view [default: one frame].
     #[arg(long, value_name = "N", value_parser = arg_values::frames, allow_negative_numbers = true)]
@@ -134,6 +142,12 @@ pub fn run(args: Args) -> CliResult {
     let pool = thread_pool(args.threads)?;
     if input == Input::Model {
         return pool.install(|| run_model(&args, filter, debug, format, t0));
+    }
+    if args.shadows || args.ground {
+        return Err(CliError::Msg(format!(
+            "{}: --shadows and --ground are for model files (.obj, .gltf, .glb); in a scene file, give a light `shadows = true`",
+            args.scene.display()
+        )));
     }
     if args.up.is_some() {
         return Err(CliError::Msg(format!(
@@ -275,6 +289,21 @@ fn run_model(
         if let Some(b) = args.background {
             set_background(&mut scene, b);
         }
+        let bounds = asset.bounds().expect("a loaded asset has triangles");
+        if args.ground {
+            add_ground(&mut scene, bounds);
+        }
+        if args.shadows {
+            let radius = ((bounds[1] - bounds[0]).length() / 2.0).max(1e-9) as f32;
+            if let Some(key) = scene.lights.first_mut() {
+                key.shadow = Some(Shadow {
+                    map_size: 2048,
+                    bias: 0.002 * radius,
+                    slope_bias: 1.5,
+                    pcf: 2.5,
+                });
+            }
+        }
         let out = if args.turntable.is_some() {
             frame_path(&args.output, i, frames)
         } else {
@@ -298,6 +327,40 @@ fn run_model(
         )?;
     }
     Ok(())
+}
+
+/// `--ground`: a grey square plane at the bottom of `bounds`, six times the
+/// box's larger horizontal side.
+fn add_ground(scene: &mut Scene, bounds: [parvo::glam::DVec3; 2]) {
+    use parvo::glam::{Vec2, Vec3};
+    let [lo, hi] = bounds;
+    let c = ((lo + hi) / 2.0).as_vec3();
+    let h = (3.0 * (hi.x - lo.x).max(hi.z - lo.z).max(1e-9)) as f32;
+    let y = lo.y as f32;
+    let mesh = parvo::Mesh {
+        positions: vec![
+            Vec3::new(c.x - h, y, c.z - h),
+            Vec3::new(c.x - h, y, c.z + h),
+            Vec3::new(c.x + h, y, c.z + h),
+            Vec3::new(c.x + h, y, c.z - h),
+        ],
+        normals: vec![Vec3::Y; 4],
+        uvs: vec![Vec2::ZERO; 4],
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+        ..Default::default()
+    };
+    scene.materials.push(parvo::Material {
+        m_amb: Vec3::splat(0.6),
+        m_diff: Vec3::splat(0.6),
+        m_spec: Vec3::splat(0.05),
+        ..Default::default()
+    });
+    scene.material_names.push("ground".into());
+    scene.objects.push(parvo::Object {
+        name: "ground".into(),
+        mesh,
+        material: scene.materials.len() - 1,
+    });
 }
 
 /// `--background`: transparent, or an opaque colour.

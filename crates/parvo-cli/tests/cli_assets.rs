@@ -300,3 +300,62 @@ fn up_z_stands_a_z_up_model_upright_and_the_background_can_be_transparent() {
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("--up") && e.contains('z'), "{e}");
 }
+
+#[test]
+fn shadows_and_ground_darken_the_ground_under_the_model() {
+    let dir = temp_dir("shadows");
+    let obj = dir.join("cube.obj");
+    let text = fixtures::obj_text(
+        &fixtures::box_mesh([0.5, 0.5, 0.5]),
+        &fixtures::ObjStyle {
+            header: "",
+            materials: &[],
+            quads: false,
+            normal_scale: 1.0,
+        },
+    );
+    std::fs::write(&obj, text).unwrap();
+    let run = |extra: &[&str], out: &Path| {
+        let o = parvo()
+            .arg("render")
+            .arg(&obj)
+            .arg("-o")
+            .arg(out)
+            .args(["--width", "96", "--height", "72"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        image::open(out).unwrap().to_rgb8()
+    };
+    let lit = run(&["--ground"], &dir.join("lit.png"));
+    let shadowed = run(&["--ground", "--shadows"], &dir.join("shadow.png"));
+    // The model is the same; some ground pixels get darker, none lighter.
+    let (mut darker, mut lighter) = (0, 0);
+    for (a, b) in lit.pixels().zip(shadowed.pixels()) {
+        let (sa, sb) = (
+            a.0.iter().map(|&v| v as u32).sum::<u32>(),
+            b.0.iter().map(|&v| v as u32).sum::<u32>(),
+        );
+        if sb + 3 < sa {
+            darker += 1;
+        } else if sb > sa + 3 {
+            lighter += 1;
+        }
+    }
+    assert!(darker > 50, "{darker} pixels in shadow");
+    assert_eq!(lighter, 0);
+    // A scene file refuses them with a pointer to `shadows = true`.
+    let scene = dir.join("s.toml");
+    std::fs::write(&scene, "[image]\nwidth = 4\nheight = 4\n").unwrap();
+    let o = parvo()
+        .arg("render")
+        .arg(&scene)
+        .args(["-o"])
+        .arg(dir.join("s.png"))
+        .arg("--shadows")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("shadows = true"));
+}

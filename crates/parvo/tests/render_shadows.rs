@@ -99,3 +99,46 @@ fn shadow_maps_are_the_same_for_any_thread_count() {
     };
     assert_eq!(run(1), run(3));
 }
+
+#[test]
+fn the_shadow_scenes_load_with_shadows_and_bad_settings_name_the_field() {
+    use parvo::{Scene, SceneLimits};
+    use std::path::Path;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/shadows");
+    let mut found = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let s = Scene::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(
+                s.lights.iter().any(|l| l.shadow.is_some()),
+                "{}",
+                p.display()
+            );
+            found += 1;
+        }
+    }
+    assert_eq!(found, 4, "spot, projector, directional, point");
+    let load = |fields: &str| {
+        Scene::from_toml(
+            &format!("[[lights]]\ntype = \"point\"\nposition = [0, 1, 0]\n{fields}\n"),
+            Path::new("s.toml"),
+            Path::new("."),
+            &SceneLimits::default(),
+        )
+    };
+    let l = load("shadows = true").unwrap().lights[0];
+    assert_eq!(l.shadow, Some(Shadow::default()));
+    assert_eq!(load("").unwrap().lights[0].shadow, None);
+    for (fields, field) in [
+        (
+            "shadows = true\nshadow_map_size = 8",
+            "lights[0].shadow_map_size",
+        ),
+        ("shadows = true\nshadow_pcf = -1", "lights[0].shadow_pcf"),
+        ("shadow_bias = 0.1", "lights[0].shadows"),
+    ] {
+        let e = load(fields).unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains(field), "{fields}: {e}");
+    }
+}
