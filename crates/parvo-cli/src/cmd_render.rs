@@ -9,7 +9,7 @@ use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
     orbit_cameras, Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat,
-    RenderOptions, Scene, SceneLimits, StageOptions,
+    RenderOptions, Scene, SceneLimits, Shadow, StageOptions, UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -37,6 +37,12 @@ pub struct Args {
     /// scene's [image] spp, else 1; models: 1].
     #[arg(long, value_name = "N", value_parser = arg_values::spp, allow_negative_numbers = true)]
     pub spp: Option<u32>,
+    /// Background: `transparent` (PNG and EXR get an alpha channel holding
+    /// coverage; straight colour in PNG, premultiplied in EXR) or a linear
+    /// RGB colour R,G,B [default: the scene's [image] background, else
+    /// black; models: 0.05,0.05,0.05].
+    #[arg(long, value_name = "transparent|R,G,B", value_parser = arg_values::background, allow_hyphen_values = true)]
+    pub background: Option<arg_values::Background>,
     /// Worker threads, 1 to 1024 [default: all cores].
     #[arg(long, value_name = "N", value_parser = arg_values::threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
@@ -59,6 +65,18 @@ pub struct Args {
     /// first camera) [default: iso].
     #[arg(long, value_name = "VIEW", allow_hyphen_values = true)]
     pub view: Option<String>,
+    /// Models only: the model's up axis, y or z (Z-up models from CAD and
+    /// many OBJ exporters are turned upright) [default: y, glTF's axis].
+    #[arg(long, value_name = "AXIS", value_parser = arg_values::up_values())]
+    pub up: Option<String>,
+    /// Models only: the key light of the rig casts a soft shadow (a
+    /// 2048² shadow map, PCF radius 2.5 texels).
+    #[arg(long)]
+    pub shadows: bool,
+    /// Models only: a grey ground plane under the model (at the bottom of
+    /// its bounding box), to catch the --shadows shadow.
+    #[arg(long)]
+    pub ground: bool,
     /// Models only: write N frames around the model (OUT_000.png, ...),
     /// starting from --view [default: one frame].
     #[arg(long, value_name = "N", value_parser = arg_values::frames, allow_negative_numbers = true)]
@@ -100,6 +118,11 @@ impl Args {
     fn asset_options(&self) -> AssetOptions {
         AssetOptions {
             max_texture_bytes: self.max_texture_mib.saturating_mul(1 << 20),
+            up: self
+                .up
+                .as_deref()
+                .and_then(UpAxis::from_name)
+                .unwrap_or_default(),
             ..AssetOptions::default()
         }
     }
@@ -120,6 +143,18 @@ pub fn run(args: Args) -> CliResult {
     if input == Input::Model {
         return pool.install(|| run_model(&args, filter, debug, format, t0));
     }
+    if args.shadows || args.ground {
+        return Err(CliError::Msg(format!(
+            "{}: --shadows and --ground are for model files (.obj, .gltf, .glb); in a scene file, give a light `shadows = true`",
+            args.scene.display()
+        )));
+    }
+    if args.up.is_some() {
+        return Err(CliError::Msg(format!(
+            "{}: --up needs a model file (.obj, .gltf, .glb); in a scene file, give `up = \"z\"` to the object with `file`",
+            args.scene.display()
+        )));
+    }
     if args.view.is_some() || args.turntable.is_some() {
         return Err(CliError::Msg(format!(
             "{}: --view and --turntable need a model file (.obj, .gltf, .glb); a scene file has its own camera",
@@ -139,6 +174,9 @@ pub fn run(args: Args) -> CliResult {
         }
         if let Some(s) = args.spp {
             scene.image.spp = s;
+        }
+        if let Some(b) = args.background {
+            set_background(&mut scene, b);
         }
         if let Some(f) = filter {
             scene.set_filter(f);
@@ -248,6 +286,24 @@ fn run_model(
         if let Some(a) = args.max_aniso {
             scene.set_max_aniso(a);
         }
+        if let Some(b) = args.background {
+            set_background(&mut scene, b);
+        }
+        let bounds = asset.bounds().expect("a loaded asset has triangles");
+        if args.ground {
+            add_ground(&mut scene, bounds);
+        }
+        if args.shadows {
+            let radius = ((bounds[1] - bounds[0]).length() / 2.0).max(1e-9) as f32;
+            if let Some(key) = scene.lights.first_mut() {
+                key.shadow = Some(Shadow {
+                    map_size: 2048,
+                    bias: 0.002 * radius,
+                    slope_bias: 1.5,
+                    pcf: 2.5,
+                });
+            }
+        }
         let out = if args.turntable.is_some() {
             frame_path(&args.output, i, frames)
         } else {
@@ -271,6 +327,51 @@ fn run_model(
         )?;
     }
     Ok(())
+}
+
+/// `--ground`: a grey square plane at the bottom of `bounds`, six times the
+/// box's larger horizontal side.
+fn add_ground(scene: &mut Scene, bounds: [parvo::glam::DVec3; 2]) {
+    use parvo::glam::{Vec2, Vec3};
+    let [lo, hi] = bounds;
+    let c = ((lo + hi) / 2.0).as_vec3();
+    let h = (3.0 * (hi.x - lo.x).max(hi.z - lo.z).max(1e-9)) as f32;
+    let y = lo.y as f32;
+    let mesh = parvo::Mesh {
+        positions: vec![
+            Vec3::new(c.x - h, y, c.z - h),
+            Vec3::new(c.x - h, y, c.z + h),
+            Vec3::new(c.x + h, y, c.z + h),
+            Vec3::new(c.x + h, y, c.z - h),
+        ],
+        normals: vec![Vec3::Y; 4],
+        uvs: vec![Vec2::ZERO; 4],
+        indices: vec![[0, 1, 2], [0, 2, 3]],
+        ..Default::default()
+    };
+    scene.materials.push(parvo::Material {
+        m_amb: Vec3::splat(0.6),
+        m_diff: Vec3::splat(0.6),
+        m_spec: Vec3::splat(0.05),
+        ..Default::default()
+    });
+    scene.material_names.push("ground".into());
+    scene.objects.push(parvo::Object {
+        name: "ground".into(),
+        mesh,
+        material: scene.materials.len() - 1,
+    });
+}
+
+/// `--background`: transparent, or an opaque colour.
+fn set_background(scene: &mut Scene, b: arg_values::Background) {
+    match b {
+        arg_values::Background::Transparent => scene.image.transparent = true,
+        arg_values::Background::Color(c) => {
+            scene.image.transparent = false;
+            scene.image.background = c.into();
+        }
+    }
 }
 
 /// `out.png` → `out_007.png` for frame 7 (at least three digits).

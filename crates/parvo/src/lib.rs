@@ -35,6 +35,7 @@ mod tangent;
 
 pub use assets::{
     light_rig, orbit_cameras, Asset, AssetFormat, AssetOptions, AssetPart, Orbit, StageOptions,
+    UpAxis,
 };
 pub use color::{
     heat_ramp, linear_to_srgb, linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace,
@@ -59,7 +60,7 @@ pub use texture::{Texture, TextureEvalContext};
 pub use camera::Camera;
 pub use displace::{displace, View};
 pub use geometry::{Mesh, MeshData};
-pub use light::{Exponent, Light, LightKind, PreparedLight, Projector};
+pub use light::{Exponent, Light, LightKind, PreparedLight, Projector, Shadow};
 pub use material::{
     AlphaMode, Channel, GreenAxis, LengthSpace, Material, Tessellation, TextureLayer, TextureMode,
     UvTransform,

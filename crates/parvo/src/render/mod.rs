@@ -46,6 +46,7 @@ mod samples;
 mod scratch;
 mod setup;
 mod shade;
+mod shadow;
 mod target;
 mod tile;
 
@@ -109,6 +110,10 @@ pub struct RenderStats {
     /// transparent over the background): 0 is a blank frame, the
     /// background only (see [`RenderStats::looks_blank`]).
     pub coverage: f64,
+    /// The most A-buffer passes any tile needed at one sample position:
+    /// 0 without transparent fragments, 1 while no sample has more than
+    /// [`RenderLimits::max_fragments`] layers (see docs/performance.md).
+    pub fragment_passes: u32,
 }
 
 impl RenderStats {
@@ -124,7 +129,8 @@ impl RenderStats {
 /// A rendered image and its statistics.
 #[derive(Clone, Debug)]
 pub struct Rendered {
-    /// RGB image: 8-bit (sRGB or linear codes) or linear float.
+    /// RGB image: 8-bit (sRGB or linear codes) or linear float; RGBA with a
+    /// transparent background ([`crate::ImageSettings::transparent`]).
     pub image: Image,
     /// Timings.
     pub stats: RenderStats,
@@ -173,7 +179,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
             }
         }
     }
-    let frame = crate::output::frame_bytes(width, height);
+    let frame = crate::output::frame_bytes(&img);
     if area_bytes > 0 && frame + area_bytes > options.limits.max_bytes {
         return Err(crate::Error::Limits(format!(
             "the area filter's prefix tables need {} MiB (with {} MiB of frame memory), \
@@ -195,6 +201,20 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let clip_from_world = proj * view;
     let eye = scene.camera.eye.as_vec3();
     let lights: Vec<PreparedLight> = scene.lights.iter().map(|l| l.prepare()).collect();
+    let shadow_bytes = shadow::shadow_bytes(&scene.lights);
+    if shadow_bytes > 0 {
+        let frame = crate::output::frame_bytes(&img);
+        if frame.saturating_add(shadow_bytes) > options.limits.max_bytes {
+            return Err(crate::Error::Limits(format!(
+                "the shadow maps need {} MiB (with {} MiB of frame memory), more than the limit \
+                 of {} MiB (lower the lights' shadow_map_size)",
+                shadow_bytes >> 20,
+                frame >> 20,
+                options.limits.max_bytes >> 20
+            )));
+        }
+    }
+    let shadows = shadow::build(scene);
     let projectors = lights.iter().any(|l| l.projector.is_some());
     let plans: Vec<MaterialPlan> = scene
         .materials
@@ -204,6 +224,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
 
     // Vertex stage, triangle setup and binning
     let tris = setup::setup(scene, &plans, &lights, clip_from_world, eye)?;
+    let max_fragments = abuffer_check(&tris.raster_t, &img, &options.limits)?;
     let setup_ms = ms(t0);
 
     let materials = tris.setups.iter().map(|t| t.material).collect();
@@ -229,6 +250,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         bins: tris.bins,
         raster_t: tris.raster_t,
         bins_t: tris.bins_t,
+        max_fragments,
+        shadows,
     };
 
     // Tiles in parallel
@@ -243,7 +266,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         (PixelFormat::U8, Encoding::Srgb) => ColorSpace::Srgb,
         _ => ColorSpace::Linear,
     };
-    let image = Image::new(width, height, 3, space, tiles.data)?;
+    let channels = if img.transparent { 4 } else { 3 };
+    let image = Image::new(width, height, channels, space, tiles.data)?;
     let total_ns = (raster_ns + shade_ns).max(1) as f64;
     let stats = RenderStats {
         setup_ms,
@@ -253,8 +277,40 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         triangles: frame.setups.len(),
         tiles: tiles.count,
         coverage: tiles.covered as f64 / (width as f64 * height as f64 * img.spp as f64),
+        fragment_passes: tiles.passes,
     };
     Ok(Rendered { image, stats })
+}
+
+/// The A-buffer's fragments per sample and pass, after checking that its
+/// scratch memory (per worker thread, when any triangle is transparent)
+/// fits in the memory limit with the frame.
+fn abuffer_check(
+    transparent: &[crate::raster::RasterTri],
+    img: &crate::output::ImageSettings,
+    limits: &RenderLimits,
+) -> Result<usize> {
+    let cap = limits.max_fragments.max(1) as usize;
+    if transparent.is_empty() {
+        return Ok(cap);
+    }
+    let tile = (crate::raster::TILE_SIZE as u64).pow(2);
+    let threads = rayon::current_num_threads() as u64;
+    let per_thread = tile * cap as u64 * composite::BYTES_PER_FRAGMENT;
+    let frame = crate::output::frame_bytes(img);
+    let bytes = per_thread.saturating_mul(threads).saturating_add(frame);
+    if bytes > limits.max_bytes {
+        return Err(crate::Error::Limits(format!(
+            "the A-buffer of transparent surfaces needs {} MiB ({} fragments per sample, \
+             {threads} threads) with {} MiB of frame memory, more than the limit of {} MiB \
+             (lower RenderLimits::max_fragments; more layers are then peeled in more passes)",
+            (per_thread * threads) >> 20,
+            cap,
+            frame >> 20,
+            limits.max_bytes >> 20
+        )));
+    }
+    Ok(cap)
 }
 
 fn ms(t: Instant) -> f64 {

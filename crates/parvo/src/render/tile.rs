@@ -4,7 +4,7 @@
 //! the runs of one material per row, the compositing of the fragments, and
 //! the accumulation of the sample positions for the box filter.
 
-use super::composite::shade_fragments;
+use super::composite::{peel, resolve, shade_fragments};
 use super::frame::Frame;
 use super::scratch::{fragments_over_background, run_end, Scratch};
 use super::shade::{shade_run, RunDest};
@@ -17,7 +17,7 @@ use crate::shading::SPAN;
 use crate::texture::TextureEvalContext;
 use glam::{DVec2, Vec3, Vec4};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, AtomicU64, AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// The finished image's samples and the time the tiles took.
@@ -33,6 +33,9 @@ pub(super) struct Tiles {
     /// Samples (over all sample positions) on which a surface was drawn:
     /// an opaque triangle, or at least one transparent fragment.
     pub(super) covered: u64,
+    /// The most A-buffer (depth peeling) passes of any tile and sample
+    /// position.
+    pub(super) passes: u32,
 }
 
 /// Renders all tiles of `frame` in parallel into a `format` image, calling
@@ -48,31 +51,34 @@ pub(super) fn render_tiles(
     let tiles = (frame.bins.tiles_x * frame.bins.tiles_y) as usize;
     let done = AtomicUsize::new(0);
     let (w, h) = (frame.width as usize, frame.height as usize);
+    let c = if frame.scene.image.transparent { 4 } else { 3 };
     let mut out8 = Vec::new();
     let mut out32 = Vec::new();
     let target = match format {
         PixelFormat::U8 => {
-            out8 = vec![0u8; w * h * 3];
+            out8 = vec![0u8; w * h * c];
             Target::U8(SharedPtr(out8.as_mut_ptr()))
         }
         PixelFormat::F32 => {
-            out32 = vec![0f32; w * h * 3];
+            out32 = vec![0f32; w * h * c];
             Target::F32(SharedPtr(out32.as_mut_ptr()))
         }
     };
     let raster_ns = AtomicU64::new(0);
     let shade_ns = AtomicU64::new(0);
     let covered = AtomicU64::new(0);
+    let passes = AtomicU32::new(0);
     (0..tiles)
         .into_par_iter()
         .for_each_init(Scratch::default, |scratch, t| {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return;
             }
-            let (r, sh, c) = render_tile(frame, t, scratch, &target);
-            raster_ns.fetch_add(r, Ordering::Relaxed);
-            shade_ns.fetch_add(sh, Ordering::Relaxed);
-            covered.fetch_add(c, Ordering::Relaxed);
+            let st = render_tile(frame, t, scratch, &target);
+            raster_ns.fetch_add(st.raster_ns, Ordering::Relaxed);
+            shade_ns.fetch_add(st.shade_ns, Ordering::Relaxed);
+            covered.fetch_add(st.covered, Ordering::Relaxed);
+            passes.fetch_max(st.passes, Ordering::Relaxed);
             let d = done.fetch_add(1, Ordering::Relaxed) + 1;
             if let Some(p) = progress {
                 p(d, tiles);
@@ -88,6 +94,7 @@ pub(super) fn render_tiles(
         raster_ns: raster_ns.into_inner(),
         shade_ns: shade_ns.into_inner(),
         covered: covered.into_inner(),
+        passes: passes.into_inner(),
     }
 }
 
@@ -111,9 +118,9 @@ fn tile_rect(tiles_x: u32, width: u32, height: u32, t: usize) -> Rect {
 /// Renders tile `t` into `target`: per sample position, the visibility
 /// pass (depth buffer and fragment lists), then the shading of the runs of
 /// each row and the compositing of the fragments; then the box filter.
-/// Returns the nanoseconds of the visibility and of the shading passes, and
-/// the samples covered by a surface.
-fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u64, u64, u64) {
+/// Returns the nanoseconds of the visibility and of the shading passes, the
+/// samples covered by a surface and the A-buffer passes.
+fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> TileStats {
     let rect = tile_rect(frame.bins.tiles_x, frame.width, frame.height, t);
     let (tw, th) = (rect.width() as usize, rect.height() as usize);
     let n = tw * th;
@@ -141,11 +148,25 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
     if s.light.tint.len() < frame.lights.len() {
         s.light.tint.resize(frame.lights.len(), [[1.0; SPAN]; 3]);
     }
+    if s.light.vis.len() < frame.lights.len() {
+        s.light.vis.resize(frame.lights.len(), [1.0; SPAN]);
+    }
     let bin = &frame.bins.bins[t];
     let bin_t = &frame.bins_t.bins[t];
-    let background = frame.scene.image.background;
+    // A transparent background is black with coverage 0 (premultiplied).
+    let transparent = frame.scene.image.transparent;
+    let background = if transparent {
+        Vec3::ZERO
+    } else {
+        frame.scene.image.background
+    };
+    if transparent {
+        s.accum_a.resize(n, 0.0);
+        s.color_a.resize(n, 0.0);
+    }
     let (mut raster_ns, mut shade_ns) = (0u128, 0u128);
     let mut covered = 0u64;
+    let mut passes = 0u32;
 
     for (pass, off) in frame.offsets.iter().enumerate() {
         // The first sample position writes the accumulator instead of adding
@@ -169,16 +190,11 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             );
         }
         s.frags.clear();
+        let mut more = false;
         if !bin_t.is_empty() {
-            raster::rasterize_fragments(
-                rect,
-                &frame.raster_t,
-                bin_t,
-                &frame.depth_planes,
-                *off,
-                &s.depth[..n],
-                &mut s.frags,
-            );
+            s.after.clear();
+            s.after.resize(n, 0);
+            more = peel(frame, rect, bin_t, *off, s);
         }
         let tb = Instant::now();
         // Without fragments, colours go straight into the accumulator.
@@ -196,14 +212,18 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                 let mut end;
                 if id == NO_TRIANGLE {
                     end = run_end(ids, x + 1, NO_TRIANGLE);
+                    let r = row * tw + x..row * tw + end;
                     if direct && first {
-                        s.accum[row * tw + x..row * tw + end].fill(background);
+                        s.accum[r.clone()].fill(background);
                     } else if direct {
-                        for a in &mut s.accum[row * tw + x..row * tw + end] {
+                        for a in &mut s.accum[r.clone()] {
                             *a += background;
                         }
                     } else {
-                        s.color[row * tw + x..row * tw + end].fill(background);
+                        s.color[r.clone()].fill(background);
+                    }
+                    if transparent {
+                        coverage_run(s, r, direct, first, 0.0);
                     }
                 } else {
                     // A run of samples with one material (any triangles).
@@ -225,6 +245,9 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
                     };
                     shade_run(frame, mat, row * tw + x, x0, y, end - x, dest, s);
                     covered += (end - x) as u64;
+                    if transparent {
+                        coverage_run(s, row * tw + x..row * tw + end, direct, first, 1.0);
+                    }
                 }
                 x = end;
             }
@@ -233,12 +256,39 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             // Samples with fragments in front of the background.
             covered += fragments_over_background(&s.frags, &s.ids[..n]);
             if !s.frags.is_empty() {
-                shade_fragments(frame, rect, sx, sy, s);
+                s.front.clear();
+                s.front.resize(n, Vec4::W);
+                let mut pass = 1;
+                loop {
+                    shade_fragments(frame, rect, sx, sy, s);
+                    if !more {
+                        break;
+                    }
+                    more = peel(frame, rect, bin_t, *off, s);
+                    if s.frags.is_empty() {
+                        break;
+                    }
+                    pass += 1;
+                }
+                passes = passes.max(pass);
+                let alpha = if transparent {
+                    &mut s.color_a[..n]
+                } else {
+                    &mut []
+                };
+                resolve(&s.front[..n], &mut s.color[..n], alpha);
             }
             if first {
                 s.accum[..n].copy_from_slice(&s.color[..n]);
             } else {
                 for (a, c) in s.accum[..n].iter_mut().zip(&s.color[..n]) {
+                    *a += *c;
+                }
+            }
+            if transparent && first {
+                s.accum_a[..n].copy_from_slice(&s.color_a[..n]);
+            } else if transparent {
+                for (a, c) in s.accum_a[..n].iter_mut().zip(&s.color_a[..n]) {
                     *a += *c;
                 }
             }
@@ -259,13 +309,39 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> (u6
             frame.spp,
             rect,
             &s.accum[..n],
+            transparent.then(|| &s.accum_a[..n]),
         )
     };
-    (
-        raster_ns as u64,
-        (shade_ns + ta.elapsed().as_nanos()) as u64,
+    TileStats {
+        raster_ns: raster_ns as u64,
+        shade_ns: (shade_ns + ta.elapsed().as_nanos()) as u64,
         covered,
-    )
+        passes,
+    }
+}
+
+/// What [`render_tile`] reports.
+struct TileStats {
+    raster_ns: u64,
+    shade_ns: u64,
+    covered: u64,
+    /// The most A-buffer passes of one sample position (0 without fragments).
+    passes: u32,
+}
+
+/// The coverage `a` (0 background, 1 opaque) of the samples `r` of this
+/// sample position: into the accumulator without fragments (written at the
+/// first position, else added), else beside `s.color` for compositing.
+fn coverage_run(s: &mut Scratch, r: std::ops::Range<usize>, direct: bool, first: bool, a: f32) {
+    if !direct {
+        s.color_a[r].fill(a);
+    } else if first {
+        s.accum_a[r].fill(a);
+    } else {
+        for v in &mut s.accum_a[r] {
+            *v += a;
+        }
+    }
 }
 
 #[cfg(test)]
