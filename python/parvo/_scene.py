@@ -69,7 +69,7 @@ class Scene:
         height: Optional[int] = None,
         *,
         spp: Optional[int] = None,
-        background: Optional[Vec] = None,
+        background: Optional[Union[Vec, str]] = None,
         encoding: Optional[str] = None,
         shading: Optional[str] = None,
         ambient: Optional[Vec] = None,
@@ -203,11 +203,13 @@ class Scene:
         height: Optional[int] = None,
         *,
         spp: Optional[int] = None,
-        background: Optional[Vec] = None,
+        background: Optional[Union[Vec, str]] = None,
         encoding: Optional[str] = None,
     ) -> "Scene":
         """The ``[image]`` table: size, samples per pixel, background
-        (linear RGB), 8-bit ``encoding`` (``"srgb"`` or ``"linear"``)."""
+        (linear RGB, or ``"transparent"``: the render then has a fourth
+        channel, alpha = coverage, and colour straight in uint8, premultiplied
+        in float32), 8-bit ``encoding`` (``"srgb"`` or ``"linear"``)."""
         return self._merge(
             "image",
             dict(

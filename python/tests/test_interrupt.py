@@ -14,6 +14,9 @@ PROBE = textwrap.dedent(
     """
     import os, signal, sys, threading, time
     import parvo
+    # Python's own handler even where SIGINT came ignored from the parent
+    # (a shell's background job: `cmd &` without job control).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     scene = parvo.Scene.load("scenes/showcase.toml")
     width, height, spp, delay = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
     sent = []

@@ -200,3 +200,21 @@ def test_absurd_documents_are_refused():
     s.add_material("m", diffuse=np.float32([0.5, 0.25, 1.0]))  # NumPy values are fine
     s.add_sphere("m", radius=np.float64(0.5), slices=np.int64(12), stacks=np.int32(6))
     assert s.resolve().triangle_count == 12 * 6 * 2 - 2 * 12
+
+
+def test_a_transparent_background_adds_coverage_as_alpha():
+    s = base_scene()
+    s.set_image(background="transparent")
+    s.add_material("m", diffuse=[0.7, 0.5, 0.3])
+    s.add_sphere("m", radius=0.5)
+    lin = parvo.render(s)
+    img = parvo.render(s, srgb8=True)
+    assert lin.shape == (40, 48, 4) and img.shape == (40, 48, 4)
+    # Nothing covers the corners; the sphere covers the centre.
+    assert lin[0, 0, 3] == 0 and img[0, 0].tolist() == [0, 0, 0, 0]
+    assert lin[20, 24, 3] == 1 and img[20, 24, 3] == 255
+    # The RGB of an opaque render over black is the premultiplied colour.
+    s.set_image(background=[0, 0, 0])
+    opaque = parvo.render(s)
+    assert opaque.shape == (40, 48, 3)
+    np.testing.assert_allclose(lin[..., :3], opaque, atol=1e-6)
