@@ -256,12 +256,11 @@ fn alpha_extent(img: &image::RgbaImage) -> (u32, u32) {
     (x1 - x0, y1 - y0)
 }
 
-#[test]
-fn up_z_stands_a_z_up_model_upright_and_the_background_can_be_transparent() {
-    let dir = temp_dir("up");
-    let obj = dir.join("tower.obj");
+/// A box of half-extents `half` written as a plain OBJ in `dir`.
+fn write_box_obj(dir: &Path, name: &str, half: [f32; 3]) -> std::path::PathBuf {
+    let obj = dir.join(name);
     let text = fixtures::obj_text(
-        &fixtures::box_mesh([0.5, 0.5, 1.5]),
+        &fixtures::box_mesh(half),
         &fixtures::ObjStyle {
             header: "",
             materials: &[],
@@ -270,6 +269,13 @@ fn up_z_stands_a_z_up_model_upright_and_the_background_can_be_transparent() {
         },
     );
     std::fs::write(&obj, text).unwrap();
+    obj
+}
+
+#[test]
+fn up_z_stands_a_z_up_model_upright_and_the_background_can_be_transparent() {
+    let dir = temp_dir("up");
+    let obj = write_box_obj(&dir, "tower.obj", [0.5, 0.5, 1.5]);
     let run = |up: &str, out: &Path| {
         let o = parvo()
             .arg("render")
@@ -304,17 +310,7 @@ fn up_z_stands_a_z_up_model_upright_and_the_background_can_be_transparent() {
 #[test]
 fn shadows_and_ground_darken_the_ground_under_the_model() {
     let dir = temp_dir("shadows");
-    let obj = dir.join("cube.obj");
-    let text = fixtures::obj_text(
-        &fixtures::box_mesh([0.5, 0.5, 0.5]),
-        &fixtures::ObjStyle {
-            header: "",
-            materials: &[],
-            quads: false,
-            normal_scale: 1.0,
-        },
-    );
-    std::fs::write(&obj, text).unwrap();
+    let obj = write_box_obj(&dir, "cube.obj", [0.5, 0.5, 0.5]);
     let run = |extra: &[&str], out: &Path| {
         let o = parvo()
             .arg("render")

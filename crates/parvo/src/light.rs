@@ -240,6 +240,43 @@ impl PreparedProjector {
 }
 
 impl Light {
+    /// The light moved by `m` (an asset's placement or up-axis turn):
+    /// positions by `m`, a spot's direction and a projector's up by `m`, a
+    /// directional light's direction by its inverse transpose, directions
+    /// renormalised.
+    pub(crate) fn transformed(&self, m: &glam::DMat4) -> Light {
+        let dir = |d: Vec3, by: &glam::DMat4| {
+            by.transform_vector3(d.as_dvec3())
+                .normalize_or_zero()
+                .as_vec3()
+        };
+        let at = |p: Vec3| m.transform_point3(p.as_dvec3()).as_vec3();
+        let mut l = *self;
+        l.kind = match self.kind {
+            LightKind::Point { position } => LightKind::Point {
+                position: at(position),
+            },
+            LightKind::Directional { direction } => LightKind::Directional {
+                direction: dir(direction, &m.inverse().transpose()),
+            },
+            LightKind::Spot {
+                position,
+                direction,
+                cutoff_deg,
+                exponent,
+            } => LightKind::Spot {
+                position: at(position),
+                direction: dir(direction, m),
+                cutoff_deg,
+                exponent,
+            },
+        };
+        if let Some(pr) = &mut l.projector {
+            pr.up = dir(pr.up, m);
+        }
+        l
+    }
+
     /// The light prepared for shading.
     pub fn prepare(&self) -> PreparedLight {
         let mut p = PreparedLight {

@@ -33,31 +33,8 @@ pub(super) fn make_y_up(asset: &mut Asset, up: UpAxis) {
     for p in &mut asset.parts {
         transform_mesh(&mut p.mesh, &mut p.tangents, &m);
     }
-    let v = |d: glam::Vec3| m.transform_vector3(d.as_dvec3()).as_vec3();
     for l in &mut asset.lights {
-        use crate::light::LightKind;
-        l.kind = match l.kind {
-            LightKind::Point { position } => LightKind::Point {
-                position: v(position),
-            },
-            LightKind::Directional { direction } => LightKind::Directional {
-                direction: v(direction),
-            },
-            LightKind::Spot {
-                position,
-                direction,
-                cutoff_deg,
-                exponent,
-            } => LightKind::Spot {
-                position: v(position),
-                direction: v(direction),
-                cutoff_deg,
-                exponent,
-            },
-        };
-        if let Some(pr) = &mut l.projector {
-            pr.up = v(pr.up);
-        }
+        *l = l.transformed(&m);
     }
     for c in &mut asset.cameras {
         c.eye = m.transform_point3(c.eye);

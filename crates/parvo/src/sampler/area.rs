@@ -412,7 +412,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
                 (xi.div_euclid(n), xi.rem_euclid(n))
             }
         };
-        let (_, a0) = split(i0);
+        let (k0, a0) = split(i0);
         let next = |i: i32| if i + 1 == n { 0 } else { i + 1 };
         let b0 = next(a0);
         if i0 == i1 {
@@ -430,7 +430,8 @@ impl<'a, F: Format> Pyramid<'a, F> {
         }
         let (k1, a1) = split(i1);
         let b1 = next(a1);
-        let (kb, ab) = split(i0.wrapping_add(1));
+        // The texel after x0 is b0, in the next period where a0 is the last.
+        let kb = if b0 == 0 { k0.wrapping_add(1) } else { k0 };
         let ends = ChordEnds {
             a0,
             b0,
@@ -438,7 +439,6 @@ impl<'a, F: Format> Pyramid<'a, F> {
             a1,
             b1,
             f1,
-            ab,
             periods: k1.wrapping_sub(kb),
         };
         let mut v = self.repeat_chord::<C>(ln, la, &ends);
@@ -461,14 +461,14 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let r0 = (s0 + (s1 - s0) * (0.5 * (1.0 + f0))) * (1.0 - f0);
         let e1 = u0 * f1 + (u1 - u0) * (0.5 * f1 * f1);
         if e.periods == 0 {
-            return r0 + C::diff(cells[e.ab as usize], cells[e.a1 as usize]) * 0.5 + e1;
+            return r0 + C::diff(cells[e.b0 as usize], cells[e.a1 as usize]) * 0.5 + e1;
         }
         // Across k periods: k times the line's total, 2 Q_{n-1} plus the
         // wrapping trapezoid (t_{n-1} + t_0), the prefix part exact.
         let k = e.periods;
         let edge = self.texel_of(ln, line, ln.n - 1) + self.texel_of(ln, line, 0);
         r0 + (C::wrapped_diff(
-            cells[e.ab as usize],
+            cells[e.b0 as usize],
             cells[e.a1 as usize],
             cells[row - 1],
             k,
@@ -582,9 +582,9 @@ impl<'a, F: Format> Pyramid<'a, F> {
     }
 }
 
-/// A chord's ends on a line (repeat): texels a and b = a + 1 around each end
-/// at fractions f, the texel after the first end, and the whole periods
-/// between that texel and the last end's.
+/// A chord's ends on a line (repeat): texels a and b = a + 1 (wrapped)
+/// around each end at fractions f, and the whole periods between the texel
+/// after the first end (b0) and the last end's a1.
 struct ChordEnds {
     a0: i32,
     b0: i32,
@@ -592,7 +592,6 @@ struct ChordEnds {
     a1: i32,
     b1: i32,
     f1: f32,
-    ab: i32,
     periods: i32,
 }
 

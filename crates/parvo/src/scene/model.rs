@@ -8,7 +8,6 @@ use super::resolved::{Object, Scene};
 use super::resolver::Resolver;
 use crate::assets::{file_name, Asset, AssetOptions, UpAxis};
 use crate::error::{Error, Result};
-use crate::light::LightKind;
 use std::collections::BTreeMap;
 
 impl Resolver<'_> {
@@ -76,36 +75,9 @@ impl Resolver<'_> {
                 material: override_material.unwrap_or(mat_base + material),
             });
         }
-        let normal_m = m.inverse().transpose();
-        for l in &asset.lights {
-            let mut l = *l;
-            l.kind = match l.kind {
-                LightKind::Point { position } => LightKind::Point {
-                    position: m.transform_point3(position.as_dvec3()).as_vec3(),
-                },
-                LightKind::Directional { direction } => LightKind::Directional {
-                    direction: normal_m
-                        .transform_vector3(direction.as_dvec3())
-                        .normalize_or_zero()
-                        .as_vec3(),
-                },
-                LightKind::Spot {
-                    position,
-                    direction,
-                    cutoff_deg,
-                    exponent,
-                } => LightKind::Spot {
-                    position: m.transform_point3(position.as_dvec3()).as_vec3(),
-                    direction: m
-                        .transform_vector3(direction.as_dvec3())
-                        .normalize_or_zero()
-                        .as_vec3(),
-                    cutoff_deg,
-                    exponent,
-                },
-            };
-            scene.lights.push(l);
-        }
+        scene
+            .lights
+            .extend(asset.lights.iter().map(|l| l.transformed(&m)));
         Ok(())
     }
 }
