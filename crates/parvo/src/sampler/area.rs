@@ -9,9 +9,12 @@
 //! (1 / |P|) ∫_P f, where f is GL's bilinear reconstruction of one level.
 //! Along a line of texels (a row, or a column) f is piecewise linear, with
 //! a knot at every texel centre, so its integral between any two positions
-//! is exact from the line's prefix sums of trapezoids,
+//! is exact from the antiderivative at the centres,
 //! Q_i = ∫ from centre 0 to centre i = sum_{k < i} (t_k + t_{k+1}) / 2,
-//! plus the partial texels at both ends (`Cell`, `Tables`).
+//! plus the partial texels at both ends. The tables keep the line's running
+//! sums P_i of texels instead (`Cell`, `Tables`): 2 Q_i = P_i + P_{i+1} - P_1
+//! and t_i = P_{i+1} - P_i, so a chord's end reads three neighbouring cells
+//! of one table and no texel of the level.
 //!
 //! Across the lines, f blends two neighbouring lines linearly. Let G(y) be
 //! the exact integral, over the parallelogram's chord at height y, of that
@@ -35,15 +38,18 @@
 //! Level 0 is exact up to the quadrature across lines. It costs one node
 //! per texel of extent, too many for long footprints, so the filter reads
 //! the finest level on which the footprint's thickness (its area over its
-//! longer side: the smallest width of a parallelogram) spans at most
-//! 2 [`AREA_TEXELS`] texels: between AREA_TEXELS and twice that, but on
+//! longer side: the smallest width of a parallelogram) spans less than
+//! 2 [`AREA_TEXELS`] texels: from AREA_TEXELS to twice that, but on
 //! level 0 and the top level. A level-d texel is the box average of
 //! 2^d x 2^d texels of level 0, so reading level d blurs P's edges by
 //! about 2^d texels of level 0: an error of order 1 / AREA_TEXELS of the
 //! contrast at the footprint's edges, against the thickness. One level,
 //! not two blended like trilinear: the blend's coarser level carries that
-//! error doubled, so on plane_grazing the single finer level scores
-//! 51.5 dB against the blend's 48.2, at about 2/3 of its cost. The result
+//! error doubled (on plane_grazing with AREA_TEXELS = 2 the single finer
+//! level scored 51.5 dB against the blend's 48.2, at about 2/3 of its
+//! cost). AREA_TEXELS trades that error for speed: 2 (the choice) scores
+//! 51.5 dB on plane_grazing, 1.5 48.5 and 1.25 46.4 at about 0.8 and 0.7 of
+//! the cost (docs/filters.md). The result
 //! jumps where the level changes, by the difference of two integrals that
 //! are both within that error of the exact one. The thickness is at
 //! least the longer side over `max_aniso`, which bounds the nodes of one
@@ -59,26 +65,31 @@ use crate::sampling::{Sampler, TexCoord2D, Wrap};
 use glam::{DVec4, Vec4};
 use rayon::prelude::*;
 
-/// The footprint's thickness, in texels of the level the filter reads.
+/// The footprint's thickness, in texels of the level the filter reads (at
+/// least this, less than twice this).
 pub(super) const AREA_TEXELS: f32 = 2.0;
 
 impl crate::mipmap::MipPyramid {
     /// Bytes the `area` filter's tables of this pyramid take (made or not):
     /// two prefix sums (along rows and along columns) per texel of every
-    /// level, 16 bytes each for 8-bit colour textures up to 32768 texels a
-    /// side, 32 bytes each otherwise.
+    /// level, plus a zero at the start of every line, 16 bytes each for
+    /// 8-bit colour textures up to 32768 texels a side, 32 bytes each
+    /// otherwise.
     pub fn area_tables_byte_size(&self) -> u64 {
-        let texels: u64 = self
+        let cells: u64 = self
             .levels()
             .iter()
-            .map(|l| l.width() as u64 * l.height() as u64)
+            .map(|l| {
+                let (w, h) = (l.width() as u64, l.height() as u64);
+                (w + 1) * h + (h + 1) * w
+            })
             .sum();
         let exact = self.linear16().is_some()
             && self
                 .levels()
                 .iter()
                 .all(|l| l.width() as i32 <= EXACT_MAX_SIDE && l.height() as i32 <= EXACT_MAX_SIDE);
-        texels * if exact { 32 } else { 64 }
+        cells * if exact { 16 } else { 32 }
     }
 
     /// Bytes of the `area` tables made so far (0 until the filter is first used).
@@ -101,6 +112,7 @@ const MAX_SPANS: f32 = 1024.0;
 /// A level's lines in one direction.
 struct Lines<'t, S, C> {
     data: &'t [S],
+    /// n + 1 cells a line.
     cells: &'t [C],
     /// Texels along a line.
     n: i32,
@@ -128,39 +140,45 @@ impl<'a, F: Format> Pyramid<'a, F> {
     }
 
     fn tables<C: Cell>(&self) -> Tables<C> {
-        let mut offsets = Vec::with_capacity(self.n);
-        let mut total = 0usize;
-        for l in &self.levels[..self.n] {
-            offsets.push(total);
-            total += l.w as usize * l.h as usize;
-        }
-        let mut rows = vec![C::ZERO; total];
-        let mut cols = vec![C::ZERO; total];
-        for (d, l) in self.levels[..self.n].iter().enumerate() {
+        let levels = &self.levels[..self.n];
+        let starts = |cells: &dyn Fn(usize, usize) -> usize| {
+            let mut offsets = Vec::with_capacity(levels.len());
+            let mut total = 0usize;
+            for l in levels {
+                offsets.push(total);
+                total += cells(l.w as usize, l.h as usize);
+            }
+            (offsets, total)
+        };
+        let (row_offsets, row_total) = starts(&|w, h| (w + 1) * h);
+        let (col_offsets, col_total) = starts(&|w, h| (h + 1) * w);
+        let mut rows = vec![C::ZERO; row_total];
+        let mut cols = vec![C::ZERO; col_total];
+        for (d, l) in levels.iter().enumerate() {
             let (w, h) = (l.w as usize, l.h as usize);
-            let at = offsets[d];
             let fetch = |i: usize| self.fmt.fetch(l.data, i);
+            // P_0 = 0 (the cells start zeroed), P_{k+1} = P_k + t_k.
             let line = |out: &mut [C], first: usize, step: usize| {
                 let mut acc = C::ZERO;
-                let mut prev = fetch(first);
                 for (k, o) in out.iter_mut().enumerate().skip(1) {
-                    let t = fetch(first + k * step);
-                    acc = acc.plus(prev + t);
-                    prev = t;
+                    acc = acc.plus(fetch(first + (k - 1) * step));
                     *o = acc;
                 }
             };
-            rows[at..at + w * h]
-                .par_chunks_mut(w)
+            let at = row_offsets[d];
+            rows[at..at + (w + 1) * h]
+                .par_chunks_mut(w + 1)
                 .enumerate()
                 .for_each(|(j, out)| line(out, j * w, 1));
-            cols[at..at + w * h]
-                .par_chunks_mut(h)
+            let at = col_offsets[d];
+            cols[at..at + (h + 1) * w]
+                .par_chunks_mut(h + 1)
                 .enumerate()
                 .for_each(|(i, out)| line(out, i, w));
         }
         Tables {
-            offsets,
+            row_offsets,
+            col_offsets,
             rows,
             cols,
         }
@@ -234,14 +252,13 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let a = [fp.ax * kx, fp.ay * ky];
         let b = [fp.bx * kx, fp.by * ky];
         let c = [tc.u * l.fw - 0.5, tc.v * l.fh - 0.5];
-        let size = l.w as usize * l.h as usize;
-        let at = t.offsets[d];
+        let (w, h) = (l.w as usize, l.h as usize);
         let ext_x = a[0].abs() + b[0].abs();
         let ext_y = a[1].abs() + b[1].abs();
         if ext_y <= ext_x {
             let rows = Lines {
                 data: l.data,
-                cells: &t.rows[at..at + size],
+                cells: &t.rows[t.row_offsets[d]..t.row_offsets[d] + (w + 1) * h],
                 n: l.w,
                 count: l.h,
                 along: 1,
@@ -253,7 +270,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         } else {
             let cols = Lines {
                 data: l.data,
-                cells: &t.cols[at..at + size],
+                cells: &t.cols[t.col_offsets[d]..t.col_offsets[d] + (h + 1) * w],
                 n: l.h,
                 count: l.w,
                 along: l.w as usize,
@@ -418,8 +435,8 @@ impl<'a, F: Format> Pyramid<'a, F> {
         if i0 == i1 {
             let m = 0.5 * (f0 + f1);
             let one = |line: usize| {
-                let t0 = self.texel_of(ln, line, a0);
-                let t1 = self.texel_of(ln, line, b0);
+                let p = line_cells(ln, line);
+                let (t0, t1) = (texel(p, a0 as usize), texel(p, b0 as usize));
                 t0 + (t1 - t0) * m
             };
             let mut v = one(la);
@@ -451,30 +468,31 @@ impl<'a, F: Format> Pyramid<'a, F> {
     /// ∫ over one line of a chord that spans texel centres (repeat).
     #[inline(always)]
     fn repeat_chord<C: Cell>(&self, ln: &Lines<'_, F::S, C>, line: usize, e: &ChordEnds) -> Vec4 {
-        let row = ln.n as usize;
-        let cells = &ln.cells[line * row..line * row + row];
-        let (s0, s1) = (self.texel_of(ln, line, e.a0), self.texel_of(ln, line, e.b0));
-        let (u0, u1) = (self.texel_of(ln, line, e.a1), self.texel_of(ln, line, e.b1));
+        let p = line_cells(ln, line);
+        let (a0, b0, a1, b1) = (e.a0 as usize, e.b0 as usize, e.a1 as usize, e.b1 as usize);
+        // Three neighbouring cells at each end.
+        let (s0, s1) = (texel(p, a0), texel(p, b0));
+        let (u0, u1) = (texel(p, a1), texel(p, b1));
         let (f0, f1) = (e.f0, e.f1);
         // From x0 to the next centre, the centres between, the last centre
-        // to x1: no difference of two large antiderivatives.
+        // to x1: no difference of two large antiderivatives. Between the
+        // centres, 2 Q_a1 - 2 Q_b0 = (P_a1 - P_b0) + (P_a1+1 - P_b0+1), and
+        // a whole period is P_n.
         let r0 = (s0 + (s1 - s0) * (0.5 * (1.0 + f0))) * (1.0 - f0);
         let e1 = u0 * f1 + (u1 - u0) * (0.5 * f1 * f1);
-        if e.periods == 0 {
-            return r0 + C::diff(cells[e.b0 as usize], cells[e.a1 as usize]) * 0.5 + e1;
-        }
-        // Across k periods: k times the line's total, 2 Q_{n-1} plus the
-        // wrapping trapezoid (t_{n-1} + t_0), the prefix part exact.
-        let k = e.periods;
-        let edge = self.texel_of(ln, line, ln.n - 1) + self.texel_of(ln, line, 0);
-        r0 + (C::wrapped_diff(
-            cells[e.b0 as usize],
-            cells[e.a1 as usize],
-            cells[row - 1],
-            k,
-        ) + edge * k as f32)
-            * 0.5
-            + e1
+        // SAFETY: a1 and b0 are texels of the line (< n), and p has n + 1
+        // cells.
+        let between = unsafe {
+            C::span(
+                *p.get_unchecked(b0),
+                *p.get_unchecked(b0 + 1),
+                *p.get_unchecked(a1),
+                *p.get_unchecked(a1 + 1),
+                *p.get_unchecked(ln.n as usize),
+                e.periods,
+            )
+        };
+        r0 + between * 0.5 + e1
     }
 
     /// ∫ from x0 to x1 of line j's reconstruction (x0 <= x1).
@@ -518,7 +536,10 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let n = ln.n;
         let nf = n as f64;
         let t = |i: i32| self.texel_of(ln, line, i).as_dvec4();
-        let q = |i: i32| ln.cells[line * n as usize + i as usize].get() * 0.5;
+        let p = line_cells(ln, line);
+        let p1 = p[1].get();
+        // Q_i = (P_i + P_i+1 - P_1) / 2.
+        let q = |i: i32| (p[i as usize].get() + p[i as usize + 1].get() - p1) * 0.5;
         // Between the centres of texels 0 and n - 1.
         let interior = |x: f64| {
             if n == 1 {
@@ -593,6 +614,25 @@ struct ChordEnds {
     b1: i32,
     f1: f32,
     periods: i32,
+}
+
+/// Texel i (< n) of a line from its n + 1 cells.
+#[inline(always)]
+fn texel<C: Cell>(p: &[C], i: usize) -> Vec4 {
+    debug_assert!(i + 1 < p.len());
+    // SAFETY: i is a texel of the line (the callers wrap it into 0..n) and
+    // the line has n + 1 cells.
+    unsafe { C::diff(*p.get_unchecked(i), *p.get_unchecked(i + 1)) }
+}
+
+/// The n + 1 cells of line `line`.
+#[inline(always)]
+fn line_cells<'t, S, C>(ln: &Lines<'t, S, C>, line: usize) -> &'t [C] {
+    let row = ln.n as usize + 1;
+    debug_assert!((line + 1) * row <= ln.cells.len());
+    // SAFETY: the callers wrap `line` into 0..count, and the level's cells
+    // are count lines of n + 1.
+    unsafe { ln.cells.get_unchecked(line * row..line * row + row) }
 }
 
 /// i wrapped into 0..n (repeat).

@@ -1,32 +1,56 @@
 //! The `area` filter's prefix tables: per line of texels (every row and
-//! every column of every level), twice the antiderivative of the line's
-//! linear reconstruction at each texel centre (see `area`).
+//! every column of every level), the running sums of its texels,
+//! P_0 = 0 and P_{i+1} = P_i + t_i (see `area`). A texel is the difference
+//! of two neighbours, t_i = P_{i+1} - P_i, and twice the antiderivative of
+//! the line's linear reconstruction at centre i is
+//! 2 Q_i = sum_{k < i} (t_k + t_{k+1}) = P_i + P_{i+1} - P_1: everything a
+//! chord's end needs lies in three neighbouring cells of one array, so a
+//! lookup reads no texel of the level itself.
 
 use glam::{DVec4, Vec4};
 
-/// One entry of a prefix table: 2 Q_i of a line, per channel, in the
-/// format's stored units.
+/// One entry of a prefix table: a line's P_i, per channel, in the format's
+/// stored units.
 pub(super) trait Cell: Copy + Send + Sync + 'static {
     const ZERO: Self;
     /// `self + v`, for a `v` of integers when the cells are exact.
     fn plus(self, v: Vec4) -> Self;
     /// The value.
     fn get(self) -> DVec4;
-    /// `b - a`, for a and b of the same line.
+    /// `b - a`, for a <= b of the same line (a texel, or a sum of them).
     fn diff(a: Self, b: Self) -> Vec4;
-    /// `b - a + k last`, computed exactly before the conversion to f32 (a
-    /// chord across k periods of a repeated line, `last` its last cell).
-    fn wrapped_diff(a: Self, b: Self, last: Self, k: i32) -> Vec4;
+    /// `(b0 - a0) + (b1 - a1) + 2 k total`, computed exactly before the
+    /// conversion to f32: twice a line's integral between two centres
+    /// (a0, a1 = P at the first centre and the one after; b0, b1 at the
+    /// last) across k whole periods of a repeated line of sum `total`.
+    fn span(a0: Self, a1: Self, b0: Self, b1: Self, total: Self, k: i32) -> Vec4;
 }
 
-/// Exact cells for integer texels (the 16-bit copy): sums of at most
-/// 2 x 32768 texels of at most 2^15 fit in 31 bits.
+/// Exact cells for integer texels (the 16-bit copy, at most 2^15 each):
+/// a line of at most 32768 of them sums to at most 2^30, so every
+/// difference of two cells of a line is exact in i32.
 impl Cell for [u32; 4] {
     const ZERO: Self = [0; 4];
     #[inline(always)]
     fn plus(self, v: Vec4) -> Self {
-        let v = v.to_array();
-        std::array::from_fn(|k| self[k].wrapping_add(v[k] as u32))
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            // SAFETY: SSE2 is part of the x86-64 baseline; [u32; 4] and
+            // __m128i have the same size (unaligned load and store).
+            unsafe {
+                let a = _mm_loadu_si128(self.as_ptr() as *const __m128i);
+                let b = _mm_cvttps_epi32(__m128::from(v));
+                let mut out = [0u32; 4];
+                _mm_storeu_si128(out.as_mut_ptr() as *mut __m128i, _mm_add_epi32(a, b));
+                out
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let v = v.to_array();
+            std::array::from_fn(|k| self[k].wrapping_add(v[k] as u32))
+        }
     }
     #[inline(always)]
     fn get(self) -> DVec4 {
@@ -39,12 +63,33 @@ impl Cell for [u32; 4] {
     }
     #[inline(always)]
     fn diff(a: Self, b: Self) -> Vec4 {
-        let d = |k: usize| b[k].wrapping_sub(a[k]) as i32 as f32;
-        Vec4::new(d(0), d(1), d(2), d(3))
+        // At most 2^30: a signed conversion holds it.
+        #[cfg(target_arch = "x86_64")]
+        {
+            use std::arch::x86_64::*;
+            // SAFETY: SSE2 is part of the x86-64 baseline; unaligned loads
+            // of two [u32; 4].
+            unsafe {
+                let a = _mm_loadu_si128(a.as_ptr() as *const __m128i);
+                let b = _mm_loadu_si128(b.as_ptr() as *const __m128i);
+                Vec4::from(_mm_cvtepi32_ps(_mm_sub_epi32(b, a)))
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            let d = |k: usize| b[k].wrapping_sub(a[k]) as i32 as f32;
+            Vec4::new(d(0), d(1), d(2), d(3))
+        }
     }
     #[inline(always)]
-    fn wrapped_diff(a: Self, b: Self, last: Self, k: i32) -> Vec4 {
-        let d = |c: usize| (b[c] as i64 - a[c] as i64 + k as i64 * last[c] as i64) as f32;
+    fn span(a0: Self, a1: Self, b0: Self, b1: Self, total: Self, k: i32) -> Vec4 {
+        if k == 0 {
+            return Self::diff(a0, b0) + Self::diff(a1, b1);
+        }
+        let d = |c: usize| {
+            (b0[c] as i64 - a0[c] as i64 + b1[c] as i64 - a1[c] as i64
+                + 2 * k as i64 * total[c] as i64) as f32
+        };
         Vec4::new(d(0), d(1), d(2), d(3))
     }
 }
@@ -66,18 +111,22 @@ impl Cell for [f64; 4] {
         (DVec4::from_array(b) - DVec4::from_array(a)).as_vec4()
     }
     #[inline(always)]
-    fn wrapped_diff(a: Self, b: Self, last: Self, k: i32) -> Vec4 {
-        (DVec4::from_array(b) - DVec4::from_array(a) + DVec4::from_array(last) * k as f64).as_vec4()
+    fn span(a0: Self, a1: Self, b0: Self, b1: Self, total: Self, k: i32) -> Vec4 {
+        let g = DVec4::from_array;
+        ((g(b0) - g(a0)) + (g(b1) - g(a1)) + g(total) * (2.0 * k as f64)).as_vec4()
     }
 }
 
-/// Prefix tables of every level, along rows and along columns.
+/// Prefix tables of every level, along rows and along columns: a line of
+/// n texels has n + 1 cells, P_0 = 0 first.
 pub(super) struct Tables<C> {
-    /// Start of each level's cells in `rows` and `cols`.
-    pub(super) offsets: Vec<usize>,
-    /// Level d, row j, texel i at `offsets[d] + j w + i`.
+    /// Start of each level's cells in `rows`.
+    pub(super) row_offsets: Vec<usize>,
+    /// Start of each level's cells in `cols`.
+    pub(super) col_offsets: Vec<usize>,
+    /// Level d, row j, P_i at `row_offsets[d] + j (w + 1) + i`.
     pub(super) rows: Vec<C>,
-    /// Level d, column i, texel k at `offsets[d] + i h + k`.
+    /// Level d, column i, P_k at `col_offsets[d] + i (h + 1) + k`.
     pub(super) cols: Vec<C>,
 }
 
