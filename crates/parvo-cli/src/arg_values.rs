@@ -35,6 +35,11 @@ pub fn spp(s: &str) -> Result<u32, String> {
     whole(s, "a sample count", 1, max).map(|n| n as u32)
 }
 
+/// `--crop`: `X0,Y0,X1,Y1` (checked against the frame at render time).
+pub fn crop(s: &str) -> Result<parvo::Crop, String> {
+    s.parse().map_err(|e: parvo::Error| e.to_string())
+}
+
 /// `--background`: `transparent`, or a linear RGB colour `R,G,B`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Background {

@@ -54,6 +54,12 @@ pub struct Args {
     /// texture's own `max_aniso`, else 16].
     #[arg(long, value_name = "RATIO", value_parser = arg_values::max_aniso, allow_negative_numbers = true)]
     pub max_aniso: Option<f32>,
+    /// Render only the pixels X0..X1 x Y0..Y1 of the frame (the end column
+    /// and row excluded): the image is the window's size and its pixels are
+    /// byte for byte the full render's (bands rendered apart stitch into
+    /// the unsplit image) [default: the whole frame].
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = arg_values::crop)]
+    pub crop: Option<parvo::Crop>,
     /// Print one JSON line of timings to stdout.
     #[arg(long)]
     pub stats: bool,
@@ -190,7 +196,7 @@ pub fn run(args: Args) -> CliResult {
             &scene,
             format,
             debug,
-            args.unclamped_light,
+            (args.unclamped_light, args.crop),
             &args.output,
             args.repeat,
             args.stats,
@@ -314,7 +320,7 @@ fn run_model(
             &scene,
             format,
             debug,
-            args.unclamped_light,
+            (args.unclamped_light, args.crop),
             &out,
             args.repeat,
             args.stats,
@@ -404,7 +410,7 @@ pub fn run_default() -> CliResult {
         &scene,
         PixelFormat::U8,
         DebugView::Off,
-        false,
+        (false, None),
         &out,
         1,
         false,
@@ -476,7 +482,7 @@ fn render_and_save(
     scene: &Scene,
     format: PixelFormat,
     debug: DebugView,
-    unclamped_light: bool,
+    (unclamped_light, crop): (bool, Option<parvo::Crop>),
     out: &Path,
     repeat: u32,
     stats: bool,
@@ -509,6 +515,7 @@ fn render_and_save(
         debug,
         progress: Some(&progress),
         unclamped_light,
+        crop,
         ..Default::default()
     };
     let mut runs = Vec::with_capacity(repeat as usize);
@@ -520,7 +527,7 @@ fn render_and_save(
     }
     bar.finish_and_clear();
     let rendered = last.expect("repeat >= 1");
-    let (w, h) = (scene.image.width, scene.image.height);
+    let (w, h) = (rendered.image.width(), rendered.image.height());
     if rendered.stats.looks_blank(w, h) {
         let msg = format!(
             "{}: the frame shows almost nothing ({:.4} % of the samples hit a surface){}{}",
@@ -543,8 +550,8 @@ fn render_and_save(
         let m = runs[runs.len() / 2];
         let line = serde_json::json!({
             "scene": scene.path.display().to_string(),
-            "width": scene.image.width,
-            "height": scene.image.height,
+            "width": w,
+            "height": h,
             "spp": scene.image.spp,
             "threads": rayon::current_num_threads(),
             "triangles": m.triangles,

@@ -67,7 +67,7 @@ pub use material::{
 };
 pub use math::{look_at, perspective, Transform};
 pub use normalmap::bake_normal_map;
-pub use output::{Encoding, ImageSettings, PixelFormat, RenderLimits};
+pub use output::{Crop, Encoding, ImageSettings, PixelFormat, RenderLimits};
 pub use render::{
     allowed_modes, render, sample_offsets, DebugView, RenderOptions, RenderStats, Rendered,
 };

@@ -128,6 +128,102 @@ impl RenderLimits {
     }
 }
 
+/// A crop window: the pixels `[x0, x1) x [y0, y1)` of the full frame.
+///
+/// A cropped render is the same camera, the same samples and the same
+/// per-pixel results as the full frame's, cut to the window: bands rendered
+/// apart and stitched are byte-identical to the unsplit image. Only the
+/// window's pixels are allocated and shaded (with the tiles around its
+/// border), so a frame larger than memory renders in bands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Crop {
+    /// First column.
+    pub x0: u32,
+    /// First row.
+    pub y0: u32,
+    /// One past the last column.
+    pub x1: u32,
+    /// One past the last row.
+    pub y1: u32,
+}
+
+impl Crop {
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.x1.saturating_sub(self.x0)
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.y1.saturating_sub(self.y0)
+    }
+
+    /// The whole `width x height` frame.
+    pub fn full(width: u32, height: u32) -> Crop {
+        Crop {
+            x0: 0,
+            y0: 0,
+            x1: width,
+            y1: height,
+        }
+    }
+
+    /// Row band `i` of `n` of a `width x height` frame: rows
+    /// `floor(i h / n) .. floor((i + 1) h / n)`, full width (every band at
+    /// least one row when `n <= height`).
+    pub fn band(width: u32, height: u32, i: u32, n: u32) -> Crop {
+        let n = n.max(1) as u64;
+        let row = |k: u64| (k * height as u64 / n) as u32;
+        Crop {
+            x0: 0,
+            y0: row(i as u64),
+            x1: width,
+            y1: row(i as u64 + 1),
+        }
+    }
+
+    /// Checks that the window is not empty and lies inside a
+    /// `width x height` frame.
+    pub fn check(&self, width: u32, height: u32) -> Result<()> {
+        if self.x0 >= self.x1 || self.y0 >= self.y1 || self.x1 > width || self.y1 > height {
+            return Err(Error::Parameter(format!(
+                "crop window {},{},{},{} (X0,Y0,X1,Y1): needs X0 < X1 <= {width} and \
+                 Y0 < Y1 <= {height} (the frame's width and height)",
+                self.x0, self.y0, self.x1, self.y1
+            )));
+        }
+        Ok(())
+    }
+}
+
+impl std::str::FromStr for Crop {
+    type Err = Error;
+
+    /// `X0,Y0,X1,Y1` (pixels; the end column and row excluded).
+    fn from_str(s: &str) -> Result<Crop> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        let bad = || {
+            Error::Parameter(format!(
+                "crop window {s:?}: expected X0,Y0,X1,Y1 (four whole numbers of pixels, \
+                 the end excluded), e.g. 0,0,640,120"
+            ))
+        };
+        if parts.len() != 4 {
+            return Err(bad());
+        }
+        let mut v = [0u32; 4];
+        for (o, p) in v.iter_mut().zip(&parts) {
+            *o = p.parse().map_err(|_| bad())?;
+        }
+        Ok(Crop {
+            x0: v[0],
+            y0: v[1],
+            x1: v[2],
+            y1: v[3],
+        })
+    }
+}
+
 /// Upper bound of the frame memory: float RGB (RGBA with a transparent
 /// background) output, plus the per-tile results before assembly.
 pub(crate) fn frame_bytes(image: &ImageSettings) -> u64 {

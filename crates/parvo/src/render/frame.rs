@@ -7,7 +7,7 @@ use super::debug::DebugView;
 use super::plan::MaterialPlan;
 use super::shadow::ShadowMap;
 use crate::light::PreparedLight;
-use crate::raster::{Bins, Plane, RasterTri};
+use crate::raster::{Bins, Plane, RasterTri, Rect};
 use crate::scene::Scene;
 use glam::{DVec2, Vec3};
 
@@ -54,6 +54,9 @@ pub(super) struct Frame<'a> {
     pub(super) scene: &'a Scene,
     pub(super) width: u32,
     pub(super) height: u32,
+    /// The pixels to output (the whole frame unless cropped): the tiles
+    /// that meet it are rendered whole, and its part of them written.
+    pub(super) crop: Rect,
     pub(super) spp: u32,
     pub(super) offsets: Vec<[i64; 2]>,
     pub(super) footprint: f32,

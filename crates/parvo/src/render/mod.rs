@@ -58,7 +58,7 @@ use crate::color::ColorSpace;
 use crate::error::Result;
 use crate::image::Image;
 use crate::light::PreparedLight;
-use crate::output::{Encoding, PixelFormat, RenderLimits};
+use crate::output::{Crop, Encoding, ImageSettings, PixelFormat, RenderLimits};
 use crate::scene::Scene;
 use crate::texture::Texture;
 use checks::{check_references, check_shading_rules};
@@ -89,6 +89,11 @@ pub struct RenderOptions<'a> {
     /// lecture's model and classic GL do, before texture modulation,
     /// transparency and the box filter (docs/texture-modes.md).
     pub unclamped_light: bool,
+    /// Render only this window of the frame ([`Crop`]): the image is the
+    /// window's size, and its pixels are byte for byte those of the full
+    /// render (the camera, samples and tiles stay the full frame's). The
+    /// memory limit counts the window, not the frame. `None`: the whole frame.
+    pub crop: Option<Crop>,
 }
 
 /// Where the time of one render went (milliseconds).
@@ -161,11 +166,24 @@ fn area_textures(scene: &Scene) -> std::collections::BTreeSet<usize> {
 /// Renders `scene`.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let t0 = Instant::now();
-    let img = scene.image;
+    let (width, height) = (scene.image.width, scene.image.height);
+    // The frame's sides and samples against the limits, then its memory:
+    // the crop window's.
+    let sides = RenderLimits {
+        max_bytes: u64::MAX,
+        ..options.limits
+    };
+    sides.check(&scene.image)?;
+    let crop = options.crop.unwrap_or(Crop::full(width, height));
+    crop.check(width, height)?;
+    let img = ImageSettings {
+        width: crop.width(),
+        height: crop.height(),
+        ..scene.image
+    };
     options.limits.check(&img)?;
     check_references(scene)?;
     check_shading_rules(scene)?;
-    let (width, height) = (img.width, img.height);
     // The sampler's copies of the textures (made at load for loaded scenes),
     // and the `area` filter's tables of the textures it samples, counted
     // against the memory limit with the frame.
@@ -233,6 +251,12 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         materials,
         width,
         height,
+        crop: crate::raster::Rect {
+            x0: crop.x0,
+            y0: crop.y0,
+            x1: crop.x1,
+            y1: crop.y1,
+        },
         spp: img.spp,
         offsets: sample_offsets(img.spp),
         footprint: 1.0 / (img.spp as f32).sqrt(),
@@ -267,7 +291,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         _ => ColorSpace::Linear,
     };
     let channels = if img.transparent { 4 } else { 3 };
-    let image = Image::new(width, height, channels, space, tiles.data)?;
+    let image = Image::new(img.width, img.height, channels, space, tiles.data)?;
     let total_ns = (raster_ns + shade_ns).max(1) as f64;
     let stats = RenderStats {
         setup_ms,
@@ -276,7 +300,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         render_ms: ms(t0),
         triangles: frame.setups.len(),
         tiles: tiles.count,
-        coverage: tiles.covered as f64 / (width as f64 * height as f64 * img.spp as f64),
+        coverage: tiles.covered as f64 / (tiles.pixels as f64 * img.spp as f64),
         fragment_passes: tiles.passes,
     };
     Ok(Rendered { image, stats })

@@ -1,5 +1,6 @@
-//! The output image as the tiles write it: one shared buffer that every
-//! tile fills with the rows of its own rectangle, box-filtered (the sum of
+//! The output image as the tiles write it: one shared buffer (the crop
+//! window, the whole frame unless cropped) that every tile fills with the
+//! rows of its own rectangle inside the window, box-filtered (the sum of
 //! the samples over `spp`) and encoded; RGB, or RGBA with a transparent
 //! background (straight colour in 8 bit, premultiplied in float).
 
@@ -24,55 +25,71 @@ pub(super) enum Target {
     F32(SharedPtr<f32>),
 }
 
-/// The `rect.width() * c` samples of row `row` of `rect` in a `width`-wide
-/// image of `c` channels.
+/// The `part.width() * c` samples of frame row `y` of `part` in the image
+/// of `c` channels that holds the frame's pixels `window`.
 ///
 /// # Safety
-/// `ptr` must point to a `width x height x c` buffer containing `rect`, and
-/// no other thread may access this row of `rect` at the same time.
+/// `ptr` must point to a `window.width() x window.height() x c` buffer,
+/// `part` must lie inside `window` and `y` inside `part`, and no other
+/// thread may access this row of `part` at the same time.
 unsafe fn row_slice<'a, T>(
     ptr: SharedPtr<T>,
-    width: u32,
+    window: Rect,
     c: usize,
-    rect: Rect,
-    row: u32,
+    part: Rect,
+    y: u32,
 ) -> &'a mut [T] {
-    let start = ((rect.y0 + row) as usize * width as usize + rect.x0 as usize) * c;
+    debug_assert!(part.x0 >= window.x0 && part.x1 <= window.x1);
+    debug_assert!(y >= part.y0 && y < part.y1 && part.y1 <= window.y1);
+    let (row, col) = ((y - window.y0) as usize, (part.x0 - window.x0) as usize);
+    let start = (row * window.width() as usize + col) * c;
     // SAFETY: in bounds by the caller's contract; exclusive because tiles are disjoint.
-    unsafe { std::slice::from_raw_parts_mut(ptr.0.add(start), rect.width() as usize * c) }
+    unsafe { std::slice::from_raw_parts_mut(ptr.0.add(start), part.width() as usize * c) }
 }
 
-/// Box filter and encode: writes `accum` (the sums of `spp` samples per
-/// pixel of `rect`, row-major) divided by `spp` into the rows of `rect` of
-/// the `width`-wide image `target`; with `alpha` (the sums of the samples'
-/// coverage, and `accum` premultiplied by it) the image is RGBA.
+/// The samples of `part`'s row `y` in per-pixel values laid out over `tile`.
+fn tile_row<T>(v: &[T], tile: Rect, part: Rect, y: u32) -> &[T] {
+    let at = (y - tile.y0) as usize * tile.width() as usize + (part.x0 - tile.x0) as usize;
+    &v[at..at + part.width() as usize]
+}
+
+/// Box filter and encode: writes the `part` of `accum` (the sums of `spp`
+/// samples per pixel of `tile`, row-major) divided by `spp` into the image
+/// `target`, which holds the frame's pixels `window`; with `alpha` (the
+/// sums of the samples' coverage, and `accum` premultiplied by it) the
+/// image is RGBA.
 ///
 /// # Safety
-/// `target` must point to a `width x height x c` buffer containing `rect`
-/// (`c` = 4 with `alpha`, else 3), and no other thread may access the rows
-/// of `rect` at the same time.
+/// `target` must point to a `window.width() x window.height() x c` buffer
+/// (`c` = 4 with `alpha`, else 3), `part` must lie inside `window` and
+/// `tile`, and no other thread may access the rows of `part` at the same
+/// time.
 pub(super) unsafe fn write_rows(
     target: &Target,
-    width: u32,
+    window: Rect,
     encoding: Encoding,
     spp: u32,
-    rect: Rect,
+    (tile, part): (Rect, Rect),
     accum: &[Vec3],
     alpha: Option<&[f32]>,
 ) {
-    if let Some(alpha) = alpha {
-        // SAFETY: the caller's contract, with four channels.
-        unsafe { write_rows_rgba(target, width, encoding, spp, rect, accum, alpha) };
+    debug_assert!(part.x0 >= tile.x0 && part.x1 <= tile.x1);
+    debug_assert!(part.y0 >= tile.y0 && part.y1 <= tile.y1);
+    if part.x0 >= part.x1 || part.y0 >= part.y1 {
         return;
     }
-    let (tw, th) = (rect.width() as usize, rect.height() as usize);
+    if let Some(alpha) = alpha {
+        // SAFETY: the caller's contract, with four channels.
+        unsafe { write_rows_rgba(target, window, encoding, spp, (tile, part), accum, alpha) };
+        return;
+    }
     let inv = 1.0 / spp as f32;
-    for row in 0..th {
-        let acc = vec3_floats(&accum[row * tw..(row + 1) * tw]);
+    for y in part.y0..part.y1 {
+        let acc = vec3_floats(tile_row(accum, tile, part, y));
         match *target {
             Target::U8(ptr) => {
-                // SAFETY: this tile owns this row of `rect` (tiles are disjoint).
-                let out = unsafe { row_slice(ptr, width, 3, rect, row as u32) };
+                // SAFETY: this tile owns this row of `part` (tiles are disjoint).
+                let out = unsafe { row_slice(ptr, window, 3, part, y) };
                 match encoding {
                     Encoding::Srgb => encode_srgb8_row(acc, inv, out),
                     Encoding::Linear => encode_unorm8_row(acc, inv, out),
@@ -80,7 +97,7 @@ pub(super) unsafe fn write_rows(
             }
             Target::F32(ptr) => {
                 // SAFETY: as above.
-                let out = unsafe { row_slice(ptr, width, 3, rect, row as u32) };
+                let out = unsafe { row_slice(ptr, window, 3, part, y) };
                 // `+ 0.0`: a sum that starts at +0 is never -0, so adding +0
                 // makes the written-then-added sum exactly the sum from 0.
                 for (o, &c) in out.iter_mut().zip(acc) {
@@ -101,22 +118,21 @@ pub(super) unsafe fn write_rows(
 /// As [`write_rows`], with four channels.
 unsafe fn write_rows_rgba(
     target: &Target,
-    width: u32,
+    window: Rect,
     encoding: Encoding,
     spp: u32,
-    rect: Rect,
+    (tile, part): (Rect, Rect),
     accum: &[Vec3],
     alpha: &[f32],
 ) {
-    let (tw, th) = (rect.width() as usize, rect.height() as usize);
     let inv = 1.0 / spp as f32;
-    for row in 0..th {
-        let acc = &accum[row * tw..(row + 1) * tw];
-        let acc_a = &alpha[row * tw..(row + 1) * tw];
+    for y in part.y0..part.y1 {
+        let acc = tile_row(accum, tile, part, y);
+        let acc_a = tile_row(alpha, tile, part, y);
         match *target {
             Target::U8(ptr) => {
-                // SAFETY: this tile owns this row of `rect` (tiles are disjoint).
-                let out = unsafe { row_slice(ptr, width, 4, rect, row as u32) };
+                // SAFETY: this tile owns this row of `part` (tiles are disjoint).
+                let out = unsafe { row_slice(ptr, window, 4, part, y) };
                 for ((o, &c), &a) in out.chunks_exact_mut(4).zip(acc).zip(acc_a) {
                     let a = (a * inv).clamp(0.0, 1.0);
                     let straight = if a > 0.0 { c * inv / a } else { Vec3::ZERO };
@@ -131,7 +147,7 @@ unsafe fn write_rows_rgba(
             }
             Target::F32(ptr) => {
                 // SAFETY: as above.
-                let out = unsafe { row_slice(ptr, width, 4, rect, row as u32) };
+                let out = unsafe { row_slice(ptr, window, 4, part, y) };
                 for ((o, &c), &a) in out.chunks_exact_mut(4).zip(acc).zip(acc_a) {
                     o[0] = (c.x + 0.0) * inv;
                     o[1] = (c.y + 0.0) * inv;
@@ -169,27 +185,70 @@ mod tests {
         let target = Target::F32(SharedPtr(out.as_mut_ptr()));
         let rect = rect(1, 1, 3, 2);
         let accum = [Vec3::new(1.0, 2.0, 3.0), Vec3::new(-0.0, 4.0, 6.0)];
+        let window = super::Rect {
+            x0: 0,
+            y0: 0,
+            x1: 3,
+            y1: 2,
+        };
         // SAFETY: `out` is 3 x 2 x 3 and contains `rect`; one thread.
-        unsafe { write_rows(&target, 3, Encoding::Linear, 2, rect, &accum, None) };
+        unsafe {
+            write_rows(
+                &target,
+                window,
+                Encoding::Linear,
+                2,
+                (rect, rect),
+                &accum,
+                None,
+            )
+        };
         assert_eq!(out[..12], [9.0; 12]);
         assert_eq!(out[12..], [0.5, 1.0, 1.5, 0.0, 2.0, 3.0]);
         assert_eq!(out[15].to_bits(), 0, "+0, not -0");
     }
 
     #[test]
-    fn eight_bit_rows_are_encoded() {
-        let mut out = vec![7u8; 2 * 3];
-        let target = Target::U8(SharedPtr(out.as_mut_ptr()));
-        let rect = rect(1, 0, 2, 1);
-        // Linear codes: round(255 * sum / spp); sRGB: 1 stays 255.
-        // SAFETY: `out` is 2 x 1 x 3 and contains `rect`; one thread.
+    fn the_part_of_a_tile_inside_the_window_goes_to_the_window_image() {
+        // A 3 x 2 tile at (2, 4) of the frame, the window (3, 5)..(6, 7):
+        // the tile's pixels (3, 5) and (4, 5) are its row 1, columns 1, 2,
+        // and the window's row 0, columns 0, 1.
+        let tile = rect(2, 4, 5, 6);
+        let window = rect(3, 5, 6, 7);
+        let part = rect(3, 5, 5, 6);
+        let accum: Vec<Vec3> = (0..6).map(|i| Vec3::splat(i as f32)).collect();
+        let mut out = vec![9.0f32; 3 * 2 * 3];
+        let target = Target::F32(SharedPtr(out.as_mut_ptr()));
+        // SAFETY: `out` is the 3 x 2 x 3 window, `part` inside it and the tile; one thread.
         unsafe {
             write_rows(
                 &target,
-                2,
+                window,
+                Encoding::Linear,
+                1,
+                (tile, part),
+                &accum,
+                None,
+            )
+        };
+        assert_eq!(out[..9], [4.0, 4.0, 4.0, 5.0, 5.0, 5.0, 9.0, 9.0, 9.0]);
+        assert_eq!(out[9..], [9.0; 9]);
+    }
+
+    #[test]
+    fn eight_bit_rows_are_encoded() {
+        let mut out = vec![7u8; 2 * 3];
+        let target = Target::U8(SharedPtr(out.as_mut_ptr()));
+        let r = rect(1, 0, 2, 1);
+        // Linear codes: round(255 * sum / spp); sRGB: 1 stays 255.
+        // SAFETY: `out` is 2 x 1 x 3 and contains `r`; one thread.
+        unsafe {
+            write_rows(
+                &target,
+                rect(0, 0, 2, 1),
                 Encoding::Linear,
                 4,
-                rect,
+                (r, r),
                 &[Vec3::new(0.0, 2.0, 4.0)],
                 None,
             )
@@ -208,12 +267,32 @@ mod tests {
         let mut out8 = vec![7u8; 8];
         let t8 = Target::U8(SharedPtr(out8.as_mut_ptr()));
         // SAFETY: `out8` is 2 x 1 x 4 and contains `rect`; one thread.
-        unsafe { write_rows(&t8, 2, Encoding::Linear, 4, rect, &accum, Some(&alpha)) };
+        unsafe {
+            write_rows(
+                &t8,
+                rect,
+                Encoding::Linear,
+                4,
+                (rect, rect),
+                &accum,
+                Some(&alpha),
+            )
+        };
         assert_eq!(out8, [128, 255, 0, 128, 0, 0, 0, 0]);
         let mut out32 = vec![7f32; 8];
         let t32 = Target::F32(SharedPtr(out32.as_mut_ptr()));
         // SAFETY: `out32` is 2 x 1 x 4 and contains `rect`; one thread.
-        unsafe { write_rows(&t32, 2, Encoding::Linear, 4, rect, &accum, Some(&alpha)) };
+        unsafe {
+            write_rows(
+                &t32,
+                rect,
+                Encoding::Linear,
+                4,
+                (rect, rect),
+                &accum,
+                Some(&alpha),
+            )
+        };
         assert_eq!(out32, [0.25, 0.5, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0]);
     }
 }

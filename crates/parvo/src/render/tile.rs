@@ -24,8 +24,10 @@ use std::time::Instant;
 pub(super) struct Tiles {
     /// The image's RGB samples, in the requested format.
     pub(super) data: TexelData,
-    /// Tiles.
+    /// Tiles rendered.
     pub(super) count: usize,
+    /// Pixels of the tiles rendered (the denominator of `covered`).
+    pub(super) pixels: u64,
     /// Nanoseconds of the visibility passes, summed over the threads.
     pub(super) raster_ns: u64,
     /// Nanoseconds of the shading passes, summed over the threads.
@@ -38,19 +40,38 @@ pub(super) struct Tiles {
     pub(super) passes: u32,
 }
 
-/// Renders all tiles of `frame` in parallel into a `format` image, calling
-/// `progress` after each finished tile with (tiles done, tiles in all).
-/// Once `cancel` is true, the tiles not yet started are skipped (their
-/// pixels stay zero).
+/// Renders the tiles of `frame` that meet its crop window in parallel into
+/// a `format` image of the window's size, calling `progress` after each
+/// finished tile with (tiles done, tiles in all). Once `cancel` is true,
+/// the tiles not yet started are skipped (their pixels stay zero).
+///
+/// Tiles are always rendered whole, at their place in the full frame, and
+/// only the window's part is written: a span's depth steps from its first
+/// pixel in the tile, so cutting a tile elsewhere could change a depth
+/// tie, and a window's pixels would no longer be the full frame's.
 pub(super) fn render_tiles(
     frame: &Frame,
     format: PixelFormat,
     progress: Option<&(dyn Fn(usize, usize) + Sync)>,
     cancel: Option<&AtomicBool>,
 ) -> Tiles {
-    let tiles = (frame.bins.tiles_x * frame.bins.tiles_y) as usize;
+    let crop = frame.crop;
+    let (tx0, tx1) = (crop.x0 / TILE_SIZE, crop.x1.div_ceil(TILE_SIZE));
+    let (ty0, ty1) = (crop.y0 / TILE_SIZE, crop.y1.div_ceil(TILE_SIZE));
+    let tiles_x = frame.bins.tiles_x;
+    let list: Vec<usize> = (ty0..ty1)
+        .flat_map(|ty| (tx0..tx1).map(move |tx| (ty * tiles_x + tx) as usize))
+        .collect();
+    let tiles = list.len();
+    let pixels: u64 = list
+        .iter()
+        .map(|&t| {
+            let r = tile_rect(tiles_x, frame.width, frame.height, t);
+            r.width() as u64 * r.height() as u64
+        })
+        .sum();
     let done = AtomicUsize::new(0);
-    let (w, h) = (frame.width as usize, frame.height as usize);
+    let (w, h) = (crop.width() as usize, crop.height() as usize);
     let c = if frame.scene.image.transparent { 4 } else { 3 };
     let mut out8 = Vec::new();
     let mut out32 = Vec::new();
@@ -68,9 +89,8 @@ pub(super) fn render_tiles(
     let shade_ns = AtomicU64::new(0);
     let covered = AtomicU64::new(0);
     let passes = AtomicU32::new(0);
-    (0..tiles)
-        .into_par_iter()
-        .for_each_init(Scratch::default, |scratch, t| {
+    list.par_iter()
+        .for_each_init(Scratch::default, |scratch, &t| {
             if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return;
             }
@@ -91,6 +111,7 @@ pub(super) fn render_tiles(
     Tiles {
         data,
         count: tiles,
+        pixels,
         raster_ns: raster_ns.into_inner(),
         shade_ns: shade_ns.into_inner(),
         covered: covered.into_inner(),
@@ -299,15 +320,22 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
 
     // Box filter and encode
     let ta = Instant::now();
-    // SAFETY: `target` is the `width x height x 3` image, and this tile owns
-    // the rows of `rect` (tiles are disjoint).
+    let part = Rect {
+        x0: rect.x0.max(frame.crop.x0),
+        y0: rect.y0.max(frame.crop.y0),
+        x1: rect.x1.min(frame.crop.x1),
+        y1: rect.y1.min(frame.crop.y1),
+    };
+    // SAFETY: `target` is the crop window's image (3 or 4 channels as
+    // `transparent` says), `part` lies in the window and in `rect`, and this
+    // tile owns its rows (tiles are disjoint).
     unsafe {
         write_rows(
             target,
-            frame.width,
+            frame.crop,
             frame.scene.image.encoding,
             frame.spp,
-            rect,
+            (rect, part),
             &s.accum[..n],
             transparent.then(|| &s.accum_a[..n]),
         )
