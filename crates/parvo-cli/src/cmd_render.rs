@@ -8,8 +8,8 @@ use crate::sniff::{self, Input};
 use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
-    orbit_cameras, Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat,
-    RenderOptions, Scene, SceneLimits, Shadow, StageOptions, UpAxis,
+    Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat, RenderOptions,
+    Scene, SceneLimits, StageOptions, UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -272,15 +272,7 @@ fn run_model(
         })?;
         vec![c]
     } else {
-        let orbits: Vec<Orbit> = (0..frames)
-            .map(|i| Orbit {
-                azimuth_deg: orbit.azimuth_deg + 360.0 * i as f64 / frames as f64,
-                ..orbit
-            })
-            .collect();
-        let bounds = asset.bounds().expect("a loaded asset has triangles");
-        let aspect = stage.width as f64 / stage.height as f64;
-        orbit_cameras(bounds, &orbits, stage.fov_y_deg, aspect, stage.margin)
+        asset.turntable_cameras(orbit, frames, &stage)
     };
     let load_ms = ms(t0);
     for (i, camera) in cameras.into_iter().enumerate() {
@@ -297,18 +289,10 @@ fn run_model(
         }
         let bounds = asset.bounds().expect("a loaded asset has triangles");
         if args.ground {
-            add_ground(&mut scene, bounds);
+            scene.add_ground(bounds);
         }
         if args.shadows {
-            let radius = ((bounds[1] - bounds[0]).length() / 2.0).max(1e-9) as f32;
-            if let Some(key) = scene.lights.first_mut() {
-                key.shadow = Some(Shadow {
-                    map_size: 2048,
-                    bias: 0.002 * radius,
-                    slope_bias: 1.5,
-                    pcf: 2.5,
-                });
-            }
+            scene.add_key_shadow(bounds);
         }
         let out = if args.turntable.is_some() {
             frame_path(&args.output, i, frames)
@@ -333,40 +317,6 @@ fn run_model(
         )?;
     }
     Ok(())
-}
-
-/// `--ground`: a grey square plane at the bottom of `bounds`, six times the
-/// box's larger horizontal side.
-fn add_ground(scene: &mut Scene, bounds: [parvo::glam::DVec3; 2]) {
-    use parvo::glam::{Vec2, Vec3};
-    let [lo, hi] = bounds;
-    let c = ((lo + hi) / 2.0).as_vec3();
-    let h = (3.0 * (hi.x - lo.x).max(hi.z - lo.z).max(1e-9)) as f32;
-    let y = lo.y as f32;
-    let mesh = parvo::Mesh {
-        positions: vec![
-            Vec3::new(c.x - h, y, c.z - h),
-            Vec3::new(c.x - h, y, c.z + h),
-            Vec3::new(c.x + h, y, c.z + h),
-            Vec3::new(c.x + h, y, c.z - h),
-        ],
-        normals: vec![Vec3::Y; 4],
-        uvs: vec![Vec2::ZERO; 4],
-        indices: vec![[0, 1, 2], [0, 2, 3]],
-        ..Default::default()
-    };
-    scene.materials.push(parvo::Material {
-        m_amb: Vec3::splat(0.6),
-        m_diff: Vec3::splat(0.6),
-        m_spec: Vec3::splat(0.05),
-        ..Default::default()
-    });
-    scene.material_names.push("ground".into());
-    scene.objects.push(parvo::Object {
-        name: "ground".into(),
-        mesh,
-        material: scene.materials.len() - 1,
-    });
 }
 
 /// `--background`: transparent, or an opaque colour.

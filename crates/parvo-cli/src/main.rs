@@ -4,6 +4,7 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 mod arg_values;
+mod cmd_batch;
 mod cmd_compare;
 mod cmd_info;
 mod cmd_mipmap;
@@ -43,6 +44,8 @@ enum Command {
     Compare(cmd_compare::Args),
     /// Bake a height map into a tangent-space normal map.
     Normalmap(cmd_normalmap::Args),
+    /// Render a jobs file (TOML, docs/batch.md) into a folder, on all cores.
+    Batch(cmd_batch::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Some(Command::Texture(a)) => cmd_texture::run(a),
         Some(Command::Compare(a)) => cmd_compare::run(a),
         Some(Command::Normalmap(a)) => cmd_normalmap::run(a),
+        Some(Command::Batch(a)) => cmd_batch::run(a),
         None => cmd_render::run_default(),
     };
     match result {

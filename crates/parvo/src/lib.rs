@@ -7,6 +7,7 @@
 #![warn(missing_docs)]
 
 mod assets;
+mod batch;
 mod camera;
 mod color;
 mod compare;
@@ -57,6 +58,10 @@ pub use texture::procedural::{
 };
 pub use texture::{Texture, TextureEvalContext};
 // The renderer.
+pub use batch::{
+    render_task, BandWriter, BatchBackground, BatchSettings, BatchView, InputCache, Jobs, Task,
+    TaskInput, TaskRender, MAX_TASKS,
+};
 pub use camera::Camera;
 pub use displace::{displace, View};
 pub use geometry::{Mesh, MeshData};

@@ -44,6 +44,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     ("assets", &["assets"]),
     ("scene", &["scene"]),
     ("renderer", &["render"]),
+    ("batch", &["batch"]),
 ];
 
 /// Longest source file, in lines.

@@ -27,3 +27,4 @@ mod texture;
 
 pub use limits::SceneLimits;
 pub use resolved::{Object, Scene};
+pub(crate) use resolver::location;

@@ -8,7 +8,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// "line L, column C" of byte offset `at`, with the line's text.
-pub(super) fn location(text: &str, at: usize) -> String {
+pub(crate) fn location(text: &str, at: usize) -> String {
     let at = at.min(text.len());
     let before = &text[..at];
     let line = before.matches('\n').count() + 1;

@@ -3,8 +3,11 @@
 //! ([`light_rig`]).
 
 use super::resolved::{Object, Scene};
-use crate::assets::{light_rig, orbit_cameras, Asset, StageOptions};
+use crate::assets::{light_rig, orbit_cameras, Asset, Orbit, StageOptions};
 use crate::camera::Camera;
+use crate::geometry::Mesh;
+use crate::light::Shadow;
+use crate::material::Material;
 use crate::output::ImageSettings;
 use crate::shading::ShadingMode;
 use glam::{DMat4, DVec3, Vec3};
@@ -25,6 +28,30 @@ impl Asset {
             options.margin,
         )[0];
         self.scene_with_camera(camera, options)
+    }
+
+    /// The cameras of a turntable of `frames` frames starting at `orbit`
+    /// (azimuth steps of 360° / frames), all at the distance that frames
+    /// the model from every one of them (the turntable does not breathe);
+    /// one frame is the camera of [`Asset::stage`]. Empty for an asset
+    /// without triangles.
+    pub fn turntable_cameras(
+        &self,
+        orbit: Orbit,
+        frames: u32,
+        options: &StageOptions,
+    ) -> Vec<Camera> {
+        let Some(bounds) = self.bounds() else {
+            return Vec::new();
+        };
+        let orbits: Vec<Orbit> = (0..frames.max(1))
+            .map(|i| Orbit {
+                azimuth_deg: orbit.azimuth_deg + 360.0 * i as f64 / frames.max(1) as f64,
+                ..orbit
+            })
+            .collect();
+        let aspect = options.width.max(1) as f64 / options.height.max(1) as f64;
+        orbit_cameras(bounds, &orbits, options.fov_y_deg, aspect, options.margin)
     }
 
     /// Like [`Asset::stage`], with a given camera (one frame of a turntable,
@@ -60,6 +87,58 @@ impl Asset {
             lights: light_rig(&camera),
             input_files: self.input_files.clone(),
             warnings: self.warnings.clone(),
+        }
+    }
+}
+
+impl Scene {
+    /// A grey square ground plane (material `ground`) at the bottom of
+    /// `bounds` (a model's box, y up), six times the box's larger
+    /// horizontal side: it catches the model's shadow.
+    pub fn add_ground(&mut self, bounds: [DVec3; 2]) {
+        use glam::Vec2;
+        let [lo, hi] = bounds;
+        let c = ((lo + hi) / 2.0).as_vec3();
+        let h = (3.0 * (hi.x - lo.x).max(hi.z - lo.z).max(1e-9)) as f32;
+        let y = lo.y as f32;
+        let mesh = Mesh {
+            positions: vec![
+                Vec3::new(c.x - h, y, c.z - h),
+                Vec3::new(c.x - h, y, c.z + h),
+                Vec3::new(c.x + h, y, c.z + h),
+                Vec3::new(c.x + h, y, c.z - h),
+            ],
+            normals: vec![Vec3::Y; 4],
+            uvs: vec![Vec2::ZERO; 4],
+            indices: vec![[0, 1, 2], [0, 2, 3]],
+            ..Default::default()
+        };
+        self.materials.push(Material {
+            m_amb: Vec3::splat(0.6),
+            m_diff: Vec3::splat(0.6),
+            m_spec: Vec3::splat(0.05),
+            ..Default::default()
+        });
+        self.material_names.push("ground".into());
+        self.objects.push(Object {
+            name: "ground".into(),
+            mesh,
+            material: self.materials.len() - 1,
+        });
+    }
+
+    /// The first light (the rig's key light) casts a soft shadow: a 2048²
+    /// map, PCF radius 2.5 texels, the depth bias scaled to the model's
+    /// `bounds`.
+    pub fn add_key_shadow(&mut self, bounds: [DVec3; 2]) {
+        let radius = ((bounds[1] - bounds[0]).length() / 2.0).max(1e-9) as f32;
+        if let Some(key) = self.lights.first_mut() {
+            key.shadow = Some(Shadow {
+                map_size: 2048,
+                bias: 0.002 * radius,
+                slope_bias: 1.5,
+                pcf: 2.5,
+            });
         }
     }
 }

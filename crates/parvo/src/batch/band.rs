@@ -1,0 +1,172 @@
+//! The band writer: a PNG written row band by row band into a temporary
+//! file beside the output, renamed over it once the last row is in. The
+//! writer holds one band at a time, never the frame.
+
+use crate::error::{Error, Result};
+use crate::image::{Image, TexelData};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+
+/// The temporary file, remembering the first write error: the PNG
+/// encoder writes its last chunk when dropped, where errors are lost.
+struct Checked {
+    file: std::fs::File,
+    error: Arc<Mutex<Option<std::io::Error>>>,
+}
+
+impl Write for Checked {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let r = self.file.write(buf);
+        if let Err(e) = &r {
+            let mut slot = self.error.lock().unwrap_or_else(|p| p.into_inner());
+            slot.get_or_insert(std::io::Error::new(e.kind(), e.to_string()));
+        }
+        r
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+/// An 8-bit RGB or RGBA PNG being written in row bands, top to bottom.
+///
+/// Every output of a batch goes through it, banded or not, so a frame
+/// rendered in bands and the same frame rendered whole give the same file,
+/// byte for byte. Dropped before [`BandWriter::finish`], it removes its
+/// temporary file and the output is not touched.
+pub struct BandWriter {
+    path: PathBuf,
+    tmp: PathBuf,
+    width: u32,
+    height: u32,
+    channels: u8,
+    rows: u32,
+    stream: Option<png::StreamWriter<'static, Checked>>,
+    file: std::fs::File,
+    error: Arc<Mutex<Option<std::io::Error>>>,
+}
+
+impl BandWriter {
+    /// Starts `path`: `width x height` pixels of `channels` (3 or 4) 8-bit
+    /// samples.
+    pub fn create(path: &Path, width: u32, height: u32, channels: u8) -> Result<BandWriter> {
+        if !(channels == 3 || channels == 4) || width == 0 || height == 0 {
+            return Err(Error::Parameter(format!(
+                "{}: a band writer takes a non-empty RGB or RGBA image",
+                path.display()
+            )));
+        }
+        let tmp = crate::io::temp_path(path)?;
+        let file = std::fs::File::create(&tmp).map_err(|e| Error::io(path, e))?;
+        let error = Arc::new(Mutex::new(None));
+        let checked = Checked {
+            file: file.try_clone().map_err(|e| Error::io(path, e))?,
+            error: error.clone(),
+        };
+        let mut w = BandWriter {
+            path: path.to_path_buf(),
+            tmp,
+            width,
+            height,
+            channels,
+            rows: 0,
+            stream: None,
+            file,
+            error,
+        };
+        let mut enc = png::Encoder::new(checked, width, height);
+        enc.set_color(if channels == 4 {
+            png::ColorType::Rgba
+        } else {
+            png::ColorType::Rgb
+        });
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Balanced);
+        enc.set_filter(png::Filter::Adaptive);
+        let stream = enc
+            .write_header()
+            .and_then(|h| h.into_stream_writer())
+            .map_err(|e| w.encoding(e))?;
+        w.stream = Some(stream);
+        Ok(w)
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u32 {
+        self.rows
+    }
+
+    fn encoding(&self, e: impl std::fmt::Display) -> Error {
+        Error::encoding(&self.path, e.to_string())
+    }
+
+    /// Appends the next band: an 8-bit image as wide as the output with the
+    /// output's channels.
+    pub fn write_band(&mut self, band: &Image) -> Result<()> {
+        let TexelData::U8(data) = band.data() else {
+            return Err(Error::Parameter(format!(
+                "{}: a band must be 8-bit",
+                self.path.display()
+            )));
+        };
+        if band.width() != self.width
+            || band.channels() != self.channels
+            || self.rows + band.height() > self.height
+        {
+            return Err(Error::Parameter(format!(
+                "{}: a {}x{} band of {} channels does not fit rows {}.. of the {}x{} image of {} channels",
+                self.path.display(),
+                band.width(),
+                band.height(),
+                band.channels(),
+                self.rows,
+                self.width,
+                self.height,
+                self.channels
+            )));
+        }
+        let stream = self.stream.as_mut().expect("the stream lives until finish");
+        let r = stream.write_all(data);
+        r.map_err(|e| Error::io(&self.path, e))?;
+        self.rows += band.height();
+        Ok(())
+    }
+
+    /// Ends the PNG and renames it over the output; an error if rows are
+    /// missing.
+    pub fn finish(mut self) -> Result<()> {
+        if self.rows != self.height {
+            return Err(Error::Parameter(format!(
+                "{}: {} of {} rows written",
+                self.path.display(),
+                self.rows,
+                self.height
+            )));
+        }
+        let stream = self.stream.take().expect("the stream lives until finish");
+        // `finish` writes the image data's end; dropping the stream then
+        // writes the end chunk.
+        stream.finish().map_err(|e| self.encoding(e))?;
+        if let Some(e) = self.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            return Err(Error::io(&self.path, e));
+        }
+        self.file
+            .sync_all()
+            .and_then(|()| std::fs::rename(&self.tmp, &self.path))
+            .map_err(|e| Error::io(&self.path, e))?;
+        self.tmp = PathBuf::new();
+        Ok(())
+    }
+}
+
+impl Drop for BandWriter {
+    fn drop(&mut self) {
+        // Unfinished (an error, or a cancelled batch): no partial output.
+        drop(self.stream.take());
+        if !self.tmp.as_os_str().is_empty() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}

@@ -1,0 +1,19 @@
+//! Batch rendering: a jobs file (TOML, docs/batch.md) expanded into tasks
+//! with stable ids, in a deterministic order; rendering one task from
+//! inputs loaded once per process; and the band writer that streams a
+//! frame's row bands into its PNG.
+//!
+//! The executors (the CLI's `parvo batch`, the Python package's Ray
+//! executor) only schedule tasks, stitch bands and keep the manifest:
+//! the same jobs give the same tasks and the same bytes anywhere.
+
+mod band;
+mod desc;
+mod jobs;
+mod task;
+
+pub use band::BandWriter;
+pub use jobs::{Jobs, MAX_TASKS};
+pub use task::{
+    render_task, BatchBackground, BatchSettings, BatchView, InputCache, Task, TaskInput, TaskRender,
+};
