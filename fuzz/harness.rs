@@ -103,6 +103,7 @@ fn render_small(mut scene: Scene, pick: usize) {
         progress: None,
         cancel: None,
         unclamped_light: false,
+        crop: None,
     };
     if let Ok(r) = parvo::render(&scene, &options) {
         assert_eq!(

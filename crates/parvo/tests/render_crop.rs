@@ -159,7 +159,7 @@ fn bad_windows_are_errors_and_the_memory_limit_counts_the_window() {
             crop: Some(crop),
             ..Default::default()
         };
-        let e = render(&s, &options).err().expect("an error").to_string();
+        let e = render(&s, &options).expect_err("an error").to_string();
         assert!(e.contains("crop window"), "{e}");
     }
     // A frame over the memory limit renders in a band under it.

@@ -170,3 +170,71 @@ impl Drop for BandWriter {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::color::ColorSpace;
+
+    fn band(w: u32, h: u32, v: u8) -> Image {
+        Image::new(
+            w,
+            h,
+            3,
+            ColorSpace::Srgb,
+            TexelData::U8(vec![v; (w * h * 3) as usize]),
+        )
+        .unwrap()
+    }
+
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("parvo-band-{}-{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn bands_make_the_image_and_the_file_appears_when_complete() {
+        let d = dir("ok");
+        let out = d.join("a.png");
+        let mut w = BandWriter::create(&out, 5, 3, 3).unwrap();
+        w.write_band(&band(5, 1, 10)).unwrap();
+        assert!(!out.exists(), "not before the last row");
+        w.write_band(&band(5, 2, 200)).unwrap();
+        w.finish().unwrap();
+        let img = Image::open(&out, &Default::default()).unwrap();
+        let TexelData::U8(px) = img.data() else {
+            panic!("8-bit")
+        };
+        assert_eq!((img.width(), img.height()), (5, 3));
+        assert_eq!(px[..15], [10; 15]);
+        assert_eq!(px[15..], [200; 30]);
+        assert_eq!(
+            std::fs::read_dir(&d).unwrap().count(),
+            1,
+            "no temporary file left"
+        );
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_wrong_band_or_missing_rows_leave_no_file() {
+        let d = dir("bad");
+        let out = d.join("a.png");
+        let mut w = BandWriter::create(&out, 5, 3, 3).unwrap();
+        assert!(w.write_band(&band(4, 1, 0)).is_err(), "too narrow");
+        assert!(w.write_band(&band(5, 4, 0)).is_err(), "too many rows");
+        w.write_band(&band(5, 2, 0)).unwrap();
+        let e = w.finish().unwrap_err().to_string();
+        assert!(e.contains("2 of 3 rows"), "{e}");
+        let w = BandWriter::create(&out, 5, 3, 3).unwrap();
+        drop(w);
+        assert_eq!(
+            std::fs::read_dir(&d).unwrap().count(),
+            0,
+            "nothing left behind"
+        );
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}

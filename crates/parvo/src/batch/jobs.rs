@@ -487,3 +487,108 @@ impl Expander<'_> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A folder with an (empty) model and scene file, for the existence checks.
+    fn inputs() -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("parvo-jobs-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("truck.glb"), b"").unwrap();
+        std::fs::write(dir.join("x.toml"), b"").unwrap();
+        dir
+    }
+
+    fn expand(text: &str) -> Result<Jobs> {
+        Jobs::from_toml(text, Path::new("jobs.toml"), &inputs())
+    }
+
+    #[test]
+    fn views_frames_and_bands_expand_in_order_with_stable_ids() {
+        let text = r#"
+[defaults]
+width = 320
+height = 240
+tiles = 2
+
+[[render]]
+model = "truck.glb"
+views = ["iso", "90,20"]
+turntable = 2
+output = "{name}_{view}_{frame}.png"
+
+[[render]]
+scene = "x.toml"
+tiles = 1
+spp = 4
+"#;
+        let jobs = expand(text).unwrap();
+        let ids: Vec<&str> = jobs.tasks.iter().map(|t| t.id.as_str()).collect();
+        assert_eq!(
+            ids,
+            [
+                "truck_iso_000.png#1/2",
+                "truck_iso_000.png#2/2",
+                "truck_iso_001.png#1/2",
+                "truck_iso_001.png#2/2",
+                "truck_90_20_000.png#1/2",
+                "truck_90_20_000.png#2/2",
+                "truck_90_20_001.png#1/2",
+                "truck_90_20_001.png#2/2",
+                "x.png",
+            ]
+        );
+        assert_eq!(jobs.outputs().len(), 5);
+        let t = &jobs.tasks[5];
+        assert_eq!((t.band, t.bands, t.job, t.line), (1, 2, 0, 7));
+        assert_eq!(
+            t.input,
+            TaskInput::Model {
+                view: BatchView::Orbit(Orbit::parse("90,20").unwrap()),
+                frame: 0,
+                frames: 2
+            }
+        );
+        assert_eq!(t.settings.width, Some(320));
+        let x = &jobs.tasks[8];
+        assert_eq!(
+            (x.settings.spp, x.settings.height, x.line),
+            (Some(4), Some(240), 14)
+        );
+        // The same text expands the same way.
+        assert_eq!(expand(text).unwrap(), jobs);
+    }
+
+    #[test]
+    fn default_outputs_name_views_and_frames_only_when_there_are_several() {
+        let one = expand("[[render]]\nmodel = \"truck.glb\"\n").unwrap();
+        assert_eq!(one.outputs(), ["truck.png"]);
+        let views =
+            expand("[[render]]\nmodel = \"truck.glb\"\nviews = [\"front\", \"top\"]\n").unwrap();
+        assert_eq!(views.outputs(), ["truck_front.png", "truck_top.png"]);
+        let turn = expand("[[render]]\nmodel = \"truck.glb\"\nturntable = 2\n").unwrap();
+        assert_eq!(turn.outputs(), ["truck_000.png", "truck_001.png"]);
+    }
+
+    #[test]
+    fn errors_name_the_line() {
+        let e = expand("[[render]]\nmodel = \"truck.glb\"\n\n[[render]]\nmodel = \"truck.glb\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 4") && e.contains("written twice"), "{e}");
+        let e = expand("[[render]]\nscene = \"x.toml\"\nviews = [\"iso\"]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("for models"), "{e}");
+        let e = expand("[[render]]\nmodel = \"truck.glb\"\nbackground = [1, 2]\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 3") && e.contains("background"), "{e}");
+        let e = expand("[defaults]\nthreads = 0\n[[render]]\nmodel = \"truck.glb\"\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 2") && e.contains("threads"), "{e}");
+    }
+}
