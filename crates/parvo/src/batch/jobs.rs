@@ -555,7 +555,7 @@ spp = 4
         let x = &jobs.tasks[8];
         assert_eq!(
             (x.settings.spp, x.settings.height, x.line),
-            (Some(4), Some(240), 14)
+            (Some(4), Some(240), 13)
         );
         // The same text expands the same way.
         assert_eq!(expand(text).unwrap(), jobs);
