@@ -8,8 +8,8 @@ use crate::sniff::{self, Input};
 use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
-    orbit_cameras, Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat,
-    RenderOptions, Scene, SceneLimits, Shadow, StageOptions, UpAxis,
+    Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat, RenderOptions,
+    Scene, SceneLimits, StageOptions, UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -54,6 +54,12 @@ pub struct Args {
     /// texture's own `max_aniso`, else 16].
     #[arg(long, value_name = "RATIO", value_parser = arg_values::max_aniso, allow_negative_numbers = true)]
     pub max_aniso: Option<f32>,
+    /// Render only the pixels X0..X1 x Y0..Y1 of the frame (the end column
+    /// and row excluded): the image is the window's size and its pixels are
+    /// byte for byte the full render's (bands rendered apart stitch into
+    /// the unsplit image) [default: the whole frame].
+    #[arg(long, value_name = "X0,Y0,X1,Y1", value_parser = arg_values::crop)]
+    pub crop: Option<parvo::Crop>,
     /// Print one JSON line of timings to stdout.
     #[arg(long)]
     pub stats: bool,
@@ -190,7 +196,7 @@ pub fn run(args: Args) -> CliResult {
             &scene,
             format,
             debug,
-            args.unclamped_light,
+            (args.unclamped_light, args.crop),
             &args.output,
             args.repeat,
             args.stats,
@@ -266,15 +272,7 @@ fn run_model(
         })?;
         vec![c]
     } else {
-        let orbits: Vec<Orbit> = (0..frames)
-            .map(|i| Orbit {
-                azimuth_deg: orbit.azimuth_deg + 360.0 * i as f64 / frames as f64,
-                ..orbit
-            })
-            .collect();
-        let bounds = asset.bounds().expect("a loaded asset has triangles");
-        let aspect = stage.width as f64 / stage.height as f64;
-        orbit_cameras(bounds, &orbits, stage.fov_y_deg, aspect, stage.margin)
+        asset.turntable_cameras(orbit, frames, &stage)
     };
     let load_ms = ms(t0);
     for (i, camera) in cameras.into_iter().enumerate() {
@@ -291,18 +289,10 @@ fn run_model(
         }
         let bounds = asset.bounds().expect("a loaded asset has triangles");
         if args.ground {
-            add_ground(&mut scene, bounds);
+            scene.add_ground(bounds);
         }
         if args.shadows {
-            let radius = ((bounds[1] - bounds[0]).length() / 2.0).max(1e-9) as f32;
-            if let Some(key) = scene.lights.first_mut() {
-                key.shadow = Some(Shadow {
-                    map_size: 2048,
-                    bias: 0.002 * radius,
-                    slope_bias: 1.5,
-                    pcf: 2.5,
-                });
-            }
+            scene.add_key_shadow(bounds);
         }
         let out = if args.turntable.is_some() {
             frame_path(&args.output, i, frames)
@@ -314,7 +304,7 @@ fn run_model(
             &scene,
             format,
             debug,
-            args.unclamped_light,
+            (args.unclamped_light, args.crop),
             &out,
             args.repeat,
             args.stats,
@@ -327,40 +317,6 @@ fn run_model(
         )?;
     }
     Ok(())
-}
-
-/// `--ground`: a grey square plane at the bottom of `bounds`, six times the
-/// box's larger horizontal side.
-fn add_ground(scene: &mut Scene, bounds: [parvo::glam::DVec3; 2]) {
-    use parvo::glam::{Vec2, Vec3};
-    let [lo, hi] = bounds;
-    let c = ((lo + hi) / 2.0).as_vec3();
-    let h = (3.0 * (hi.x - lo.x).max(hi.z - lo.z).max(1e-9)) as f32;
-    let y = lo.y as f32;
-    let mesh = parvo::Mesh {
-        positions: vec![
-            Vec3::new(c.x - h, y, c.z - h),
-            Vec3::new(c.x - h, y, c.z + h),
-            Vec3::new(c.x + h, y, c.z + h),
-            Vec3::new(c.x + h, y, c.z - h),
-        ],
-        normals: vec![Vec3::Y; 4],
-        uvs: vec![Vec2::ZERO; 4],
-        indices: vec![[0, 1, 2], [0, 2, 3]],
-        ..Default::default()
-    };
-    scene.materials.push(parvo::Material {
-        m_amb: Vec3::splat(0.6),
-        m_diff: Vec3::splat(0.6),
-        m_spec: Vec3::splat(0.05),
-        ..Default::default()
-    });
-    scene.material_names.push("ground".into());
-    scene.objects.push(parvo::Object {
-        name: "ground".into(),
-        mesh,
-        material: scene.materials.len() - 1,
-    });
 }
 
 /// `--background`: transparent, or an opaque colour.
@@ -404,7 +360,7 @@ pub fn run_default() -> CliResult {
         &scene,
         PixelFormat::U8,
         DebugView::Off,
-        false,
+        (false, None),
         &out,
         1,
         false,
@@ -476,7 +432,7 @@ fn render_and_save(
     scene: &Scene,
     format: PixelFormat,
     debug: DebugView,
-    unclamped_light: bool,
+    (unclamped_light, crop): (bool, Option<parvo::Crop>),
     out: &Path,
     repeat: u32,
     stats: bool,
@@ -509,6 +465,7 @@ fn render_and_save(
         debug,
         progress: Some(&progress),
         unclamped_light,
+        crop,
         ..Default::default()
     };
     let mut runs = Vec::with_capacity(repeat as usize);
@@ -520,7 +477,7 @@ fn render_and_save(
     }
     bar.finish_and_clear();
     let rendered = last.expect("repeat >= 1");
-    let (w, h) = (scene.image.width, scene.image.height);
+    let (w, h) = (rendered.image.width(), rendered.image.height());
     if rendered.stats.looks_blank(w, h) {
         let msg = format!(
             "{}: the frame shows almost nothing ({:.4} % of the samples hit a surface){}{}",
@@ -543,8 +500,8 @@ fn render_and_save(
         let m = runs[runs.len() / 2];
         let line = serde_json::json!({
             "scene": scene.path.display().to_string(),
-            "width": scene.image.width,
-            "height": scene.image.height,
+            "width": w,
+            "height": h,
             "spp": scene.image.spp,
             "threads": rayon::current_num_threads(),
             "triangles": m.triangles,
