@@ -9,6 +9,7 @@ mod cmd_info;
 mod cmd_mipmap;
 mod cmd_normalmap;
 mod cmd_render;
+mod cmd_serve;
 mod cmd_texture;
 mod mask;
 mod outpath;
@@ -43,6 +44,8 @@ enum Command {
     Compare(cmd_compare::Args),
     /// Bake a height map into a tangent-space normal map.
     Normalmap(cmd_normalmap::Args),
+    /// Serve the web explorer: pick a scene, change filters, inspect pixels.
+    Serve(cmd_serve::Args),
 }
 
 fn main() -> ExitCode {
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Some(Command::Texture(a)) => cmd_texture::run(a),
         Some(Command::Compare(a)) => cmd_compare::run(a),
         Some(Command::Normalmap(a)) => cmd_normalmap::run(a),
+        Some(Command::Serve(a)) => cmd_serve::run(a),
         None => cmd_render::run_default(),
     };
     match result {

@@ -67,11 +67,13 @@ mod prefix;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 mod taps;
+mod trace;
 mod trilinear;
 mod view;
 
 pub use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
 pub use lod::LookupInfo;
+pub use trace::{LookupTrace, TraceProbe};
 
 use crate::mipmap::MipPyramid;
 use formats::{Format, Wide, U8};
