@@ -80,7 +80,7 @@ async function renderSide(side, quick, gen) {
   urls[side] = URL.createObjectURL(blob);
   await new Promise((ok) => { img.onload = ok; img.onerror = ok; img.src = urls[side]; });
   img.dataset.full = quick ? "0" : "1";
-  return { render: Number(r.headers.get("x-render-ms")), total: performance.now() - t0 };
+  return { render: Number(r.headers.get("x-render-ms")), cached: r.headers.get("x-cache") === "hit", total: performance.now() - t0 };
 }
 
 /// A quick low-resolution frame of every side, then (unless `quickOnly`) the full one.
@@ -106,7 +106,7 @@ async function refresh(quickOnly) {
 
 function showTiming(t, quick) {
   if (t.includes(null)) return;
-  const parts = t.map((x, i) => `${t.length > 1 ? (i ? "right " : "left ") : ""}${x.render.toFixed(1)} ms render, ${x.total.toFixed(0)} ms round trip`);
+  const parts = t.map((x, i) => `${t.length > 1 ? (i ? "right " : "left ") : ""}${x.cached ? "cached" : `${x.render.toFixed(1)} ms render`}, ${x.total.toFixed(0)} ms round trip`);
   const { w, h } = size();
   $("timing").textContent = `${quick ? "preview" : `${w}×${h}`}: ${parts.join("; ")}`;
 }

@@ -255,6 +255,7 @@ fn render_query(
 struct Frame {
     image: Arc<Image>,
     render_ms: f64,
+    cached: bool,
 }
 
 /// Renders `p` (or takes it from the image cache); call inside a job.
@@ -264,6 +265,7 @@ fn render_frame(st: &State, p: &RenderParams, cancel: Option<&AtomicBool>) -> Ap
         return Ok(Frame {
             image: img.clone(),
             render_ms: 0.0,
+            cached: true,
         });
     }
     let l = loaded(st, &p.scene)?;
@@ -284,7 +286,11 @@ fn render_frame(st: &State, p: &RenderParams, cancel: Option<&AtomicBool>) -> Ap
         c.pop_front();
     }
     c.push_back((key, image.clone()));
-    Ok(Frame { image, render_ms })
+    Ok(Frame {
+        image,
+        render_ms,
+        cached: false,
+    })
 }
 
 /// Registers a render of `client`: cancels its previous one.
@@ -333,6 +339,10 @@ async fn render(AxState(st): AxState<Arc<State>>, RawQuery(q): RawQuery) -> ApiR
     h.insert("x-render-ms", num(frame.render_ms));
     h.insert("x-total-ms", num(t0.elapsed().as_secs_f64() * 1000.0));
     h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
+    h.insert(
+        "x-cache",
+        HeaderValue::from_static(if frame.cached { "hit" } else { "miss" }),
+    );
     Ok(resp)
 }
 
