@@ -34,8 +34,9 @@ pub struct State {
     caps: Caps,
     jobs: Arc<Semaphore>,
     queue_wait: Duration,
-    scenes: Mutex<VecDeque<(String, Arc<Loaded>)>>,
-    images: Mutex<VecDeque<(String, Arc<Image>)>>,
+    scenes: Mutex<VecDeque<Cached>>,
+    /// (scene id, settings, image).
+    images: Mutex<VecDeque<(String, String, Arc<Image>)>>,
     clients: Mutex<HashMap<String, Arc<AtomicBool>>>,
 }
 
@@ -51,6 +52,21 @@ impl State {
             clients: Mutex::new(HashMap::new()),
         })
     }
+}
+
+/// A loaded scene, with the modification times of the files it read.
+struct Cached {
+    id: String,
+    stamp: Vec<Option<std::time::SystemTime>>,
+    files: Vec<std::path::PathBuf>,
+    loaded: Arc<Loaded>,
+}
+
+fn stamp(files: &[std::path::PathBuf]) -> Vec<Option<std::time::SystemTime>> {
+    files
+        .iter()
+        .map(|f| std::fs::metadata(f).and_then(|m| m.modified()).ok())
+        .collect()
 }
 
 /// An error answer: a status and a JSON `{"error": message}`.
@@ -148,19 +164,41 @@ async fn job<T: Send + 'static>(
 /// The loaded scene or model of `id` (from the cache, or loaded now; call
 /// inside a job).
 fn loaded(st: &State, id: &str) -> ApiResult<Arc<Loaded>> {
-    if let Some((_, l)) = lock(&st.scenes).iter().find(|(k, _)| k == id) {
-        return Ok(l.clone());
+    {
+        let mut c = lock(&st.scenes);
+        if let Some(k) = c.iter().position(|e| e.id == id) {
+            // Unchanged on disk: the cached one; else reloaded (and its
+            // rendered images forgotten).
+            if stamp(&c[k].files) == c[k].stamp {
+                return Ok(c[k].loaded.clone());
+            }
+            c.remove(k);
+            lock(&st.images).retain(|(sid, _, _)| sid != id);
+        }
     }
     let src = st.catalog.resolve(id).map_err(lookup_error)?;
-    let l = Arc::new(match src {
-        Source::Scene(p) => Loaded::Scene(Scene::load(&p)?),
-        Source::Model(p) => Loaded::Model(parvo::Asset::load(&p, &AssetOptions::default())?),
-    });
+    let (loaded, files) = match src {
+        Source::Scene(p) => {
+            let s = Scene::load(&p)?;
+            let files = s.input_files.clone();
+            (Loaded::Scene(s), files)
+        }
+        Source::Model(p) => (
+            Loaded::Model(parvo::Asset::load(&p, &AssetOptions::default())?),
+            vec![p],
+        ),
+    };
+    let l = Arc::new(loaded);
     let mut c = lock(&st.scenes);
     if c.len() >= SCENE_CACHE {
         c.pop_front();
     }
-    c.push_back((id.to_string(), l.clone()));
+    c.push_back(Cached {
+        id: id.to_string(),
+        stamp: stamp(&files),
+        files,
+        loaded: l.clone(),
+    });
     Ok(l)
 }
 
@@ -261,14 +299,15 @@ struct Frame {
 /// Renders `p` (or takes it from the image cache); call inside a job.
 fn render_frame(st: &State, p: &RenderParams, cancel: Option<&AtomicBool>) -> ApiResult<Frame> {
     let key = format!("{p:?}");
-    if let Some((_, img)) = lock(&st.images).iter().find(|(k, _)| *k == key) {
+    // Loaded first: an edited scene file drops its cached images.
+    let l = loaded(st, &p.scene)?;
+    if let Some((_, _, img)) = lock(&st.images).iter().find(|(_, k, _)| *k == key) {
         return Ok(Frame {
             image: img.clone(),
             render_ms: 0.0,
             cached: true,
         });
     }
-    let l = loaded(st, &p.scene)?;
     let scene = l.scene_for(p)?;
     let t0 = Instant::now();
     let r = parvo::render(
@@ -285,7 +324,7 @@ fn render_frame(st: &State, p: &RenderParams, cancel: Option<&AtomicBool>) -> Ap
     if c.len() >= IMAGE_CACHE {
         c.pop_front();
     }
-    c.push_back((key, image.clone()));
+    c.push_back((p.scene.clone(), key, image.clone()));
     Ok(Frame {
         image,
         render_ms,

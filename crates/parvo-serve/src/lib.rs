@@ -62,7 +62,11 @@ impl Server {
     /// Binds `config.host:config.port` and extracts the built-in scenes.
     pub async fn bind(config: &Config) -> std::io::Result<Server> {
         let catalog = Catalog::new(&config.root)?;
-        let addr = format!("{}:{}", config.host, config.port);
+        let addr = if config.host.contains(':') && !config.host.starts_with('[') {
+            format!("[{}]:{}", config.host, config.port) // IPv6
+        } else {
+            format!("{}:{}", config.host, config.port)
+        };
         let listener = tokio::net::TcpListener::bind(&addr)
             .await
             .map_err(|e| std::io::Error::new(e.kind(), format!("cannot listen on {addr}: {e}")))?;

@@ -193,6 +193,16 @@ async fn renders_are_pngs_with_the_cli_settings() {
         .get("/api/render?scene=root:sub/plane.toml&width=96&height=54&filter=nearest")
         .await;
     assert_eq!(png(&r), ia);
+    // An edited scene file is loaded again (not the cached scene or image).
+    let file = s._root.path().join("sub/plane.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::thread::sleep(Duration::from_millis(20));
+    std::fs::write(&file, text.replace("fov_y = 60.0", "fov_y = 30.0")).unwrap();
+    let (_, r2, h2) = s
+        .get("/api/render?scene=root:sub/plane.toml&width=96&height=54&filter=nearest")
+        .await;
+    assert_eq!(h2["x-cache"], "miss");
+    assert_ne!(png(&r2), ia, "the edit shows");
     // Every setting is taken.
     for q in [
         "spp=4",
