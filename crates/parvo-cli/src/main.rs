@@ -10,6 +10,7 @@ mod cmd_info;
 mod cmd_mipmap;
 mod cmd_normalmap;
 mod cmd_render;
+mod cmd_serve;
 mod cmd_texture;
 mod mask;
 mod outpath;
@@ -46,6 +47,8 @@ enum Command {
     Normalmap(cmd_normalmap::Args),
     /// Render a jobs file (TOML, docs/batch.md) into a folder, on all cores.
     Batch(cmd_batch::Args),
+    /// Serve the web explorer: pick a scene, change filters, inspect pixels.
+    Serve(cmd_serve::Args),
 }
 
 fn main() -> ExitCode {
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
         Some(Command::Compare(a)) => cmd_compare::run(a),
         Some(Command::Normalmap(a)) => cmd_normalmap::run(a),
         Some(Command::Batch(a)) => cmd_batch::run(a),
+        Some(Command::Serve(a)) => cmd_serve::run(a),
         None => cmd_render::run_default(),
     };
     match result {
