@@ -6,7 +6,7 @@
 //! ellipse's longer image axis.
 
 use super::formats::Format;
-use super::lod::{fast_log2, Footprint, LookupInfo};
+use super::lod::{fast_log2, major_direction, Footprint, LookupInfo};
 use super::view::{Level, Pyramid};
 use crate::sampling::{Sampler, TexCoord2D};
 use glam::Vec4;
@@ -31,15 +31,7 @@ impl<F: Format> Pyramid<'_, F> {
         let disc = ((sxx - syy) * (sxx - syy) * 0.25 + sxy * sxy).sqrt();
         let l_major = (0.5 * tr + disc).max(0.0);
         let mut l_minor = (0.5 * tr - disc).max(0.0);
-        let (ex, ey) = if sxy.abs() > 1e-20 * tr.max(1e-30) {
-            let (x, y) = (l_major - syy, sxy);
-            let len = (x * x + y * y).sqrt();
-            (x / len, y / len)
-        } else if sxx >= syy {
-            (1.0, 0.0)
-        } else {
-            (0.0, 1.0)
-        };
+        let (ex, ey) = major_direction(sxx, sxy, syy, l_major);
         // Cap the axis ratio (of standard deviations) by widening the minor axis.
         let max_aniso = s.aniso_cap();
         let cap = l_major / (max_aniso * max_aniso);

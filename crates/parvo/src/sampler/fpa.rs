@@ -2,7 +2,7 @@
 //! spaced evenly along the footprint's major axis.
 
 use super::formats::Format;
-use super::lod::{fast_log2, Footprint, LookupInfo};
+use super::lod::{fast_log2, major_direction, Footprint, LookupInfo};
 use super::taps::floor_frac;
 use super::view::Pyramid;
 use crate::sampling::{Sampler, TexCoord2D};
@@ -29,15 +29,7 @@ impl<F: Format> Pyramid<'_, F> {
         let disc = ((sxx - syy) * (sxx - syy) * 0.25 + sxy * sxy).sqrt();
         let l_major = 0.5 * tr + disc;
         let l_minor = (0.5 * tr - disc).max(0.0);
-        let (ex, ey) = if sxy.abs() > 1e-20 * tr.max(1e-30) {
-            let (x, y) = (l_major - syy, sxy);
-            let len = (x * x + y * y).sqrt();
-            (x / len, y / len)
-        } else if sxx >= syy {
-            (1.0, 0.0)
-        } else {
-            (0.0, 1.0)
-        };
+        let (ex, ey) = major_direction(sxx, sxy, syy, l_major);
         let (pa, pb) = (
             (fp.ax * ex + fp.ay * ey).abs(),
             (fp.bx * ex + fp.by * ey).abs(),

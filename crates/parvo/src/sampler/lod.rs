@@ -118,3 +118,20 @@ pub(super) fn fast_log2(x: f32) -> f32 {
             + t * (-0.707_770_2 + t * (0.412_344_2 + t * (-0.190_319_03 + t * 0.044_004_69))));
     e as f32 + p
 }
+
+/// The unit major eigenvector of [[sxx, sxy], [sxy, syy]] for an
+/// eigenvalue l_major of it: the principal axis of a footprint (fpa, ewa
+/// and the inspector's trace take it from here).
+#[inline(always)]
+pub(super) fn major_direction(sxx: f32, sxy: f32, syy: f32, l_major: f32) -> (f32, f32) {
+    let tr = sxx + syy;
+    if sxy.abs() > 1e-20 * tr.max(1e-30) {
+        let (x, y) = (l_major - syy, sxy);
+        let len = (x * x + y * y).sqrt();
+        (x / len, y / len)
+    } else if sxx >= syy {
+        (1.0, 0.0)
+    } else {
+        (0.0, 1.0)
+    }
+}

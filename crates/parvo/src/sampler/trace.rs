@@ -4,7 +4,7 @@
 //! ([`Sampler::sample_with_info`]); the probe positions follow the filter's
 //! geometry, and a test rebuilds each traced lookup from its probes.
 
-use super::lod::Footprint;
+use super::lod::{major_direction, Footprint};
 use crate::mipmap::MipPyramid;
 use crate::sampling::{Filter, Sampler, TexCoord2D};
 
@@ -118,20 +118,6 @@ fn axes(fp: &Footprint) -> ([f32; 2], [f32; 2], f32) {
         1.0
     };
     ([ex * m, ey * m], [-ey * n, ex * n], ratio)
-}
-
-/// The unit major eigenvector of [[sxx, sxy], [sxy, syy]] (as `fpa` takes it).
-fn major_direction(sxx: f32, sxy: f32, syy: f32, l_major: f32) -> (f32, f32) {
-    let tr = sxx + syy;
-    if sxy.abs() > 1e-20 * tr.max(1e-30) {
-        let (x, y) = (l_major - syy, sxy);
-        let len = (x * x + y * y).sqrt();
-        (x / len, y / len)
-    } else if sxx >= syy {
-        (1.0, 0.0)
-    } else {
-        (0.0, 1.0)
-    }
 }
 
 /// Footprint assembly's `n` probes along the major axis, with their
