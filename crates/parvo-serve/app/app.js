@@ -193,13 +193,24 @@ function setupView() {
     e.stopPropagation();
     div.setPointerCapture(e.pointerId);
     const move = (ev) => {
+      // A move with no button held: the release was missed; stop here.
+      if (ev.type === "pointermove" && ev.buttons === 0) { up(ev); return; }
       const r = v.getBoundingClientRect();
       view.split = Math.max(0, Math.min(1, (ev.clientX - r.left) / r.width));
       placeDivider();
     };
-    const up = () => { div.removeEventListener("pointermove", move); div.removeEventListener("pointerup", up); };
-    div.addEventListener("pointermove", move);
-    div.addEventListener("pointerup", up);
+    // Moves and the release are followed on the window, not the divider
+    // alone: the pointer leaves the divider's 4 px at once, and pointer
+    // capture is not kept by every input path. The release places it too.
+    const up = (ev) => {
+      const r = v.getBoundingClientRect();
+      view.split = Math.max(0, Math.min(1, (ev.clientX - r.left) / r.width));
+      placeDivider();
+      window.removeEventListener("pointermove", move);
+      window.removeEventListener("pointerup", up);
+    };
+    window.addEventListener("pointermove", move);
+    window.addEventListener("pointerup", up);
   });
   div.addEventListener("keydown", (e) => {
     const step = { ArrowLeft: -0.02, ArrowRight: 0.02 }[e.key];
@@ -259,7 +270,13 @@ function showInspection(info) {
       rows.push(["level of detail", fmt(t.lod, 3)]);
       const lv = [...new Set(t.probes.map((p) => p.level))];
       rows.push(["levels read", lv.length ? lv.join(", ") : String(Math.round(t.lod))]);
-      rows.push(["probes", t.probes.length ? t.probes.map((p) => `L${p.level} ${fmt(p.weight, 3)}`).join(" ") : (t.filter === "ewa" ? `Gaussian over the ellipse (ratio ${fmt(t.filter_probes, 2)})` : `box integral over the parallelogram (${t.filter_probes} nodes)`)]);
+      if (t.texels && t.probes.length > 1) {
+        const wmax = Math.max(...t.probes.map((p) => p.weight));
+        const what = t.filter === "ewa" ? `Gaussian over the ellipse (ratio ${fmt(t.filter_probes, 2)})` : `box over the parallelogram (${t.filter_probes} nodes)`;
+        rows.push(["probes", `${t.probes.length} texels on level ${t.probes[0].level}, weights up to ${fmt(wmax, 3)}: ${what}`]);
+      } else {
+        rows.push(["probes", t.probes.map((p) => `L${p.level} ${fmt(p.weight, 3)}`).join(" ")]);
+      }
     } else if (info.uv === null) rows.push(["texture", "the mesh has no texture coordinates"]);
     else rows.push(["texture", "no image texture on this material"]);
   }
@@ -322,6 +339,14 @@ async function drawFootprint(info) {
     for (let y = Math.floor(cy - span); y <= cy + span; y++) { g.moveTo(cx - span, y); g.lineTo(cx + span, y); }
     g.stroke();
   }
+  // Texels (ewa, area): each texel filled, opacity by weight, under the outlines.
+  if (t.texels && t.probes.length > 1) {
+    const wmax = Math.max(...t.probes.map((p) => p.weight));
+    for (const p of t.probes) {
+      g.fillStyle = `rgba(255,40,80,${(0.85 * p.weight / wmax).toFixed(3)})`;
+      g.fillRect(p.u * lw - 0.5, p.v * lh - 0.5, 1, 1);
+    }
+  }
   const ax = t.a[0] * k, ay = t.a[1] * kv, bx = t.b[0] * k, by = t.b[1] * kv;
   // The pixel's footprint: the parallelogram spanned by a and b.
   g.lineWidth = 2 / s;
@@ -344,7 +369,7 @@ async function drawFootprint(info) {
   }
   g.stroke();
   // The probes: filled on this level, rings on the next; area by weight.
-  for (const p of t.probes) {
+  if (!(t.texels && t.probes.length > 1)) for (const p of t.probes) {
     const r = Math.max(0.12, Math.sqrt(p.weight) * 0.9);
     const x = p.u * lw, y = p.v * lh;
     g.beginPath();
@@ -357,7 +382,7 @@ async function drawFootprint(info) {
   g.fillRect(0, 0, c.width, 18);
   g.fillStyle = "#fff";
   g.font = "12px system-ui, sans-serif";
-  g.fillText(`level ${d} (${lw}×${lh}), ${t.filter}, ${t.probes.length || "continuous"} probe(s)`, 4, 13);
+  g.fillText(`level ${d} (${lw}×${lh}), ${t.filter}, ${t.probes.length} ${t.texels ? "texel" : "probe"}(s)`, 4, 13);
   c.dataset.drawn = "1";
 }
 

@@ -2,11 +2,15 @@
 //! into the scene (the nearest triangle), its texture coordinate and exact
 //! derivatives come from ray differentials on that triangle's plane (uv is
 //! a projective function of the pixel on a planar triangle), and the
-//! layer's sampler traces the lookup ([`parvo::Sampler::trace`]).
+//! layer's sampler traces the lookup ([`parvo::Sampler::trace`]). Objects
+//! with displacement are displaced first, as the renderer does
+//! ([`parvo::displace`] with the same view), so the ray meets the surface
+//! the image shows.
 
 use parvo::glam::{DVec2, DVec3};
-use parvo::{Scene, TexCoord2D, Texture};
+use parvo::{displace, Mesh, Scene, TexCoord2D, Texture, TextureMode, View};
 use serde_json::{json, Value};
+use std::borrow::Cow;
 
 /// The ray through pixel (`x`, `y`) + 1/2: origin and the direction's
 /// value and derivatives per pixel in x and y (world units).
@@ -25,12 +29,36 @@ fn pixel_ray(scene: &Scene, x: f64, y: f64) -> (DVec3, [DVec3; 3]) {
     (cam.eye, [d, near(cx + 1.0, cy) - p, near(cx, cy + 1.0) - p])
 }
 
+/// Each object's mesh as the renderer draws it: displaced when its
+/// material has displacement layers, else its own.
+fn drawn_meshes(scene: &Scene) -> Result<Vec<Cow<'_, Mesh>>, String> {
+    let (w, h) = (scene.image.width, scene.image.height);
+    let cam = scene.camera;
+    let view = View {
+        clip_from_world: cam.projection(w as f64 / h as f64) * cam.view(),
+        width: w,
+        height: h,
+    };
+    scene
+        .objects
+        .iter()
+        .map(|o| match scene.materials.get(o.material) {
+            Some(m) if m.has_layer(TextureMode::Displacement) => {
+                displace(&o.mesh, m, &scene.textures, &view)
+                    .map(Cow::Owned)
+                    .map_err(|e| format!("object `{}`: displacement: {e}", o.name))
+            }
+            _ => Ok(Cow::Borrowed(&o.mesh)),
+        })
+        .collect()
+}
+
 /// The nearest hit: object, triangle, distance along `d`.
-fn nearest_hit(scene: &Scene, o: DVec3, d: DVec3) -> Option<(usize, usize, f64)> {
+fn nearest_hit(meshes: &[Cow<'_, Mesh>], o: DVec3, d: DVec3) -> Option<(usize, usize, f64)> {
     let mut best: Option<(usize, usize, f64)> = None;
-    for (oi, obj) in scene.objects.iter().enumerate() {
-        let pos = &obj.mesh.positions;
-        for (ti, tri) in obj.mesh.indices.iter().enumerate() {
+    for (oi, mesh) in meshes.iter().enumerate() {
+        let pos = &mesh.positions;
+        for (ti, tri) in mesh.indices.iter().enumerate() {
             let [p0, p1, p2] = tri.map(|i| pos[i as usize].as_dvec3());
             // Möller-Trumbore.
             let (e1, e2) = (p1 - p0, p2 - p0);
@@ -59,11 +87,12 @@ fn nearest_hit(scene: &Scene, o: DVec3, d: DVec3) -> Option<(usize, usize, f64)>
 /// (default: the first image layer) of its material, the lookup's trace.
 pub fn inspect(scene: &Scene, x: u32, y: u32, layer: Option<usize>) -> Result<Value, String> {
     let (o, [d, ddx, ddy]) = pixel_ray(scene, x as f64, y as f64);
-    let Some((oi, ti, _)) = nearest_hit(scene, o, d) else {
+    let meshes = drawn_meshes(scene)?;
+    let Some((oi, ti, _)) = nearest_hit(&meshes, o, d) else {
         return Ok(json!({ "x": x, "y": y, "hit": false }));
     };
     let obj = &scene.objects[oi];
-    let mesh = &obj.mesh;
+    let mesh: &Mesh = &meshes[oi];
     let tri = mesh.indices[ti];
     let [p0, p1, p2] = tri.map(|i| mesh.positions[i as usize].as_dvec3());
     let (e1, e2) = (p1 - p0, p2 - p0);
@@ -162,6 +191,7 @@ pub fn inspect(scene: &Scene, x: u32, y: u32, layer: Option<usize>) -> Result<Va
             "anisotropy": finite(tr.anisotropy),
             "lod": tr.lod,
             "filter_probes": tr.filter_probes,
+            "texels": tr.texels,
             "probes": tr.probes.iter().map(|p| json!({
                 "u": p.u, "v": p.v, "level": p.level, "weight": p.weight,
             })).collect::<Vec<_>>(),

@@ -471,6 +471,65 @@ async fn inspect_textures_and_compare() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_inspector_sees_displaced_geometry_and_ewa_and_area_texels() {
+    let s = start(2, Duration::from_secs(60)).await;
+    // scenes/modes/displacement.toml: unit spheres at x = -1.25 (bump
+    // mapped) and x = +1.25 (displaced by up to 0.12). The ray meets the
+    // displaced surface: its distance from the centre varies; on the
+    // bumped sphere it stays 1 (less the 64 x 32 facets' chord error).
+    let mut radii = [Vec::new(), Vec::new()];
+    for y in (24..56).step_by(4) {
+        for x in (8..152).step_by(6) {
+            let q = format!(
+                "/api/inspect?scene=builtin:modes/displacement&width=160&height=80&x={x}&y={y}"
+            );
+            let (st, v) = s.json(&q).await;
+            assert_eq!(st, StatusCode::OK, "{v}");
+            if v["hit"] != true {
+                continue;
+            }
+            let p: Vec<f64> = v["position"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|c| c.as_f64().unwrap())
+                .collect();
+            let right = v["object"] == "displaced";
+            let c = if right { 1.25 } else { -1.25 };
+            let r = ((p[0] - c).powi(2) + p[1] * p[1] + p[2] * p[2]).sqrt();
+            radii[right as usize].push(r);
+        }
+    }
+    let spread = |r: &[f64]| {
+        r.iter().cloned().fold(f64::MIN, f64::max) - r.iter().cloned().fold(f64::MAX, f64::min)
+    };
+    assert!(radii[0].len() > 20 && radii[1].len() > 20, "{radii:?}");
+    assert!(
+        radii[0].iter().all(|r| (r - 1.0).abs() < 0.006),
+        "bumped: {:?}",
+        radii[0]
+    );
+    assert!(spread(&radii[1]) > 0.03, "displaced: {:?}", radii[1]);
+
+    // ewa and area report the texels they weigh, on one level.
+    for filter in ["ewa", "area"] {
+        let (st, v) = s
+            .json(&format!("/api/inspect?{PLANE}&filter={filter}&x=48&y=30"))
+            .await;
+        assert_eq!(st, StatusCode::OK, "{v}");
+        let t = &v["trace"];
+        assert_eq!(t["texels"], true, "{t}");
+        let probes = t["probes"].as_array().unwrap();
+        assert!(probes.len() > 8, "{filter}: {t}");
+        let level = &probes[0]["level"];
+        assert!(probes.iter().all(|p| &p["level"] == level), "{t}");
+        let wsum: f64 = probes.iter().map(|p| p["weight"].as_f64().unwrap()).sum();
+        assert!((wsum - 1.0).abs() < 1e-4, "{filter}: {wsum}");
+    }
+    s.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_newer_render_of_a_client_cancels_the_stale_one() {
     let s = start(2, Duration::from_secs(30)).await;
     let slow = "/api/render?scene=builtin:bench/plane_grazing&width=2048&height=1152&spp=64&filter=ewa&client=c1";

@@ -20,51 +20,14 @@ impl<F: Format> Pyramid<'_, F> {
         border: Vec4,
         tc: &TexCoord2D,
     ) -> (Vec4, LookupInfo) {
-        // Covariance of the pixel's box filter mapped to level-0 texels:
-        // Sigma = J diag(1/12, 1/12) J^T.
-        const PIXEL_VAR: f32 = 1.0 / 12.0;
-        let sxx = PIXEL_VAR * (fp.ax * fp.ax + fp.bx * fp.bx);
-        let sxy = PIXEL_VAR * (fp.ax * fp.ay + fp.bx * fp.by);
-        let syy = PIXEL_VAR * (fp.ay * fp.ay + fp.by * fp.by);
-        // Eigen-decomposition of the symmetric 2x2 covariance.
-        let tr = sxx + syy;
-        let disc = ((sxx - syy) * (sxx - syy) * 0.25 + sxy * sxy).sqrt();
-        let l_major = (0.5 * tr + disc).max(0.0);
-        let mut l_minor = (0.5 * tr - disc).max(0.0);
-        let (ex, ey) = major_direction(sxx, sxy, syy, l_major);
-        // Cap the axis ratio (of standard deviations) by widening the minor axis.
-        let max_aniso = s.aniso_cap();
-        let cap = l_major / (max_aniso * max_aniso);
-        if l_minor < cap {
-            l_minor = cap;
-        }
-        let ratio = if l_minor > 0.0 {
-            (l_major / l_minor).sqrt()
-        } else {
-            1.0
-        };
-        // The target filter adds the bilinear reconstruction (1/6 texel^2 per axis).
-        let l_major = l_major + RECON_VAR;
-        let l_minor = l_minor + RECON_VAR;
-        // Level where the minor standard deviation is EWA_MINOR_SIGMA texels.
-        let lod = s.clamp_lod(0.5 * fast_log2(l_minor / (EWA_MINOR_SIGMA * EWA_MINOR_SIGMA)));
-        let info = LookupInfo {
-            lod: lod.max(0.0),
-            probes: ratio,
-        };
-        if l_major.is_nan() || l_major <= EWA_MAGNIFY_VAR {
+        let plan = EwaPlan::new(fp, s, self.n);
+        let info = plan.info;
+        match plan.level {
             // The whole footprint is smaller than a texel (sigma < 1/2):
             // magnification, where GL's bilinear is the reference.
-            return (self.bilinear::<REP>(0, s, border, tc.u, tc.v), info);
+            None => (self.bilinear::<REP>(0, s, border, tc.u, tc.v), info),
+            Some(d) => (self.ewa_level::<REP>(d, plan.cov, s, border, tc), info),
         }
-        let top = (self.n - 1) as f32;
-        let lod = lod.clamp(0.0, top);
-        // One level, the nearest: the Gaussian is fitted to each level (less
-        // its prefilter), so the filter does not jump where the level does
-        // and a second level would only double the work.
-        let d = floor_i32(lod + 0.5).clamp(0, self.n as i32 - 1) as usize;
-        let cov = [l_major, l_minor, ex, ey];
-        (self.ewa_level::<REP>(d, cov, s, border, tc), info)
     }
 
     /// Gaussian-weighted sum over the texels of level `d`; `cov` holds the
@@ -79,47 +42,19 @@ impl<F: Format> Pyramid<'_, F> {
     ) -> Vec4 {
         let l = &self.levels[d];
         let base = &self.levels[0];
-        // Scale from level-0 texels to level-d texels, per axis.
-        let kx = l.fw / base.fw;
-        let ky = l.fh / base.fh;
-        let [lmaj, lmin, ex, ey] = cov;
-        // The target covariance, in level-d texels, less what the level's own
-        // box prefilter already did (1/12 texel^2 per axis), kept wide enough
-        // to be resolved by the texel grid.
-        let min_var = EWA_MIN_VAR;
-        // A level-d texel averages 2^d x 2^d texels of level 0: variance
-        // (4^d - 1)/12 level-0 texel^2, (1 - 4^-d)/12 of its own.
-        let mip_var = MIP_VAR * (1.0 - kx * ky);
-        let r2 = EWA_R2;
-        // Truncated at Q = R2 less its tail, the Gaussian of covariance
-        // Sigma has covariance EWA_MOMENT Sigma: widen it by 1/EWA_MOMENT so
-        // that the weights have the target's second moment.
-        let vs = 1.0 / EWA_MOMENT;
-        let s00 = ((lmaj * ex * ex + lmin * ey * ey) * kx * kx - mip_var).max(min_var) * vs;
-        let s01 = (lmaj - lmin) * ex * ey * kx * ky * vs;
-        let s11 = ((lmaj * ey * ey + lmin * ex * ex) * ky * ky - mip_var).max(min_var) * vs;
-        let mut det = s00 * s11 - s01 * s01;
-        if det.is_nan() || det <= 0.0 {
+        let Some(f) = EwaForm::new(cov, [base.fw, base.fh], [l.fw, l.fh], tc) else {
             return self.bilinear::<REP>(d, s, border, tc.u, tc.v);
-        }
-        // Bound the work: the truncated ellipse covers pi R2 sqrt(det) texels.
-        // Only a pyramid cut short (max_lod, or no levels) gets here with a
-        // larger one; shrink it, trading blur for bounded time.
-        let (mut s00, mut s01, mut s11) = (s00, s01, s11);
-        let texels = std::f32::consts::PI * r2 * det.sqrt();
-        if texels > EWA_MAX_TEXELS {
-            let k = EWA_MAX_TEXELS / texels;
-            s00 *= k;
-            s01 *= k;
-            s11 *= k;
-            det *= k * k;
-        }
-        // Inverse covariance: the quadratic form Q(x) = x^T Sigma^-1 x.
-        let qa = s11 / det;
-        let qb = -2.0 * s01 / det;
-        let qc = s00 / det;
-        let cx = tc.u * l.fw - 0.5;
-        let cy = tc.v * l.fh - 0.5;
+        };
+        let EwaForm {
+            qa,
+            qb,
+            qc,
+            r2,
+            s00,
+            s11,
+            cx,
+            cy,
+        } = f;
         // Walk the ellipse along its longer image axis (rows if it is
         // wider than tall, else columns), so that the spans are long and
         // the per-span set-up is paid rarely.
@@ -240,6 +175,159 @@ impl<F: Format> Pyramid<'_, F> {
             wsum += rw;
         }
         (sum, wsum)
+    }
+}
+
+/// What EWA does with one lookup: the footprint's covariance (level-0
+/// texels^2: the pixel's box and the reconstruction) and the level it reads
+/// (`None`: magnification, GL's bilinear on level 0). Shared by the filter
+/// and by [`Sampler::trace`](crate::Sampler::trace).
+pub(super) struct EwaPlan {
+    /// Eigenvalues (major, minor) and the major direction (x, y).
+    pub(super) cov: [f32; 4],
+    pub(super) level: Option<usize>,
+    pub(super) info: LookupInfo,
+}
+
+impl EwaPlan {
+    /// The plan for footprint `fp` on a pyramid of `levels` levels.
+    pub(super) fn new(fp: &Footprint, s: &Sampler, levels: usize) -> EwaPlan {
+        // Covariance of the pixel's box filter mapped to level-0 texels:
+        // Sigma = J diag(1/12, 1/12) J^T.
+        const PIXEL_VAR: f32 = 1.0 / 12.0;
+        let sxx = PIXEL_VAR * (fp.ax * fp.ax + fp.bx * fp.bx);
+        let sxy = PIXEL_VAR * (fp.ax * fp.ay + fp.bx * fp.by);
+        let syy = PIXEL_VAR * (fp.ay * fp.ay + fp.by * fp.by);
+        // Eigen-decomposition of the symmetric 2x2 covariance.
+        let tr = sxx + syy;
+        let disc = ((sxx - syy) * (sxx - syy) * 0.25 + sxy * sxy).sqrt();
+        let l_major = (0.5 * tr + disc).max(0.0);
+        let mut l_minor = (0.5 * tr - disc).max(0.0);
+        let (ex, ey) = major_direction(sxx, sxy, syy, l_major);
+        // Cap the axis ratio (of standard deviations) by widening the minor axis.
+        let max_aniso = s.aniso_cap();
+        let cap = l_major / (max_aniso * max_aniso);
+        if l_minor < cap {
+            l_minor = cap;
+        }
+        let ratio = if l_minor > 0.0 {
+            (l_major / l_minor).sqrt()
+        } else {
+            1.0
+        };
+        // The target filter adds the bilinear reconstruction (1/6 texel^2 per axis).
+        let l_major = l_major + RECON_VAR;
+        let l_minor = l_minor + RECON_VAR;
+        // Level where the minor standard deviation is EWA_MINOR_SIGMA texels.
+        let lod = s.clamp_lod(0.5 * fast_log2(l_minor / (EWA_MINOR_SIGMA * EWA_MINOR_SIGMA)));
+        let info = LookupInfo {
+            lod: lod.max(0.0),
+            probes: ratio,
+        };
+        let cov = [l_major, l_minor, ex, ey];
+        if l_major.is_nan() || l_major <= EWA_MAGNIFY_VAR {
+            return EwaPlan {
+                cov,
+                level: None,
+                info,
+            };
+        }
+        let top = (levels - 1) as f32;
+        let lod = lod.clamp(0.0, top);
+        // One level, the nearest: the Gaussian is fitted to each level (less
+        // its prefilter), so the filter does not jump where the level does
+        // and a second level would only double the work.
+        let d = floor_i32(lod + 0.5).clamp(0, levels as i32 - 1) as usize;
+        EwaPlan {
+            cov,
+            level: Some(d),
+            info,
+        }
+    }
+}
+
+/// EWA's Gaussian on one level: Q(x) = qa x^2 + qb x y + qc y^2 <= r2 around
+/// (cx, cy), level-d texel units (texel centres at integers), and the
+/// variances s00 (along x) and s11 (along y).
+#[derive(Clone, Copy)]
+pub(super) struct EwaForm {
+    pub(super) qa: f32,
+    pub(super) qb: f32,
+    pub(super) qc: f32,
+    pub(super) r2: f32,
+    pub(super) s00: f32,
+    pub(super) s11: f32,
+    pub(super) cx: f32,
+    pub(super) cy: f32,
+}
+
+impl EwaForm {
+    /// The form of covariance `cov` ([`EwaPlan::cov`]) on a level of size
+    /// `size` of a pyramid whose level 0 is `base` (floats); `None` when it
+    /// degenerates (the filter then reads that level bilinearly).
+    pub(super) fn new(
+        cov: [f32; 4],
+        base: [f32; 2],
+        size: [f32; 2],
+        tc: &TexCoord2D,
+    ) -> Option<EwaForm> {
+        // Scale from level-0 texels to level-d texels, per axis.
+        let kx = size[0] / base[0];
+        let ky = size[1] / base[1];
+        let [lmaj, lmin, ex, ey] = cov;
+        // The target covariance, in level-d texels, less what the level's own
+        // box prefilter already did (1/12 texel^2 per axis), kept wide enough
+        // to be resolved by the texel grid.
+        let min_var = EWA_MIN_VAR;
+        // A level-d texel averages 2^d x 2^d texels of level 0: variance
+        // (4^d - 1)/12 level-0 texel^2, (1 - 4^-d)/12 of its own.
+        let mip_var = MIP_VAR * (1.0 - kx * ky);
+        let r2 = EWA_R2;
+        // Truncated at Q = R2 less its tail, the Gaussian of covariance
+        // Sigma has covariance EWA_MOMENT Sigma: widen it by 1/EWA_MOMENT so
+        // that the weights have the target's second moment.
+        let vs = 1.0 / EWA_MOMENT;
+        let s00 = ((lmaj * ex * ex + lmin * ey * ey) * kx * kx - mip_var).max(min_var) * vs;
+        let s01 = (lmaj - lmin) * ex * ey * kx * ky * vs;
+        let s11 = ((lmaj * ey * ey + lmin * ex * ex) * ky * ky - mip_var).max(min_var) * vs;
+        let mut det = s00 * s11 - s01 * s01;
+        if det.is_nan() || det <= 0.0 {
+            return None;
+        }
+        // Bound the work: the truncated ellipse covers pi R2 sqrt(det) texels.
+        // Only a pyramid cut short (max_lod, or no levels) gets here with a
+        // larger one; shrink it, trading blur for bounded time.
+        let (mut s00, mut s01, mut s11) = (s00, s01, s11);
+        let texels = std::f32::consts::PI * r2 * det.sqrt();
+        if texels > EWA_MAX_TEXELS {
+            let k = EWA_MAX_TEXELS / texels;
+            s00 *= k;
+            s01 *= k;
+            s11 *= k;
+            det *= k * k;
+        }
+        // Inverse covariance: the quadratic form Q(x) = x^T Sigma^-1 x.
+        Some(EwaForm {
+            qa: s11 / det,
+            qb: -2.0 * s01 / det,
+            qc: s00 / det,
+            r2,
+            s00,
+            s11,
+            cx: tc.u * size[0] - 0.5,
+            cy: tc.v * size[1] - 0.5,
+        })
+    }
+
+    /// The weight EWA gives the texel at (x, y) (level-d texel indices),
+    /// relative (not normalised): the table at Q, 0 outside the ellipse.
+    pub(super) fn weight_at(&self, x: i32, y: i32) -> f32 {
+        let (dx, dy) = (x as f32 - self.cx, y as f32 - self.cy);
+        let q = self.qa * dx * dx + self.qb * dx * dy + self.qc * dy * dy;
+        if q > self.r2 {
+            return 0.0;
+        }
+        weight(&WEIGHTS, q * (WEIGHT_STEPS as f32 / self.r2))
     }
 }
 

@@ -4,9 +4,11 @@
 //! ([`Sampler::sample_with_info`]); the probe positions follow the filter's
 //! geometry, and a test rebuilds each traced lookup from its probes.
 
+use super::ewa::{EwaForm, EwaPlan};
 use super::lod::{major_direction, Footprint};
 use crate::mipmap::MipPyramid;
 use crate::sampling::{Filter, Sampler, TexCoord2D};
+use std::collections::BTreeMap;
 
 /// One bilinear probe of a traced lookup: where, on which level, how much.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,10 +46,16 @@ pub struct LookupTrace {
     pub filter_probes: f32,
     /// The probes with their weights: nearest one texel, bilinear one probe
     /// on level 0, trilinear one probe on two levels, fpa N probes on two
-    /// levels. Empty for ewa and area, whose weights are a continuous
-    /// function over the footprint (a Gaussian over the ellipse, the box
-    /// over the parallelogram) on the one level `lod`.
+    /// levels; ewa and area the texels of the one level they read, each
+    /// with its weight (see `texels`).
     pub probes: Vec<TraceProbe>,
+    /// The probes are texels (u, v their centres, read as they are) rather
+    /// than bilinear probes: ewa's Gaussian weights over the ellipse, and
+    /// area's weights (the integral, over the footprint, of each texel's
+    /// share of the bilinear reconstruction, over the footprint's area).
+    /// True for ewa and area; where they fall back to a bilinear lookup
+    /// (magnification, a degenerate footprint) the one probe is that.
+    pub texels: bool,
 }
 
 impl Sampler {
@@ -82,8 +90,27 @@ impl Sampler {
                     )
                 }
             }
-            Filter::Ewa | Filter::Area => Vec::new(),
+            Filter::Ewa => ewa_texels(&fp, &s, texture, tc),
+            Filter::Area => {
+                let longest = (fp.ax * fp.ax + fp.ay * fp.ay)
+                    .sqrt()
+                    .max((fp.bx * fp.bx + fp.by * fp.by).sqrt());
+                let cross = (fp.ax * fp.by - fp.ay * fp.bx).abs();
+                if cross > 0.0 && longest.is_finite() {
+                    area_texels(&fp, info.lod as usize, texture, tc)
+                } else {
+                    // No area: the filter is footprint assembly (area.rs).
+                    let n = info.probes.max(1.0) as usize;
+                    if n <= 1 {
+                        two_levels(info.lod, top, &[(u, v, 1.0)])
+                    } else {
+                        let line = fpa_line(&fp, n, base.width(), base.height(), tc);
+                        two_levels(info.lod, top, &line)
+                    }
+                }
+            }
         };
+        let texels = matches!(s.filter, Filter::Ewa | Filter::Area);
         LookupTrace {
             filter: s.filter,
             a: [fp.ax, fp.ay],
@@ -94,6 +121,7 @@ impl Sampler {
             lod: info.lod,
             filter_probes: info.probes,
             probes,
+            texels,
         }
     }
 }
@@ -147,6 +175,127 @@ fn fpa_line(fp: &Footprint, n: usize, w: u32, h: u32, tc: TexCoord2D) -> Vec<(f3
         .zip(&ws)
         .map(|(t, wt)| (tc.u + mu * t, tc.v + mv * t, wt / wsum))
         .collect()
+}
+
+/// EWA's texels with their normalised weights (ewa.rs's plan and form, each
+/// texel's weight from the same table), or its bilinear fallbacks.
+fn ewa_texels(
+    fp: &Footprint,
+    s: &Sampler,
+    texture: &MipPyramid,
+    tc: TexCoord2D,
+) -> Vec<TraceProbe> {
+    let one = |level: usize| {
+        vec![TraceProbe {
+            u: tc.u,
+            v: tc.v,
+            level,
+            weight: 1.0,
+        }]
+    };
+    let plan = EwaPlan::new(fp, s, texture.level_count());
+    let Some(d) = plan.level else {
+        return one(0);
+    };
+    let base = texture.base();
+    let l = &texture.levels()[d];
+    let (lw, lh) = (l.width() as f32, l.height() as f32);
+    let bsize = [base.width() as f32, base.height() as f32];
+    let Some(f) = EwaForm::new(plan.cov, bsize, [lw, lh], &tc) else {
+        return one(d);
+    };
+    // The ellipse's bounding box: |x| <= sqrt(r2 s00), |y| <= sqrt(r2 s11).
+    let (hx, hy) = ((f.r2 * f.s00).sqrt(), (f.r2 * f.s11).sqrt());
+    let mut out = Vec::new();
+    for y in (f.cy - hy).ceil() as i32..=(f.cy + hy).floor() as i32 {
+        for x in (f.cx - hx).ceil() as i32..=(f.cx + hx).floor() as i32 {
+            let w = f.weight_at(x, y);
+            if w > 0.0 {
+                out.push(texel_probe(x, y, d, lw, lh, w as f64));
+            }
+        }
+    }
+    normalise(out).unwrap_or_else(|| one(d))
+}
+
+/// Most quadrature points per footprint edge in `area_texels`.
+const AREA_TRACE_MAX_STEPS: usize = 512;
+
+/// The `area` filter's texel weights on level `d`: the integral over the
+/// footprint of each texel's bilinear weight, by the midpoint rule with
+/// about 16 points per texel along each edge (an independent check of the
+/// filter's line sums, not its method).
+fn area_texels(fp: &Footprint, d: usize, texture: &MipPyramid, tc: TexCoord2D) -> Vec<TraceProbe> {
+    let base = texture.base();
+    let l = &texture.levels()[d.min(texture.level_count() - 1)];
+    let (lw, lh) = (l.width() as f64, l.height() as f64);
+    let (kx, ky) = (lw / base.width() as f64, lh / base.height() as f64);
+    let a = [fp.ax as f64 * kx, fp.ay as f64 * ky];
+    let b = [fp.bx as f64 * kx, fp.by as f64 * ky];
+    let steps =
+        |e: [f64; 2]| ((e[0].hypot(e[1]) * 16.0).ceil() as usize).clamp(8, AREA_TRACE_MAX_STEPS);
+    let (na, nb) = (steps(a), steps(b));
+    let (cx, cy) = (tc.u as f64 * lw - 0.5, tc.v as f64 * lh - 0.5);
+    let mut acc: BTreeMap<(i32, i32), f64> = BTreeMap::new();
+    let w = 1.0 / (na * nb) as f64;
+    for j in 0..nb {
+        let t = (j as f64 + 0.5) / nb as f64 - 0.5;
+        for i in 0..na {
+            let s = (i as f64 + 0.5) / na as f64 - 0.5;
+            let x = cx + a[0] * s + b[0] * t;
+            let y = cy + a[1] * s + b[1] * t;
+            let (x0, y0) = (x.floor(), y.floor());
+            let (fx, fy) = (x - x0, y - y0);
+            let (x0, y0) = (x0 as i32, y0 as i32);
+            for (dx, dy, k) in [
+                (0, 0, (1.0 - fx) * (1.0 - fy)),
+                (1, 0, fx * (1.0 - fy)),
+                (0, 1, (1.0 - fx) * fy),
+                (1, 1, fx * fy),
+            ] {
+                if k > 0.0 {
+                    *acc.entry((x0 + dx, y0 + dy)).or_insert(0.0) += k * w;
+                }
+            }
+        }
+    }
+    let (lw, lh) = (lw as f32, lh as f32);
+    let out = acc
+        .into_iter()
+        .map(|((x, y), k)| texel_probe(x, y, d, lw, lh, k))
+        .collect();
+    normalise(out).unwrap_or_else(|| {
+        vec![TraceProbe {
+            u: tc.u,
+            v: tc.v,
+            level: d,
+            weight: 1.0,
+        }]
+    })
+}
+
+/// Texel (x, y) of a level of `lw` x `lh` texels as a probe at its centre
+/// (outside [0, 1] where the footprint crosses an edge: the sampler's wrap
+/// mode says which texel that is).
+fn texel_probe(x: i32, y: i32, level: usize, lw: f32, lh: f32, weight: f64) -> TraceProbe {
+    TraceProbe {
+        u: (x as f32 + 0.5) / lw,
+        v: (y as f32 + 0.5) / lh,
+        level,
+        weight: weight as f32,
+    }
+}
+
+/// The probes with weights summing to 1 (`None` if they sum to nothing).
+fn normalise(mut probes: Vec<TraceProbe>) -> Option<Vec<TraceProbe>> {
+    let sum: f64 = probes.iter().map(|p| p.weight as f64).sum();
+    if sum.is_nan() || sum <= 0.0 {
+        return None;
+    }
+    for p in &mut probes {
+        p.weight = (p.weight as f64 / sum) as f32;
+    }
+    Some(probes)
 }
 
 /// The probes on the two levels around `lod` (one level at the ends or on
@@ -225,7 +374,16 @@ mod tests {
             Filter::Bilinear,
             Filter::Trilinear,
             Filter::Fpa,
+            Filter::Ewa,
+            Filter::Area,
         ] {
+            // The area filter's quadrature across lines is exact but where
+            // a chord's end crosses a texel centre (area.rs); on this
+            // texture of texel-to-texel jumps up to 1 that leaves up to
+            // 2.1e-3 against the trace's midpoint rule, which converges
+            // (16 or 32 points a texel agree to 2e-4). The others rebuild
+            // to rounding.
+            let tol = if filter == Filter::Area { 3e-3 } else { 2e-4 };
             for k in 0..40 {
                 let f = k as f32;
                 let tc = TexCoord2D {
@@ -246,15 +404,15 @@ mod tests {
                 let want = s.sample(&p, tc);
                 let got = rebuild(&p, &s, &t);
                 assert!(
-                    (want - got).abs().max_element() < 2e-4,
+                    (want - got).abs().max_element() < tol,
                     "{filter:?} #{k}: sample {want} but the probes give {got}"
                 );
-                if filter == Filter::Fpa && t.probes.len() > 2 {
+                if filter != Filter::Trilinear && t.probes.len() > 2 {
                     checked += 1;
                 }
             }
         }
-        assert!(checked > 5, "too few anisotropic fpa cases: {checked}");
+        assert!(checked > 60, "too few multi-probe cases: {checked}");
     }
 
     #[test]
@@ -276,6 +434,15 @@ mod tests {
         assert_eq!(t.probes.len(), 8);
         assert!(t.probes.iter().all(|p| p.level == 0));
         let ewa = Sampler::new(Filter::Ewa).trace(&p, tc);
-        assert!(ewa.probes.is_empty() && ewa.filter_probes > 1.0);
+        assert!(ewa.texels && ewa.filter_probes > 1.0);
+        // The Gaussian is longer along u than along v.
+        let spread = |f: fn(&TraceProbe) -> f32| {
+            ewa.probes
+                .iter()
+                .map(|p| p.weight * (f(p) - 0.5).powi(2))
+                .sum::<f32>()
+        };
+        let (vu, vv) = (spread(|p| p.u * 64.0), spread(|p| p.v * 32.0));
+        assert!(vu > 4.0 * vv, "ewa variance along u {vu}, along v {vv}");
     }
 }
