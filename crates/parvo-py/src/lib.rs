@@ -24,9 +24,12 @@
 //!   `document`: scene documents built in Python -> scene-file text and
 //!   resolved scenes; `stage`: a model on stage as a scene document;
 //! - `render`: rendering a resolved scene; `run`: pools of the requested
-//!   size, one a call, and work that Ctrl-C interrupts.
+//!   size, one a call, and work that Ctrl-C interrupts;
+//! - `batch`: jobs files expanded into tasks, one task rendered with a
+//!   per-process input cache, the band writer (`parvo.batch`'s executors).
 
 mod arrays;
+mod batch;
 mod compare;
 mod document;
 mod errors;
@@ -47,6 +50,8 @@ use pyo3::prelude::*;
 /// The native module.
 #[pymodule]
 mod _parvo {
+    #[pymodule_export]
+    use super::batch::{render_batch_task, PyBandWriter, PyBatchJobs, PyInputCache};
     #[pymodule_export]
     use super::compare::{compare_images, to_srgb8};
     #[pymodule_export]

@@ -30,6 +30,38 @@ impl Write for Checked {
     }
 }
 
+/// A buffer the encoder can own (its stream writer wants a `'static`
+/// writer).
+#[derive(Clone, Default)]
+struct Shared(Arc<Mutex<Vec<u8>>>);
+
+impl Write for Shared {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let mut v = self.0.lock().unwrap_or_else(|p| p.into_inner());
+        v.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The batch's PNG encoder: one set of settings for the band writer and
+/// [`BandWriter::encode`], so both give the same bytes.
+fn encoder<'a, W: Write>(w: W, width: u32, height: u32, channels: u8) -> png::Encoder<'a, W> {
+    let mut enc = png::Encoder::new(w, width, height);
+    enc.set_color(if channels == 4 {
+        png::ColorType::Rgba
+    } else {
+        png::ColorType::Rgb
+    });
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(png::Compression::Balanced);
+    enc.set_filter(png::Filter::Adaptive);
+    enc
+}
+
 /// An 8-bit RGB or RGBA PNG being written in row bands, top to bottom.
 ///
 /// Every output of a batch goes through it, banded or not, so a frame
@@ -76,16 +108,7 @@ impl BandWriter {
             file,
             error,
         };
-        let mut enc = png::Encoder::new(checked, width, height);
-        enc.set_color(if channels == 4 {
-            png::ColorType::Rgba
-        } else {
-            png::ColorType::Rgb
-        });
-        enc.set_depth(png::BitDepth::Eight);
-        enc.set_compression(png::Compression::Balanced);
-        enc.set_filter(png::Filter::Adaptive);
-        let stream = enc
+        let stream = encoder(checked, width, height, channels)
             .write_header()
             .and_then(|h| h.into_stream_writer())
             .map_err(|e| w.encoding(e))?;
@@ -93,9 +116,57 @@ impl BandWriter {
         Ok(w)
     }
 
+    /// The PNG file the band writer makes of `image` as one band (an 8-bit
+    /// RGB or RGBA image), in memory: the same bytes, for executors that
+    /// encode a whole frame on a worker and write it elsewhere.
+    pub fn encode(image: &Image) -> Result<Vec<u8>> {
+        let name = Path::new("<frame>");
+        let TexelData::U8(data) = image.data() else {
+            return Err(Error::Parameter(
+                "a band writer takes an 8-bit image".into(),
+            ));
+        };
+        let (w, h, c) = (image.width(), image.height(), image.channels());
+        if !(c == 3 || c == 4) || w == 0 || h == 0 {
+            return Err(Error::Parameter(
+                "a band writer takes a non-empty RGB or RGBA image".into(),
+            ));
+        }
+        // The band writer's path (an owned stream writer), into memory.
+        let out = Shared::default();
+        let mut stream = encoder(out.clone(), w, h, c)
+            .write_header()
+            .and_then(|h| h.into_stream_writer())
+            .map_err(|e| Error::encoding(name, e.to_string()))?;
+        stream
+            .write_all(data)
+            .map_err(|e| Error::encoding(name, e.to_string()))?;
+        // `finish` writes the image data's end, the drop the end chunk.
+        stream
+            .finish()
+            .map_err(|e| Error::encoding(name, e.to_string()))?;
+        let bytes = std::mem::take(&mut *out.0.lock().unwrap_or_else(|p| p.into_inner()));
+        Ok(bytes)
+    }
+
     /// Rows written so far.
     pub fn rows(&self) -> u32 {
         self.rows
+    }
+
+    /// The image's width.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// The image's height.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Samples per pixel (3 or 4).
+    pub fn channels(&self) -> u8 {
+        self.channels
     }
 
     fn encoding(&self, e: impl std::fmt::Display) -> Error {
@@ -215,6 +286,37 @@ mod tests {
             1,
             "no temporary file left"
         );
+        let _ = std::fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn encode_gives_the_band_writers_bytes() {
+        let d = dir("encode");
+        let out = d.join("a.png");
+        let mut data = Vec::new();
+        for i in 0..(7 * 5 * 4) {
+            data.push((i * 37 % 251) as u8);
+        }
+        let img = Image::new(7, 5, 4, ColorSpace::Srgb, TexelData::U8(data.clone())).unwrap();
+        let mut w = BandWriter::create(&out, 7, 5, 4).unwrap();
+        for (y0, y1) in [(0, 2), (2, 5)] {
+            let rows = data[y0 * 28..y1 * 28].to_vec();
+            let band = Image::new(
+                7,
+                (y1 - y0) as u32,
+                4,
+                ColorSpace::Srgb,
+                TexelData::U8(rows),
+            );
+            w.write_band(&band.unwrap()).unwrap();
+        }
+        w.finish().unwrap();
+        assert_eq!(
+            BandWriter::encode(&img).unwrap(),
+            std::fs::read(&out).unwrap()
+        );
+        let float = Image::new(2, 2, 3, ColorSpace::Linear, TexelData::F32(vec![0.0; 12]));
+        assert!(BandWriter::encode(&float.unwrap()).is_err(), "8-bit only");
         let _ = std::fs::remove_dir_all(&d);
     }
 
