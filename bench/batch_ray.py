@@ -8,7 +8,7 @@ batches, written to a temporary folder (no files needed):
   thumbs: 48 frames of a turntable of a textured box, 320x240, 1 spp;
   bands:  the showcase, 640x360, 4 spp, 4 frames of it in 8 bands each.
 Each runs REPEAT times with the local executor (2 threads) and on a
-2-node Ray cluster (`ray.cluster_utils.Cluster`, a head and a worker node
+2-node Ray cluster (one task a call, and chunks of 8 tasks a call) (`ray.cluster_utils.Cluster`, a head and a worker node
 of 1 CPU each), into fresh folders; the outputs are checked to be the same
 bytes. Also the cost of an empty Ray task through the same driver pattern
 (bounded in flight, ray.wait), and the `parvo batch` CLI if built.
@@ -98,15 +98,19 @@ def main() -> int:
         print(f"2-node cluster up in {time.perf_counter() - t:.1f} s")
         try:
             for name, path in jobs.items():
-                for i in range(repeat + 1):  # the first run starts the workers: reported apart
-                    out = tmp / f"ray-{name}"
-                    shutil.rmtree(out, ignore_errors=True)
-                    t = time.perf_counter()
-                    r = pb.run(path, out, ray=cluster.address, progress=False, timeout=600)
-                    secs = time.perf_counter() - t
-                    assert r.ok, r.failed
-                    same(tmp / f"local-{name}", out)
-                    record(name, "ray, 2 nodes x 1 CPU" + (" (first run)" if i == 0 else ""), secs)
+                for chunk in (1, 8):
+                    for i in range(repeat + (chunk == 1)):  # the very first run starts the workers
+                        out = tmp / f"ray-{name}"
+                        shutil.rmtree(out, ignore_errors=True)
+                        t = time.perf_counter()
+                        r = pb.run(path, out, ray=cluster.address, chunk=chunk, progress=False, timeout=600)
+                        secs = time.perf_counter() - t
+                        assert r.ok, r.failed
+                        same(tmp / f"local-{name}", out)
+                        key = "ray, 2 nodes x 1 CPU" + (f", chunk {chunk}" if chunk > 1 else "")
+                        if chunk == 1 and i == 0:
+                            key += " (first run)"
+                        record(name, key, secs)
 
             @ray.remote(max_retries=3, num_cpus=1)
             def empty(spec: object, i: int) -> int:

@@ -143,15 +143,20 @@ def _ray_attempt() -> int:
         return 1
 
 
-def _ray_task(spec: Tuple[str, str, str, str], index: int, threads: Optional[int]) -> Result:
-    """The body of the Ray task (``ray.remote`` wraps it in the driver)."""
+def _ray_task(
+    spec: Tuple[str, str, str, str], indices: List[int], threads: Optional[int]
+) -> List[Result]:
+    """The body of the Ray task (``ray.remote`` wraps it in the driver): the
+    tasks `indices` (one, or a chunk of consecutive ones), in order."""
     ray: Any = importlib.import_module("ray")
     jobs, cache = _worker_state(spec)
-    r = _render_one(jobs, cache, index, threads)
-    r["node"] = ray.get_runtime_context().get_node_id()
-    r["attempt"] = _ray_attempt()
-    r["pid"] = os.getpid()
-    return r
+    node, attempt = ray.get_runtime_context().get_node_id(), _ray_attempt()
+    out = []
+    for index in indices:
+        r = _render_one(jobs, cache, index, threads)
+        r.update(node=node, attempt=attempt, pid=os.getpid())
+        out.append(r)
+    return out
 
 
 # ---------------------------------------------------------------------------
@@ -170,19 +175,20 @@ class _Local:
         self.node = _hostname()
         self.capacity = 2 * threads
 
-    def submit(self, index: int) -> Any:
-        return self.pool.submit(_render_one, self.jobs, self.cache, index, None)
+    def submit(self, indices: List[int]) -> Any:
+        return self.pool.submit(
+            lambda: [_render_one(self.jobs, self.cache, i, None) for i in indices]
+        )
 
     def wait(self, handles: Sequence[Any], timeout: float) -> List[Any]:
         done, _ = cf.wait(handles, timeout=timeout, return_when=cf.FIRST_COMPLETED)
         return list(done)
 
-    def result(self, handle: Any) -> Result:
-        r: Result = handle.result()
-        r["node"] = self.node
-        r["attempt"] = 1
-        r["pid"] = os.getpid()
-        return r
+    def result(self, handle: Any, n: int) -> List[Result]:
+        rs: List[Result] = handle.result()
+        for r in rs:
+            r.update(node=self.node, attempt=1, pid=os.getpid())
+        return rs
 
     def cancel(self, handles: Sequence[Any]) -> None:
         for h in handles:
@@ -230,8 +236,8 @@ class _Ray:
         self.capacity = max_in_flight or max(2, 2 * cpus // max(1, cpus_per_task))
         self.errors = (ray.exceptions.RayError,)
 
-    def submit(self, index: int) -> Any:
-        return self.remote.remote(self.spec, index, self.threads)
+    def submit(self, indices: List[int]) -> Any:
+        return self.remote.remote(self.spec, indices, self.threads)
 
     def wait(self, handles: Sequence[Any], timeout: float) -> List[Any]:
         ready, _ = self.ray.wait(list(handles), num_returns=1, timeout=timeout)
@@ -241,9 +247,9 @@ class _Ray:
             return list(dict.fromkeys(list(ready) + list(more)))
         return list(ready)
 
-    def result(self, handle: Any) -> Result:
+    def result(self, handle: Any, n: int) -> List[Result]:
         try:
-            r: Result = self.ray.get(handle, timeout=600)
+            rs: List[Result] = self.ray.get(handle, timeout=600)
         except self.errors as e:
             # The task's retries ran out (workers or nodes died each time), or
             # its result was lost: the output fails, the rest go on.
@@ -254,8 +260,9 @@ class _Ray:
             else:
                 lines = str(e).strip().splitlines()
                 msg = f"{type(e).__name__}: {lines[-1] if lines else ''}"
-            return {"error": f"ray: {msg}".strip(), "node": "?", "attempt": self.max_retries + 1}
-        return r
+            fail = {"error": f"ray: {msg}".strip(), "node": "?", "attempt": self.max_retries + 1}
+            return [dict(fail) for _ in range(n)]
+        return rs
 
     def cancel(self, handles: Sequence[Any]) -> None:
         for h in handles:
@@ -419,6 +426,7 @@ def run(
     max_retries: int = 3,
     cpus_per_task: int = 1,
     max_in_flight: Optional[int] = None,
+    chunk: int = 1,
     timeout: Optional[float] = None,
     progress: bool = True,
     on_result: Optional[Callable[[Dict[str, Any]], None]] = None,
@@ -433,6 +441,8 @@ def run(
     for `cpus_per_task` CPUs and renders on as many threads, is run again up
     to `max_retries` times if its worker dies, and at most `max_in_flight`
     tasks (default: twice the cluster's CPUs) are submitted at once.
+    `chunk` > 1 makes each call render up to that many consecutive tasks
+    (fewer calls for small frames; a retry reruns the whole chunk).
 
     resume skips outputs whose manifest line and sha256 match the file.
     A jobs file error raises ``ValueError`` (``OSError`` if unreadable)
@@ -447,8 +457,10 @@ def run(
     out_dir = Path(os.fspath(out))
     if threads is not None and not 1 <= threads <= 1024:
         raise ValueError(f"threads {threads}: expected 1 to 1024")
-    if max_retries < 0 or cpus_per_task < 1 or (max_in_flight is not None and max_in_flight < 1):
-        raise ValueError("max_retries >= 0, cpus_per_task >= 1 and max_in_flight >= 1 expected")
+    if max_retries < 0 or cpus_per_task < 1 or chunk < 1 or (max_in_flight is not None and max_in_flight < 1):
+        raise ValueError(
+            "expected max_retries >= 0, cpus_per_task >= 1, chunk >= 1 and max_in_flight >= 1"
+        )
     ray_mod = _import_ray() if ray is not None else None
     address = ray or ""
     bj = _parvo.BatchJobs.load(jobs_path)
@@ -489,14 +501,15 @@ def run(
         executor: Union[_Local, _Ray] = _Local(bj, n)
     else:
         executor = _Ray(ray_mod, bj, address, max_retries, cpus_per_task, max_in_flight)
-    if max_in_flight is not None:
-        executor.capacity = max_in_flight
+    # Tasks submitted or waiting to be stitched, at most.
+    executor.capacity = max_in_flight if max_in_flight is not None else executor.capacity * chunk
     result = BatchResult(
         jobs=jobs_path, out=out_dir, manifest=manifest_path, executor=executor.name,
         skipped=skipped,
     )
     bar = _Progress(len(order), sys.stderr, progress)
-    in_flight: Dict[Any, Task] = {}
+    in_flight: Dict[Any, List[Task]] = {}
+    queued = 0  # tasks in flight (over all calls)
     held = 0  # bands waiting for an earlier band of their output
     counts = {"done": 0, "failed": 0, "running": 0}
     loads: Dict[Tuple[str, int], int] = {}
@@ -589,23 +602,28 @@ def run(
         while next_task < len(order) or in_flight:
             if timeout is not None and time.monotonic() - t0 > timeout:
                 raise TimeoutError(f"batch {jobs_path}: not finished after {timeout} s")
-            while next_task < len(order) and len(in_flight) + held < executor.capacity:
-                t = order[next_task]
-                next_task += 1
-                if groups[t["output"]].failed:
-                    continue  # an earlier band failed: the output is lost anyway
-                in_flight[executor.submit(t["index"])] = t
-            counts["running"] = len(in_flight)
+            while next_task < len(order) and queued + held < executor.capacity:
+                call: List[Task] = []
+                while next_task < len(order) and len(call) < chunk:
+                    t = order[next_task]
+                    next_task += 1
+                    if not groups[t["output"]].failed:  # else lost anyway
+                        call.append(t)
+                if call:
+                    in_flight[executor.submit([t["index"] for t in call])] = call
+                    queued += len(call)
+            counts["running"] = queued
             bar.show(counts["done"], counts["failed"], counts["running"])
             if not in_flight:
                 continue
             for h in executor.wait(list(in_flight), timeout=0.5):
-                t = in_flight.pop(h)
-                r = executor.result(h)
-                take(t, r)
-                counts["running"] = len(in_flight)
-                if on_result is not None:
-                    on_result({**counts, "id": t["id"], "node": r.get("node")})
+                call = in_flight.pop(h)
+                queued -= len(call)
+                for t, r in zip(call, executor.result(h, len(call))):
+                    take(t, r)
+                    counts["running"] = queued
+                    if on_result is not None:
+                        on_result({**counts, "id": t["id"], "node": r.get("node")})
         bar.show(counts["done"], counts["failed"], 0, final=True)
     except BaseException:
         executor.cancel(list(in_flight))
@@ -641,11 +659,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--max-retries", type=int, default=3, metavar="N", help="Ray: retries of a task whose worker died [3]")
     p.add_argument("--cpus-per-task", type=int, default=1, metavar="N", help="Ray: CPUs (threads) a task [1]")
     p.add_argument("--max-in-flight", type=int, metavar="N", help="tasks submitted at once [twice the CPUs]")
+    p.add_argument("--chunk", type=int, default=1, metavar="N", help="consecutive tasks a call renders [1]")
     a = p.parse_args(argv)
     try:
         r = run(
             a.jobs, a.out, ray=a.ray, resume=a.resume, threads=a.threads, max_retries=a.max_retries,
-            cpus_per_task=a.cpus_per_task, max_in_flight=a.max_in_flight,
+            cpus_per_task=a.cpus_per_task, max_in_flight=a.max_in_flight, chunk=a.chunk,
         )
     except RayMissing as e:
         print(f"parvo: {e}", file=sys.stderr)

@@ -143,7 +143,10 @@ def main() -> int:
                 cluster.remove_node(worker, allow_graceful=False)
                 removed.update(at=info["done"], running=info["running"], secs=time.monotonic() - t)
 
-        r = pb.run(big, work / "ray-big", ray=cluster.address, timeout=120, progress=False, on_result=kill)
+        # In chunks of 2 tasks a call: a retry reruns the chunk.
+        r = pb.run(
+            big, work / "ray-big", ray=cluster.address, chunk=2, timeout=120, progress=False, on_result=kill
+        )
         assert removed, "the worker node was never removed"
         assert r.ok, r.summary() + " " + repr(r.failed)
         same_outputs(work / "local-big", work / "ray-big", "node kill vs local")

@@ -79,6 +79,16 @@ def test_local_gives_the_cli_bytes_and_manifest(tmp_path, cli):
     assert line == json.dumps(json.loads(line), sort_keys=True, separators=(",", ":"))
 
 
+def test_chunks_and_a_tight_bound_give_the_same_files(tmp_path):
+    jobs = write_jobs(tmp_path / "in")
+    pb.run(jobs, tmp_path / "a", progress=False)
+    r = pb.run(jobs, tmp_path / "b", chunk=3, max_in_flight=2, threads=2, progress=False)
+    assert r.ok and r.rendered == 10, r.summary()
+    same_outputs(tmp_path / "a", tmp_path / "b", "chunk=3, max_in_flight=2")
+    with pytest.raises(ValueError, match="chunk"):
+        pb.run(jobs, tmp_path / "c", chunk=0)
+
+
 def test_a_bad_jobs_file_names_its_line_and_writes_nothing(tmp_path, capsys):
     jobs = write_jobs(tmp_path / "in")
     text = jobs.read_text().replace("spp = 2", "spp = 2\nwidht = 4")
@@ -197,7 +207,9 @@ def test_ray_on_a_two_node_cluster_in_a_network_namespace(tmp_path):
     except subprocess.TimeoutExpired as e:
         err = e.stderr.decode(errors="replace") if isinstance(e.stderr, bytes) else str(e.stderr)
         pytest.fail(f"the Ray cases did not finish in 240 s:\n{err[-4000:]}")
-    steps = "\n".join(x for x in o.stderr.splitlines() if x.startswith("["))
-    assert o.returncode == 0, f"{steps}\n{o.stderr[-6000:]}"
+    (tmp_path / "case.stderr").write_text(o.stderr)
+    steps = "\n".join(x for x in o.stderr.splitlines() if x.startswith("[ "))
+    assert o.returncode == 0, f"exit {o.returncode}\n{steps}\nstdout: {o.stdout[-2000:]}\n{o.stderr[-6000:]}"
     print(steps)
-    assert json.loads(o.stdout.strip().splitlines()[-1])["ok"]
+    done = [x for x in o.stdout.splitlines() if x.startswith('{"ok"')]
+    assert done and json.loads(done[-1])["ok"], o.stdout[-2000:]
