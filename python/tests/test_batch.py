@@ -73,10 +73,17 @@ def test_local_gives_the_cli_bytes_and_manifest(tmp_path, cli):
     rs, py = manifest(tmp_path / "rs"), manifest(tmp_path / "py")
     for k in rs:
         assert rs[k]["node"] == py[k]["node"] and rs[k]["attempt"] == py[k]["attempt"], k
-    # The lines themselves: the same keys in the same (sorted) order.
-    line = (tmp_path / "rs" / "manifest.jsonl").read_text().splitlines()[0]
-    assert list(json.loads(line)) == sorted(FIELDS)
-    assert line == json.dumps(json.loads(line), sort_keys=True, separators=(",", ":"))
+    # The lines themselves: the same text but for render_ms (serde_json's
+    # sorted keys, compact separators).
+    def lines(d):
+        out = {}
+        for line in (tmp_path / d / "manifest.jsonl").read_text().splitlines():
+            v = json.loads(line)
+            out[v["id"]] = line.replace(f'"render_ms":{json.dumps(v["render_ms"])}', '"render_ms":0')
+        return out
+
+    assert lines("py") == lines("rs")
+    assert list(json.loads(next(iter(lines("rs").values())))) == sorted(FIELDS)
 
 
 def test_chunks_and_a_tight_bound_give_the_same_files(tmp_path):
