@@ -124,43 +124,54 @@ pub(super) fn setup(
             setup_chunk(&ctx, meshes[o], obj.material, &obj_frames[o], a, b)
         })
         .collect();
-    // Exact capacities: growing these by doubling copied every triangle's
-    // setup several times into fresh pages (a third of the setup time of a
-    // million-triangle mesh went to those copies and their page faults).
-    let total = |f: fn(&SetupChunk) -> usize| chunks.iter().map(f).sum::<usize>();
-    let mut setups = Vec::with_capacity(total(|c| c.setups.len()));
-    let mut lit = Vec::with_capacity(total(|c| c.lit.len()));
-    let mut frames = Vec::with_capacity(total(|c| c.frames.len()));
-    let mut depth_planes = Vec::with_capacity(total(|c| c.depth.len()));
-    let mut rasters = Vec::with_capacity(total(|c| c.rasters.len()));
-    for c in chunks {
-        let base = setups.len() as u32;
-        let fbase = frames.len() as u32;
-        setups.extend(c.setups.into_iter().map(|mut s| {
+    // Each chunk's rasters split into opaque and transparent ones (in
+    // order), then every array concatenated in order, written in parallel
+    // straight into its exact-size result (growing these by doubling
+    // copied every triangle's setup several times into fresh pages, and a
+    // serial copy left one core faulting them in alone).
+    let split: Vec<(Vec<RasterTri>, Vec<RasterTri>)> = chunks
+        .par_iter()
+        .map(|c| {
+            let transparent =
+                |t: &RasterTri| plans[c.setups[t.tri as usize].material as usize].transparent;
+            c.rasters.iter().partition(|t| !transparent(t))
+        })
+        .collect();
+    let starts = |f: fn(&SetupChunk) -> usize| -> Vec<u32> {
+        let mut n = 0u32;
+        chunks
+            .iter()
+            .map(|c| {
+                let s = n;
+                n += f(c) as u32;
+                s
+            })
+            .collect()
+    };
+    let (base, fbase) = (starts(|c| c.setups.len()), starts(|c| c.frames.len()));
+    let setups = concat_par(
+        &chunks,
+        |c| &c.setups,
+        |k, s| {
+            let mut s = *s;
             if s.frame != NO_FRAME {
-                s.frame += fbase;
+                s.frame += fbase[k];
             }
             s
-        }));
-        lit.extend(c.lit);
-        frames.extend(c.frames);
-        depth_planes.extend(c.depth);
-        rasters.extend(c.rasters.into_iter().map(|mut t| {
-            t.tri += base;
-            t
-        }));
-    }
-    let transparent = |t: &RasterTri| plans[setups[t.tri as usize].material as usize].transparent;
-    let n_t = rasters.iter().filter(|t| transparent(t)).count();
-    let mut raster_t = Vec::with_capacity(n_t);
-    let mut raster = Vec::with_capacity(rasters.len() - n_t);
-    for t in rasters {
-        if transparent(&t) {
-            raster_t.push(t);
-        } else {
-            raster.push(t);
-        }
-    }
+        },
+    );
+    let lit = concat_par(&chunks, |c| &c.lit, |_, l| *l);
+    let frames = concat_par(&chunks, |c| &c.frames, |_, f| *f);
+    let depth_planes = concat_par(&chunks, |c| &c.depth, |_, d| *d);
+    let rebase = |k: usize, t: &RasterTri| {
+        let mut t = *t;
+        t.tri += base[k];
+        t
+    };
+    let raster = concat_par(&split, |s| &s.0, rebase);
+    let raster_t = concat_par(&split, |s| &s.1, rebase);
+    drop(split);
+    drop(chunks);
     let bins = Bins::new(&raster, width, height);
     let bins_t = Bins::new(&raster_t, width, height);
     Ok(Triangles {
@@ -173,6 +184,31 @@ pub(super) fn setup(
         raster_t,
         bins_t,
     })
+}
+
+/// The `part(p)` of every element of `parts` concatenated in order, each
+/// element through `f(its part's index, element)`, written in parallel
+/// straight into the result (rayon's indexed collect: no second copy).
+fn concat_par<P: Sync, T: Sync, U: Send>(
+    parts: &[P],
+    part: impl Fn(&P) -> &Vec<T> + Sync,
+    f: impl Fn(usize, &T) -> U + Sync,
+) -> Vec<U> {
+    let mut starts = Vec::with_capacity(parts.len());
+    let mut n = 0usize;
+    for p in parts {
+        starts.push(n);
+        n += part(p).len();
+    }
+    (0..n)
+        .into_par_iter()
+        .map(|i| {
+            // The last part starting at or before i (empty parts share
+            // their start with the next one, which comes after them).
+            let k = starts.partition_point(|&s| s <= i) - 1;
+            f(k, &part(&parts[k])[i - starts[k]])
+        })
+        .collect()
 }
 
 /// Per-corner tangent frames of one object (only what its material needs).
