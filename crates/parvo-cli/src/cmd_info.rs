@@ -3,7 +3,9 @@
 //! the pyramid is not built: its size follows from the level sizes).
 
 use crate::CliResult;
-use parvo::{ColorSpace, Image, LoadOptions, MipPyramid, SampleFormat};
+use parvo::{
+    ColorSpace, Image, LoadOptions, MipPyramid, SampleFormat, TiledInfo, TiledLevels, TxFormat,
+};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -23,6 +25,8 @@ pub fn run(args: Args) -> CliResult {
         ..Default::default()
     };
     let info = Image::probe(&args.file, &options)?;
+    // A tiled OpenEXR header that parvo cannot use as a texture is reported, not fatal.
+    let tiled = TiledInfo::probe(&args.file);
     let channels = match info.channels {
         1 => "grey",
         2 => "grey + alpha",
@@ -50,7 +54,7 @@ pub fn run(args: Args) -> CliResult {
         && info.channels >= 3
         && info.width.max(info.height) <= 32768;
     let area = texels * if exact { 32 } else { 64 };
-    let lines = [
+    let mut lines = vec![
         format!("file:         {}", args.file.display()),
         format!("size:         {} x {}", info.width, info.height),
         format!("channels:     {} ({channels})", info.channels),
@@ -68,6 +72,11 @@ pub fn run(args: Args) -> CliResult {
             bytes(area)
         ),
     ];
+    match &tiled {
+        Ok(Some(t)) => lines.extend(tiled_lines(t)),
+        Ok(None) => {}
+        Err(e) => lines.push(format!("tiled:        not usable as a texture: {e}")),
+    }
     // Printing to a closed pipe (`parvo info X | head -1`) is not an error.
     let mut stdout = std::io::stdout().lock();
     for line in lines {
@@ -76,6 +85,41 @@ pub fn run(args: Args) -> CliResult {
         }
     }
     Ok(())
+}
+
+/// The lines of a tiled OpenEXR file: its tiles and stored levels.
+fn tiled_lines(t: &TiledInfo) -> Vec<String> {
+    let layout = match t.levels {
+        TiledLevels::Single => "one level (the pyramid is built on loading)",
+        TiledLevels::MipMap => "mip-mapped, sizes rounded down (the stored levels are used)",
+        TiledLevels::MipMapRoundUp => "mip-mapped, sizes rounded up (not read by parvo)",
+        TiledLevels::RipMap => "rip-mapped (not read by parvo)",
+    };
+    let format = match t.format {
+        TxFormat::Half => "half",
+        TxFormat::Float => "float",
+    };
+    let mut lines = vec![
+        format!(
+            "tiled:        {} x {} tiles, {format}, {}",
+            t.tile_width, t.tile_height, t.compression
+        ),
+        format!("stored:       {layout}"),
+    ];
+    if let Some(w) = &t.wrap_modes {
+        lines.push(format!("wrap modes:   {w}"));
+    }
+    if t.levels == TiledLevels::MipMap {
+        lines.push(format!(
+            "stored levels: {} ({} as float once loaded)",
+            t.level_sizes.len(),
+            bytes(t.loaded_bytes())
+        ));
+        for (d, (w, h)) in t.level_sizes.iter().enumerate() {
+            lines.push(format!("  level {d:2}: {w:>5} x {h:<5}"));
+        }
+    }
+    lines
 }
 
 /// `1234567` -> `"1234567 bytes (1.18 MiB)"`.

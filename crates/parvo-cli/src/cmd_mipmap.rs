@@ -149,7 +149,7 @@ pub fn run(args: Args) -> CliResult {
 
 /// Fails if any output path is the input file itself (compared by canonical
 /// path, so `./a/../in.png` and symbolic links are caught).
-fn refuse_to_overwrite(input: &Path, outputs: &[PathBuf]) -> CliResult {
+pub(crate) fn refuse_to_overwrite(input: &Path, outputs: &[PathBuf]) -> CliResult {
     let input_canonical = input
         .canonicalize()
         .map_err(|e| parvo::Error::io(input, e))?;

@@ -7,6 +7,7 @@ mod arg_values;
 mod cmd_batch;
 mod cmd_compare;
 mod cmd_info;
+mod cmd_maketx;
 mod cmd_mipmap;
 mod cmd_normalmap;
 mod cmd_render;
@@ -35,6 +36,8 @@ struct Cli {
 enum Command {
     /// Build a mip pyramid and write each level as an image.
     Mipmap(cmd_mipmap::Args),
+    /// Write a tiled, mip-mapped OpenEXR texture (as OpenImageIO's maketx).
+    Maketx(cmd_maketx::Args),
     /// Print an image's size, channels, bit depth, colour space and memory.
     Info(cmd_info::Args),
     /// Render a scene file (or a model) to PNG or EXR.
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
     parvo::set_simd(std::env::var("PARVO_SIMD").map_or(true, |v| v != "0"));
     let result = match cli.command {
         Some(Command::Mipmap(a)) => cmd_mipmap::run(a),
+        Some(Command::Maketx(a)) => cmd_maketx::run(a),
         Some(Command::Info(a)) => cmd_info::run(a),
         Some(Command::Render(a)) => cmd_render::run(a),
         Some(Command::Texture(a)) => cmd_texture::run(a),

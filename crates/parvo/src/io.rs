@@ -519,7 +519,7 @@ pub(crate) fn temp_path(path: &Path) -> Result<PathBuf> {
 }
 
 /// Writes `bytes` to a temporary file beside `path`, then renames it over `path`.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
     let tmp = temp_path(path)?;
     let result = std::fs::File::create(&tmp)
         .and_then(|mut f| {

@@ -20,6 +20,7 @@ pub mod noise;
 mod sampler;
 mod sampling;
 mod texture;
+mod tiled;
 // The renderer.
 mod displace;
 mod geometry;
@@ -57,6 +58,7 @@ pub use texture::procedural::{
     Stop, Stripes, Wood,
 };
 pub use texture::{Texture, TextureEvalContext};
+pub use tiled::{TiledInfo, TiledLevels, TxFormat, TxOptions};
 // The renderer.
 pub use batch::{
     render_task, BandWriter, BatchBackground, BatchSettings, BatchView, InputCache, Jobs, Task,

@@ -23,6 +23,31 @@ pub(super) fn texture_load_options(linear: bool, max_bytes: u64) -> LoadOptions 
     }
 }
 
+/// A texture file as a texture: a tiled, mip-mapped OpenEXR file brings its
+/// levels (`parvo maketx`), any other image gets its pyramid built with `wrap`.
+pub(super) fn file_texture(
+    file: &std::path::Path,
+    load: &LoadOptions,
+    wrap: [Wrap; 2],
+    filter: Filter,
+) -> Result<Texture> {
+    let mip = MipOptions {
+        wrap,
+        ..MipOptions::default()
+    };
+    let pyramid = MipPyramid::open(file, load, &mip)?;
+    pyramid.prepare_sampling();
+    Ok(Texture::Image {
+        pyramid: Arc::new(pyramid),
+        sampler: Sampler {
+            filter,
+            wrap_u: wrap[0],
+            wrap_v: wrap[1],
+            ..Sampler::default()
+        },
+    })
+}
+
 /// A decoded image as a texture: its pyramid (built with `wrap`, and with
 /// alpha-coverage preservation for cut-outs) and a sampler.
 pub(super) fn image_texture(

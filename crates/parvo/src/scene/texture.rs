@@ -55,7 +55,11 @@ impl Resolver<'_> {
             lod_bias: t.lod_bias.map_or(0.0, |v| v.0 as f32),
             ..Sampler::default()
         };
-        let image = if let Some(file) = &t.file {
+        let mip = MipOptions {
+            wrap: [wrap_u, wrap_v],
+            ..MipOptions::default()
+        };
+        let pyramid = if let Some(file) = &t.file {
             let path = self.base.join(file);
             let cs = match t.color_space {
                 ColorSpaceName::Srgb => ColorSpace::Srgb,
@@ -66,7 +70,8 @@ impl Resolver<'_> {
                 max_bytes: self.limits.max_texture_bytes,
             };
             files.push(path.clone());
-            Image::open(&path, &opts).map_err(|e| match e {
+            // A tiled, mip-mapped OpenEXR file (`parvo maketx`) brings its levels.
+            MipPyramid::open(&path, &opts, &mip).map_err(|e| match e {
                 Error::Limits(m) => Error::Limits(format!(
                     "{}: {field}: {m}; in a scene the limit is SceneLimits::max_texture_bytes",
                     self.path.display()
@@ -79,16 +84,9 @@ impl Resolver<'_> {
             })?
         } else {
             let p = t.pattern.as_ref().expect("one source");
-            self.pattern(&field, at, p)?
+            MipPyramid::build(self.pattern(&field, at, p)?, &mip)
+                .map_err(|e| self.err(Some(at), &field, e.to_string()))?
         };
-        let pyramid = MipPyramid::build(
-            image,
-            &MipOptions {
-                wrap: [wrap_u, wrap_v],
-                ..MipOptions::default()
-            },
-        )
-        .map_err(|e| self.err(Some(at), &field, e.to_string()))?;
         pyramid.prepare_sampling();
         Ok(Texture::Image {
             pyramid: Arc::new(pyramid),

@@ -6,8 +6,7 @@ use super::mtl::MtlMaterial;
 use super::parse::ObjFile;
 use crate::assets::asset::{Asset, AssetOptions};
 use crate::assets::files::file_name;
-use crate::assets::texture::{image_texture, texture_load_options};
-use crate::image::Image;
+use crate::assets::texture::{file_texture, texture_load_options};
 use crate::material::{AlphaMode, Channel, Material, TextureLayer, TextureMode, UvTransform};
 use crate::sampler::{Filter, Wrap};
 use crate::texture::Texture;
@@ -128,8 +127,7 @@ impl TextureLoader {
             } else {
                 Wrap::Repeat
             };
-            Image::open(file, &opts)
-                .and_then(|img| image_texture(img, [wrap; 2], Filter::Trilinear, None))
+            file_texture(file, &opts, [wrap; 2], Filter::Trilinear)
                 .map_err(|e| format!("texture `{}` cannot be loaded: {e}", file.display()))
         };
         let out = match result {
