@@ -13,7 +13,7 @@ fn write_texture(path: &Path, w: u32, h: u32) {
         let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
         let checks = ((x / 8 + y / 8) % 2) as f32;
         [
-            0.5 + 0.4 * (6.283 * u).sin(),
+            0.5 + 0.4 * (std::f32::consts::TAU * u).sin(),
             0.2 + 0.6 * v,
             0.3 + 0.5 * checks * (1.0 - u),
             1.0,

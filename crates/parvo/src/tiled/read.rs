@@ -367,7 +367,7 @@ pub(crate) fn read_levels(file: TiledFile, path: &Path, load: &LoadOptions) -> R
     data.into_iter()
         .zip(sizes)
         .map(|(mut samples, &(w, h))| {
-            if c % 2 == 0 {
+            if c.is_multiple_of(2) {
                 unpremultiply(&mut samples, c);
             }
             Image::new(w, h, c as u8, ColorSpace::Linear, TexelData::F32(samples))

@@ -102,18 +102,18 @@ fn half_levels_are_the_in_memory_pyramid_rounded_to_half() {
                 .enumerate()
             {
                 // Colour is stored premultiplied: compare premultiplied values.
-                let (ga, xa) = if c % 2 == 0 {
+                let (ga, xa) = if c.is_multiple_of(2) {
                     (g[c as usize - 1], x[c as usize - 1])
                 } else {
                     (1.0, 1.0)
                 };
                 for k in 0..c as usize {
-                    let (gv, xv) = if c % 2 == 0 && k != c as usize - 1 {
+                    let (gv, xv) = if c.is_multiple_of(2) && k != c as usize - 1 {
                         (g[k] * ga, x[k] * xa)
                     } else {
                         (g[k], x[k])
                     };
-                    if c % 2 == 1 {
+                    if !c.is_multiple_of(2) {
                         // No alpha: exactly the value rounded to half.
                         assert_eq!(gv, half::f16::from_f32(xv).to_f32(), "level {l} texel {t}");
                     }

@@ -97,7 +97,7 @@ pub(super) fn write_tx(pyramid: &MipPyramid, path: &Path, options: &TxOptions) -
 fn level_planes(level: &Image, format: TxFormat) -> Vec<FlatSamples> {
     let linear = linear_samples(level);
     let c = level.channels() as usize;
-    let alpha = (c % 2 == 0).then_some(c - 1);
+    let alpha = c.is_multiple_of(2).then_some(c - 1);
     (0..c)
         .map(|k| {
             let plane = linear.chunks_exact(c).map(|t| match alpha {
@@ -121,7 +121,7 @@ fn level_planes(level: &Image, format: TxFormat) -> Vec<FlatSamples> {
 /// alpha, interleaved.
 pub(crate) fn linear_samples(level: &Image) -> Vec<f32> {
     let c = level.channels() as usize;
-    let alpha = (c % 2 == 0).then_some(c - 1);
+    let alpha = c.is_multiple_of(2).then_some(c - 1);
     let srgb = level.color_space() == ColorSpace::Srgb;
     let colour = |i: usize| srgb && Some(i % c) != alpha;
     match level.data() {
