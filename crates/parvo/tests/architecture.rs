@@ -25,7 +25,7 @@ const LAYERS: &[(&str, &[&str])] = &[
     (
         "images and textures",
         &[
-            "image", "io", "sampling", "mipmap", "sampler", "noise", "texture", "compare",
+            "image", "io", "sampling", "mipmap", "tiled", "sampler", "noise", "texture", "compare",
         ],
     ),
     (
