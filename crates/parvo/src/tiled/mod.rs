@@ -19,8 +19,8 @@
 //!   writes and expects); it is divided again on reading (alpha 0 gives
 //!   colour 0, the pyramid's rule).
 //! - **Attributes**: `wrapmodes` (OpenImageIO's names: `periodic`, `mirror`,
-//!   `clamp`, `black`, u then v), `textureformat = "Plain Texture"`,
-//!   `software`, and `parvo:mipkernel` (`box`, `kaiser`, `lanczos`).
+//!   `clamp`, `black`, u then v), `textureformat = "Plain Texture"`, and
+//!   `software = "parvo maketx (box kernel)"` (or `kaiser`, `lanczos`).
 //!   Compression: ZIP (16 lines), lossless.
 //!
 //! # Reading
@@ -70,7 +70,7 @@ pub struct TxOptions {
     /// The file's sample type.
     pub format: TxFormat,
     /// How the levels were built: recorded in the file (`wrapmodes`,
-    /// `parvo:mipkernel`); the writer does not rebuild them.
+    /// `software`); the writer does not rebuild them.
     pub mip: MipOptions,
 }
 

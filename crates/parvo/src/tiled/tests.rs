@@ -94,7 +94,20 @@ fn half_levels_are_the_in_memory_pyramid_rounded_to_half() {
             assert_eq!((r.width(), r.height()), (b.width(), b.height()));
             assert_eq!(r.channels(), c);
             assert_eq!(r.color_space(), ColorSpace::Linear);
-            let want = write::linear_samples(b);
+            // Linear straight-alpha values by the image's own general accessor
+            // (independent of the writer's conversion).
+            let want: Vec<f32> = (0..b.height())
+                .flat_map(|y| (0..b.width()).map(move |x| (x, y)))
+                .flat_map(|(x, y)| {
+                    let t = b.texel(x, y);
+                    let all = [t.x, t.y, t.z, t.w];
+                    match c {
+                        1 => vec![t.x],
+                        2 => vec![t.x, t.w],
+                        _ => all[..c as usize].to_vec(),
+                    }
+                })
+                .collect();
             let got = f32s(r);
             for (t, (g, x)) in got
                 .chunks_exact(c as usize)
@@ -199,7 +212,14 @@ fn the_bytes_do_not_depend_on_the_thread_count() {
             .unwrap();
         std::fs::read(path).unwrap()
     };
-    assert_eq!(write(1, "one.exr"), write(4, "four.exr"));
+    let (one, four) = (write(1, "one.exr"), write(4, "four.exr"));
+    let first = one.iter().zip(&four).position(|(a, b)| a != b);
+    assert!(
+        one == four,
+        "{} vs {} bytes, first difference at {first:?}",
+        one.len(),
+        four.len()
+    );
 }
 
 #[test]

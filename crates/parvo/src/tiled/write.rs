@@ -63,19 +63,18 @@ pub(super) fn write_tx(pyramid: &MipPyramid, path: &Path, options: &TxOptions) -
             .collect(),
     );
     let wrap = options.mip.wrap.map(wrap_name).join(",");
+    let software = format!("parvo maketx ({} kernel)", kernel_name(options.mip.kernel));
     let mut attributes = LayerAttributes {
-        software_name: Some(Text::from("parvo maketx")),
+        software_name: Some(Text::from(software.as_str())),
         wrap_mode_name: Some(Text::from(wrap.as_str())),
         ..LayerAttributes::default()
     };
-    for (key, value) in [
-        ("textureformat", "Plain Texture"),
-        ("parvo:mipkernel", kernel_name(options.mip.kernel)),
-    ] {
-        attributes
-            .other
-            .insert(Text::from(key), AttributeValue::Text(Text::from(value)));
-    }
+    // One custom attribute only: exr keeps them in a HashMap, whose order
+    // (and so the file's bytes) would vary from run to run with several.
+    attributes.other.insert(
+        Text::from("textureformat"),
+        AttributeValue::Text(Text::from("Plain Texture")),
+    );
     let tile = options.tile as usize;
     let encoding = Encoding {
         compression: Compression::ZIP16,
