@@ -7,11 +7,9 @@
 //! mip-mapped OpenEXR file that OpenImageIO and the OpenEXR tools read as a
 //! texture (docs/textures-tiled.md). One line per level on stdout.
 
-use crate::cmd_mipmap::{refuse_to_overwrite, KernelArg, WrapArg};
+use crate::cmd_mipmap::{mip_options, refuse_to_overwrite, KernelArg, WrapArg};
 use crate::{CliError, CliResult};
-use parvo::{
-    ColorSpace, Image, LoadOptions, MipKernel, MipOptions, MipPyramid, TxFormat, TxOptions, Wrap,
-};
+use parvo::{ColorSpace, Image, LoadOptions, MipPyramid, TxFormat, TxOptions};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -72,20 +70,7 @@ pub fn run(args: Args) -> CliResult {
         )));
     }
     refuse_to_overwrite(&args.input, std::slice::from_ref(&args.output))?;
-    let wrap = match args.wrap {
-        WrapArg::Repeat => Wrap::Repeat,
-        WrapArg::Mirror => Wrap::MirroredRepeat,
-        WrapArg::Clamp => Wrap::ClampToEdge,
-    };
-    let mip = MipOptions {
-        kernel: match args.kernel {
-            KernelArg::Box => MipKernel::Box,
-            KernelArg::Kaiser => MipKernel::Kaiser,
-            KernelArg::Lanczos => MipKernel::Lanczos,
-        },
-        wrap: [wrap; 2],
-        alpha_coverage: args.alpha_coverage,
-    };
+    let mip = mip_options(args.kernel, args.wrap, args.alpha_coverage);
     let options = TxOptions {
         tile: args.tile,
         format: match args.format {

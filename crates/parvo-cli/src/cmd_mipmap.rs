@@ -71,6 +71,25 @@ pub struct Args {
     pub max_bytes: u64,
 }
 
+/// The pyramid options of the command line's `--kernel`, `--wrap` (both
+/// axes) and `--alpha-coverage` (`parvo mipmap` and `parvo maketx`).
+pub fn mip_options(kernel: KernelArg, wrap: WrapArg, alpha_coverage: Option<f32>) -> MipOptions {
+    let wrap = match wrap {
+        WrapArg::Repeat => Wrap::Repeat,
+        WrapArg::Mirror => Wrap::MirroredRepeat,
+        WrapArg::Clamp => Wrap::ClampToEdge,
+    };
+    MipOptions {
+        kernel: match kernel {
+            KernelArg::Box => MipKernel::Box,
+            KernelArg::Kaiser => MipKernel::Kaiser,
+            KernelArg::Lanczos => MipKernel::Lanczos,
+        },
+        wrap: [wrap; 2],
+        alpha_coverage,
+    }
+}
+
 pub fn run(args: Args) -> CliResult {
     if let Some(t) = args.alpha_coverage {
         if !(t > 0.0 && t <= 1.0) {
@@ -100,20 +119,7 @@ pub fn run(args: Args) -> CliResult {
     }
     refuse_to_overwrite(&args.input, &paths)?;
 
-    let wrap = match args.wrap {
-        WrapArg::Repeat => Wrap::Repeat,
-        WrapArg::Mirror => Wrap::MirroredRepeat,
-        WrapArg::Clamp => Wrap::ClampToEdge,
-    };
-    let options = MipOptions {
-        kernel: match args.kernel {
-            KernelArg::Box => MipKernel::Box,
-            KernelArg::Kaiser => MipKernel::Kaiser,
-            KernelArg::Lanczos => MipKernel::Lanczos,
-        },
-        wrap: [wrap; 2],
-        alpha_coverage: args.alpha_coverage,
-    };
+    let options = mip_options(args.kernel, args.wrap, args.alpha_coverage);
     if let Some(dir) = &args.output {
         std::fs::create_dir_all(dir).map_err(|e| parvo::Error::io(dir, e))?;
     }

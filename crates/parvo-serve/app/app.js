@@ -192,20 +192,18 @@ function setupView() {
   div.addEventListener("pointerdown", (e) => {
     e.stopPropagation();
     div.setPointerCapture(e.pointerId);
-    const move = (ev) => {
-      // A move with no button held: the release was missed; stop here.
-      if (ev.type === "pointermove" && ev.buttons === 0) { up(ev); return; }
+    const placeAt = (ev) => {
       const r = v.getBoundingClientRect();
       view.split = Math.max(0, Math.min(1, (ev.clientX - r.left) / r.width));
       placeDivider();
     };
     // Moves and the release are followed on the window, not the divider
     // alone: the pointer leaves the divider's 4 px at once, and pointer
-    // capture is not kept by every input path. The release places it too.
+    // capture is not kept by every input path. The release places it too;
+    // a move with no button held means the release was missed.
+    const move = (ev) => (ev.buttons === 0 ? up(ev) : placeAt(ev));
     const up = (ev) => {
-      const r = v.getBoundingClientRect();
-      view.split = Math.max(0, Math.min(1, (ev.clientX - r.left) / r.width));
-      placeDivider();
+      placeAt(ev);
       window.removeEventListener("pointermove", move);
       window.removeEventListener("pointerup", up);
     };

@@ -61,7 +61,27 @@ def wait_for(what, fn, timeout=TIMEOUT):
 # offsets are from the element's centre in both (the WebDriver rule).
 
 
-class Chromium:
+class Browser:
+    """What both drivers' elements do alike (Selenium's and Marionette's
+    elements share text, send_keys, click, get_attribute, get_property)."""
+
+    def text(self, id_):
+        return self.el(id_).text
+
+    def attr(self, id_, name):
+        # The attribute, else the property (a select's value).
+        e = self.el(id_)
+        got = e.get_attribute(name)
+        return got if got is not None else e.get_property(name)
+
+    def keys(self, id_, keys):
+        self.el(id_).send_keys(keys)
+
+    def click(self, id_):
+        self.el(id_).click()
+
+
+class Chromium(Browser):
     name = "chromium"
 
     def __init__(self, binary, chromedriver):
@@ -89,18 +109,6 @@ class Chromium:
         from selenium.webdriver.common.by import By
 
         return self.d.find_element(By.ID, id_)
-
-    def text(self, id_):
-        return self.el(id_).text
-
-    def attr(self, id_, name):
-        return self.el(id_).get_attribute(name)
-
-    def keys(self, id_, keys):
-        self.el(id_).send_keys(keys)
-
-    def click(self, id_):
-        self.el(id_).click()
 
     def click_at(self, id_, dx, dy):
         from selenium.webdriver.common.action_chains import ActionChains
@@ -136,7 +144,7 @@ class Chromium:
         self.d.quit()
 
 
-class Firefox:
+class Firefox(Browser):
     name = "firefox"
 
     def __init__(self, binary):
@@ -174,21 +182,6 @@ class Firefox:
         from marionette_driver.by import By
 
         return self.m.find_element(By.ID, id_)
-
-    def text(self, id_):
-        return self.el(id_).text
-
-    def attr(self, id_, name):
-        # As Selenium's: the attribute, else the property (a select's value).
-        e = self.el(id_)
-        got = e.get_attribute(name)
-        return got if got is not None else e.get_property(name)
-
-    def keys(self, id_, keys):
-        self.el(id_).send_keys(keys)
-
-    def click(self, id_):
-        self.el(id_).click()
 
     def _pointer(self):
         return self.m.actions.sequence("pointer", "mouse", {"pointerType": "mouse"})

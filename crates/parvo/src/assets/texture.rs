@@ -36,16 +36,7 @@ pub(super) fn file_texture(
         ..MipOptions::default()
     };
     let pyramid = MipPyramid::open(file, load, &mip)?;
-    pyramid.prepare_sampling();
-    Ok(Texture::Image {
-        pyramid: Arc::new(pyramid),
-        sampler: Sampler {
-            filter,
-            wrap_u: wrap[0],
-            wrap_v: wrap[1],
-            ..Sampler::default()
-        },
-    })
+    Ok(sampled(pyramid, wrap, filter))
 }
 
 /// A decoded image as a texture: its pyramid (built with `wrap`, and with
@@ -65,8 +56,13 @@ pub(super) fn image_texture(
             ..MipOptions::default()
         },
     )?;
+    Ok(sampled(pyramid, wrap, filter))
+}
+
+/// `pyramid` prepared for sampling, with a sampler of `filter` and `wrap`.
+fn sampled(pyramid: MipPyramid, wrap: [Wrap; 2], filter: Filter) -> Texture {
     pyramid.prepare_sampling();
-    Ok(Texture::Image {
+    Texture::Image {
         pyramid: Arc::new(pyramid),
         sampler: Sampler {
             filter,
@@ -74,5 +70,5 @@ pub(super) fn image_texture(
             wrap_v: wrap[1],
             ..Sampler::default()
         },
-    })
+    }
 }

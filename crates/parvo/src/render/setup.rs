@@ -137,25 +137,15 @@ pub(super) fn setup(
             c.rasters.iter().partition(|t| !transparent(t))
         })
         .collect();
-    let starts = |f: fn(&SetupChunk) -> usize| -> Vec<u32> {
-        let mut n = 0u32;
-        chunks
-            .iter()
-            .map(|c| {
-                let s = n;
-                n += f(c) as u32;
-                s
-            })
-            .collect()
-    };
-    let (base, fbase) = (starts(|c| c.setups.len()), starts(|c| c.frames.len()));
+    let base = starts(&chunks, |c| c.setups.len());
+    let fbase = starts(&chunks, |c| c.frames.len());
     let setups = concat_par(
         &chunks,
         |c| &c.setups,
         |k, s| {
             let mut s = *s;
             if s.frame != NO_FRAME {
-                s.frame += fbase[k];
+                s.frame += fbase[k] as u32;
             }
             s
         },
@@ -165,7 +155,7 @@ pub(super) fn setup(
     let depth_planes = concat_par(&chunks, |c| &c.depth, |_, d| *d);
     let rebase = |k: usize, t: &RasterTri| {
         let mut t = *t;
-        t.tri += base[k];
+        t.tri += base[k] as u32;
         t
     };
     let raster = concat_par(&split, |s| &s.0, rebase);
@@ -186,6 +176,18 @@ pub(super) fn setup(
     })
 }
 
+/// Where each of `parts` starts in their concatenation, `len` long each.
+fn starts<P>(parts: &[P], len: impl Fn(&P) -> usize) -> Vec<usize> {
+    parts
+        .iter()
+        .scan(0, |n, p| {
+            let s = *n;
+            *n += len(p);
+            Some(s)
+        })
+        .collect()
+}
+
 /// The `part(p)` of every element of `parts` concatenated in order, each
 /// element through `f(its part's index, element)`, written in parallel
 /// straight into the result (rayon's indexed collect: no second copy).
@@ -194,12 +196,10 @@ fn concat_par<P: Sync, T: Sync, U: Send>(
     part: impl Fn(&P) -> &Vec<T> + Sync,
     f: impl Fn(usize, &T) -> U + Sync,
 ) -> Vec<U> {
-    let mut starts = Vec::with_capacity(parts.len());
-    let mut n = 0usize;
-    for p in parts {
-        starts.push(n);
-        n += part(p).len();
-    }
+    let starts = starts(parts, |p| part(p).len());
+    let n = parts
+        .last()
+        .map_or(0, |p| starts[parts.len() - 1] + part(p).len());
     (0..n)
         .into_par_iter()
         .map(|i| {

@@ -106,6 +106,17 @@ impl crate::mipmap::MipPyramid {
     }
 }
 
+/// The footprint's longer side and its area |a x b| (level-0 texels), or
+/// `None` when it has no area to integrate over (a point, a line, or not
+/// finite): there the `area` filter is footprint assembly.
+pub(super) fn area_extent(fp: &Footprint) -> Option<(f32, f32)> {
+    let la = (fp.ax * fp.ax + fp.ay * fp.ay).sqrt();
+    let lb = (fp.bx * fp.bx + fp.by * fp.by).sqrt();
+    let longest = la.max(lb);
+    let cross = (fp.ax * fp.by - fp.ay * fp.bx).abs();
+    (cross > 0.0 && longest.is_finite()).then_some((longest, cross))
+}
+
 /// Most spans between breaks of one lookup's Simpson sum (see `chords`).
 const MAX_SPANS: f32 = 1024.0;
 
@@ -208,14 +219,10 @@ impl<'a, F: Format> Pyramid<'a, F> {
         border: Vec4,
         tc: &TexCoord2D,
     ) -> (Vec4, LookupInfo) {
-        let la = (fp.ax * fp.ax + fp.ay * fp.ay).sqrt();
-        let lb = (fp.bx * fp.bx + fp.by * fp.by).sqrt();
-        let longest = la.max(lb);
-        let cross = (fp.ax * fp.by - fp.ay * fp.bx).abs();
-        if !(cross > 0.0 && longest.is_finite()) {
+        let Some((longest, cross)) = area_extent(fp) else {
             // A point or a line: no area to integrate over.
             return self.fpa::<REP>(fp, s, border, tc);
-        }
+        };
         let thick = (cross / longest).max(longest / s.aniso_cap());
         // The finest level on which the thickness spans at most
         // 2 AREA_TEXELS texels (at least AREA_TEXELS unless level 0 or the

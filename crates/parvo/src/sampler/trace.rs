@@ -4,6 +4,7 @@
 //! ([`Sampler::sample_with_info`]); the probe positions follow the filter's
 //! geometry, and a test rebuilds each traced lookup from its probes.
 
+use super::area::area_extent;
 use super::ewa::{EwaForm, EwaPlan};
 use super::lod::{major_direction, Footprint};
 use crate::mipmap::MipPyramid;
@@ -53,8 +54,9 @@ pub struct LookupTrace {
     /// than bilinear probes: ewa's Gaussian weights over the ellipse, and
     /// area's weights (the integral, over the footprint, of each texel's
     /// share of the bilinear reconstruction, over the footprint's area).
-    /// True for ewa and area; where they fall back to a bilinear lookup
-    /// (magnification, a degenerate footprint) the one probe is that.
+    /// True for ewa, and for area where the footprint has an area (else it
+    /// is footprint assembly's probes); where ewa falls back to a bilinear
+    /// lookup (magnification, a degenerate form) the one probe is that.
     pub texels: bool,
 }
 
@@ -70,6 +72,18 @@ impl Sampler {
         let top = texture.level_count().saturating_sub(1);
         let s = self.sanitized();
         let (u, v) = (tc.u, tc.v);
+        // Footprint assembly's N probes on two levels (fpa, and area where
+        // the footprint has no area).
+        let fpa = || {
+            let n = info.probes.max(1.0) as usize;
+            if n <= 1 {
+                two_levels(info.lod, top, &[(u, v, 1.0)])
+            } else {
+                let line = fpa_line(&fp, n, base.width(), base.height(), tc);
+                two_levels(info.lod, top, &line)
+            }
+        };
+        let integrable = area_extent(&fp).is_some();
         let probes = match s.filter {
             Filter::Nearest | Filter::Bilinear => vec![TraceProbe {
                 u,
@@ -78,39 +92,12 @@ impl Sampler {
                 weight: 1.0,
             }],
             Filter::Trilinear => two_levels(info.lod, top, &[(u, v, 1.0)]),
-            Filter::Fpa => {
-                let n = info.probes.max(1.0) as usize;
-                if n <= 1 {
-                    two_levels(info.lod, top, &[(u, v, 1.0)])
-                } else {
-                    two_levels(
-                        info.lod,
-                        top,
-                        &fpa_line(&fp, n, base.width(), base.height(), tc),
-                    )
-                }
-            }
+            Filter::Fpa => fpa(),
             Filter::Ewa => ewa_texels(&fp, &s, texture, tc),
-            Filter::Area => {
-                let longest = (fp.ax * fp.ax + fp.ay * fp.ay)
-                    .sqrt()
-                    .max((fp.bx * fp.bx + fp.by * fp.by).sqrt());
-                let cross = (fp.ax * fp.by - fp.ay * fp.bx).abs();
-                if cross > 0.0 && longest.is_finite() {
-                    area_texels(&fp, info.lod as usize, texture, tc)
-                } else {
-                    // No area: the filter is footprint assembly (area.rs).
-                    let n = info.probes.max(1.0) as usize;
-                    if n <= 1 {
-                        two_levels(info.lod, top, &[(u, v, 1.0)])
-                    } else {
-                        let line = fpa_line(&fp, n, base.width(), base.height(), tc);
-                        two_levels(info.lod, top, &line)
-                    }
-                }
-            }
+            Filter::Area if integrable => area_texels(&fp, info.lod as usize, texture, tc),
+            Filter::Area => fpa(),
         };
-        let texels = matches!(s.filter, Filter::Ewa | Filter::Area);
+        let texels = s.filter == Filter::Ewa || (s.filter == Filter::Area && integrable);
         LookupTrace {
             filter: s.filter,
             a: [fp.ax, fp.ay],
