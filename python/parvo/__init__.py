@@ -20,7 +20,7 @@ from __future__ import annotations
 
 # What is where: _common (argument normalisation), _names (the library's
 # name lists), _image (image files, Image, to_srgb8, to_pil), _compare
-# (compare), _texture (Texture), _procedural
+# (compare), _texture (Texture), _cache (TextureCache), _procedural
 # (procedural), _mesh (Mesh), _scene (Scene, layer), _render (render);
 # _parvo is the native module (crates/parvo-py).
 from . import _parvo
@@ -32,6 +32,7 @@ from ._names import DEBUG_VIEWS, FILTERS, PROCEDURAL_KINDS, TEXTURE_MODES, WRAPS
 from ._procedural import procedural
 from ._render import render
 from ._scene import ResolvedScene, Scene, layer
+from ._cache import TextureCache
 from ._texture import Texture
 
 __all__ = [
@@ -45,6 +46,7 @@ __all__ = [
     "Scene",
     "TEXTURE_MODES",
     "Texture",
+    "TextureCache",
     "WRAPS",
     "compare",
     "layer",
@@ -62,7 +64,7 @@ __version__: str = _parvo.__version__
 # pickles and documentation say `parvo.X`, as before the package was split
 # into modules.
 for _public in (
-    Comparison, Image, Mesh, Scene, Texture, compare, layer, procedural, read_image, render,
+    Comparison, Image, Mesh, Scene, Texture, TextureCache, compare, layer, procedural, read_image, render,
     save_image, to_pil, to_srgb8,
 ):
     _public.__module__ = __name__

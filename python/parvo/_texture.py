@@ -10,6 +10,7 @@ from typing import Any, List, Optional, Sequence, Tuple
 import numpy as np
 
 from . import _parvo
+from ._cache import TextureCache
 from ._common import PathLike, _texels, _threads, _wraps
 
 
@@ -68,15 +69,28 @@ class Texture:
         wrap_u: Optional[str] = None,
         wrap_v: Optional[str] = None,
         alpha_coverage: Optional[float] = None,
+        cache: Optional[TextureCache] = None,
     ) -> "Texture":
         """A texture from a PNG, JPEG, OpenEXR or HDR file (8/16-bit files
-        are sRGB, float files linear, unless ``color_space`` says)."""
+        are sRGB, float files linear, unless ``color_space`` says).
+
+        A tiled, mip-mapped OpenEXR file (``parvo maketx``, OpenImageIO's
+        maketx) keeps its stored levels (the build options do not apply) and
+        is read tile by tile through ``cache`` (default: the process's,
+        :meth:`TextureCache.global_cache`): only its header is read now, and
+        a tile that cannot be read later makes :meth:`sample` raise."""
         wu, wv = _wraps(wrap, wrap_u, wrap_v)
+        native_cache = None if cache is None else cache._native
         return cls(
             _parvo.Texture.open(
-                os.fspath(path), color_space, kernel, wu, wv, alpha_coverage
+                os.fspath(path), color_space, kernel, wu, wv, alpha_coverage, native_cache
             )
         )
+
+    @property
+    def is_cached(self) -> bool:
+        """Whether the texture is read tile by tile through a texture cache."""
+        return self._native.is_cached
 
     @property
     def width(self) -> int:

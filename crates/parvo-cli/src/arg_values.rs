@@ -93,6 +93,11 @@ pub fn mib(s: &str) -> Result<u64, String> {
     whole(s, "a size in MiB", 1, MAX_TEXTURE_MIB)
 }
 
+/// `--texture-cache-mib`: 1 MiB to 1 TiB.
+pub fn cache_mib(s: &str) -> Result<u64, String> {
+    whole(s, "a size in MiB", 1, MAX_TEXTURE_MIB)
+}
+
 /// `--max-aniso`: a number from 1 to 1024.
 pub fn max_aniso(s: &str) -> Result<f32, String> {
     let expected = "expected a number from 1 to 1024";

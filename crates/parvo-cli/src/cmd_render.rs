@@ -9,7 +9,7 @@ use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
     Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat, RenderOptions,
-    Scene, SceneLimits, StageOptions, UpAxis,
+    Scene, SceneLimits, StageOptions, TextureCache, UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -94,6 +94,18 @@ pub struct Args {
     /// limit.
     #[arg(long, value_name = "MIB", default_value_t = LoadOptions::DEFAULT_MAX_BYTES >> 20, value_parser = arg_values::mib)]
     pub max_texture_mib: u64,
+    /// Memory cap of the texture cache, in MiB: tiled, mip-mapped texture
+    /// files (`parvo maketx`) are read tile by tile through it, whatever
+    /// their size (docs/textures-tiled.md).
+    #[arg(long, value_name = "MIB", default_value_t = TextureCache::DEFAULT_CAPACITY >> 20, value_parser = arg_values::cache_mib)]
+    pub texture_cache_mib: u64,
+    /// Convert untiled textures (PNG, JPEG, plain EXR) once into tiled,
+    /// mip-mapped files in DIR (named by a hash of the input and the
+    /// settings, so later runs reuse them) and read those through the
+    /// texture cache [default DIR: $XDG_CACHE_HOME/parvo/tx, else
+    /// ~/.cache/parvo/tx].
+    #[arg(long, value_name = "DIR", num_args = 0..=1, default_missing_value = "")]
+    pub auto_tx: Option<PathBuf>,
     /// Do not draw back faces (clockwise on screen) of any material. glTF
     /// materials with `doubleSided: false` are culled anyway; OBJ models
     /// and scene materials are two-sided unless this is given.
@@ -146,6 +158,15 @@ pub fn run(args: Args) -> CliResult {
     let input = sniff::classify(&args.scene)?;
     outpath::check_output(&args.output, [args.scene.as_path()])?;
     let pool = thread_pool(args.threads)?;
+    TextureCache::global().set_capacity(args.texture_cache_mib.saturating_mul(1 << 20));
+    if let Some(dir) = &args.auto_tx {
+        let dir = if dir.as_os_str().is_empty() {
+            default_tx_dir()
+        } else {
+            dir.clone()
+        };
+        TextureCache::global().set_auto_tx(Some(dir));
+    }
     if input == Input::Model {
         return pool.install(|| run_model(&args, filter, debug, format, t0));
     }
@@ -516,9 +537,59 @@ fn render_and_save(
             "save_ms": round3(save_ms),
             "total_ms": round3(ms(t0)),
         });
+        let mut line = line;
+        let cache = TextureCache::global().stats();
+        if !cache.files.is_empty() {
+            line["texture_cache"] = cache_json(&cache);
+        }
         println!("{line}");
     }
     Ok(())
+}
+
+/// `--auto-tx`'s default folder: $XDG_CACHE_HOME/parvo/tx, else
+/// ~/.cache/parvo/tx, else one in the temporary folder.
+fn default_tx_dir() -> PathBuf {
+    let home = |v: &str| {
+        std::env::var_os(v)
+            .filter(|s| !s.is_empty())
+            .map(PathBuf::from)
+    };
+    home("XDG_CACHE_HOME")
+        .or_else(|| home("HOME").map(|h| h.join(".cache")))
+        .unwrap_or_else(std::env::temp_dir)
+        .join("parvo")
+        .join("tx")
+}
+
+/// The texture cache's statistics in `--stats` (like OpenImageIO's).
+fn cache_json(s: &parvo::CacheStats) -> serde_json::Value {
+    let files: Vec<serde_json::Value> = s
+        .files
+        .iter()
+        .map(|f| {
+            serde_json::json!({
+                "path": f.path.display().to_string(),
+                "tiles": f.tiles,
+                "hits": f.hits,
+                "misses": f.misses,
+                "tiles_read": f.tiles_read,
+                "bytes_read": f.bytes_read,
+                "resident_bytes": f.resident_bytes,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "capacity_bytes": s.capacity_bytes,
+        "hits": s.hits,
+        "misses": s.misses,
+        "tiles_read": s.tiles_read,
+        "bytes_read": s.bytes_read,
+        "evictions": s.evictions,
+        "resident_bytes": s.resident_bytes,
+        "peak_resident_bytes": s.peak_resident_bytes,
+        "files": files,
+    })
 }
 
 fn round3(x: f64) -> f64 {

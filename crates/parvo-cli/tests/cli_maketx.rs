@@ -170,3 +170,118 @@ fn renders_from_the_tiled_file_match_renders_from_the_png() {
         assert!(a.data() != &parvo::TexelData::U8(vec![0; a.data().len()]));
     }
 }
+
+#[test]
+fn the_texture_cache_cap_does_not_change_the_render_and_stats_report_it() {
+    let dir = temp_dir("maketx-cache");
+    let input = dir.join("in.png");
+    write_texture(&input, 1024, 1024);
+    let tx = dir.join("in.exr");
+    assert!(parvo(&["maketx", s(&input), "-o", s(&tx), "--tile", "16"])
+        .status
+        .success());
+    let scene_path = dir.join("s.toml");
+    // The texture seen from above, filling the frame: levels 1 and 2
+    // (several MiB of tiles) are sampled.
+    let text = r#"
+[camera]
+eye = [0.0, 1.0, 0.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov_y = 90.0
+[image]
+width = 480
+height = 480
+[textures.t]
+file = "in.exr"
+filter = "trilinear"
+[materials.m]
+unlit = true
+layers = [{ texture = "t", mode = "replace" }]
+[[objects]]
+material = "m"
+plane = { size = [2.0, 2.0] }
+"#;
+    std::fs::write(&scene_path, text).unwrap();
+    let render = |name: &str, mib: &str| {
+        let out = dir.join(name);
+        let o = parvo(&[
+            "render",
+            s(&scene_path),
+            "-o",
+            s(&out),
+            "--texture-cache-mib",
+            mib,
+            "--stats",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let line = String::from_utf8_lossy(&o.stdout).into_owned();
+        let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+        (std::fs::read(&out).unwrap(), v)
+    };
+    let (small, st) = render("small.png", "1");
+    let (big, bt) = render("big.png", "4096");
+    assert_eq!(small, big, "the cache's cap changed the image");
+    let c = &st["texture_cache"];
+    assert_eq!(c["capacity_bytes"], 1 << 20);
+    assert!(c["tiles_read"].as_u64().unwrap() > 0, "{c}");
+    assert!(c["evictions"].as_u64().unwrap() > 0, "{c}");
+    assert!(
+        c["peak_resident_bytes"].as_u64().unwrap() <= (1 << 20) + 16 * 16 * 12 + 64,
+        "{c}"
+    );
+    assert_eq!(bt["texture_cache"]["evictions"], 0);
+    assert!(c["files"][0]["path"].as_str().unwrap().ends_with("in.exr"));
+    // A bad cap is refused.
+    let o = parvo(&[
+        "render",
+        s(&scene_path),
+        "-o",
+        s(&dir.join("x.png")),
+        "--texture-cache-mib",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+#[test]
+fn auto_tx_converts_untiled_textures_once_into_the_folder() {
+    let dir = temp_dir("maketx-auto");
+    let input = dir.join("in.png");
+    write_texture(&input, 256, 128);
+    let scene_path = dir.join("s.toml");
+    std::fs::write(&scene_path, scene("in.png", "trilinear")).unwrap();
+    let folder = dir.join("txcache");
+    let render = |name: &str, auto: bool| {
+        let out = dir.join(name);
+        let mut args = vec!["render", s(&scene_path), "-o", s(&out), "--stats"];
+        let flag = format!("--auto-tx={}", folder.display());
+        if auto {
+            args.push(&flag);
+        }
+        let o = parvo(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let line = String::from_utf8_lossy(&o.stdout).into_owned();
+        let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+        (Image::open(&out, &LoadOptions::default()).unwrap(), v)
+    };
+    let (plain, pv) = render("plain.png", false);
+    assert!(pv.get("texture_cache").is_none(), "{pv}");
+    let (first, fv) = render("auto1.png", true);
+    let made: Vec<_> = std::fs::read_dir(&folder).unwrap().collect();
+    assert_eq!(made.len(), 1);
+    assert!(fv["texture_cache"]["tiles_read"].as_u64().unwrap() > 0);
+    let (second, _) = render("auto2.png", true);
+    assert_eq!(
+        std::fs::read_dir(&folder).unwrap().count(),
+        1,
+        "converted again"
+    );
+    assert_eq!(first.data(), second.data());
+    let (a, b) = (
+        Rgb8View::from_image(&first).unwrap(),
+        Rgb8View::from_image(&plain).unwrap(),
+    );
+    let db = psnr_srgb(&a, &b, &Mask::All).unwrap();
+    assert!(db > 50.0, "auto-tx render {db:.1} dB from the PNG render");
+}

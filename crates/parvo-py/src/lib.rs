@@ -30,6 +30,7 @@
 
 mod arrays;
 mod batch;
+mod cache;
 mod compare;
 mod document;
 mod errors;
@@ -53,6 +54,8 @@ mod _parvo {
     #[pymodule_export]
     use super::batch::{render_batch_task, PyBandWriter, PyBatchJobs, PyInputCache};
     #[pymodule_export]
+    use super::cache::PyTextureCache;
+    #[pymodule_export]
     use super::compare::{compare_images, to_srgb8};
     #[pymodule_export]
     use super::document::{parse_toml, scene_from_doc, to_toml_text};
@@ -69,7 +72,7 @@ mod _parvo {
     #[pymodule_export]
     use super::stage::stage_model;
     #[pymodule_export]
-    use super::texture::{texture_from_state, PyTexture};
+    use super::texture::{texture_from_file, texture_from_state, PyTexture};
 
     /// Name lists of the library's enums, so that Python never hard-codes them.
     #[pymodule_init]

@@ -1,7 +1,9 @@
-//! `Texture`: an image texture (level 0 and its mip pyramid, built once)
-//! and its sampling API.
+//! `Texture`: an image texture (level 0 and its mip pyramid, built once,
+//! or a tiled, mip-mapped file read through a texture cache) and its
+//! sampling API.
 
 use crate::arrays::{image_from_array, image_to_array, Texels};
+use crate::cache::PyTextureCache;
 use crate::errors::{py_err, value_err};
 use crate::names::{
     color_space_name, color_space_of, filter_of, format_name, kernel_name, kernel_of, load_options,
@@ -97,6 +99,13 @@ pub(crate) fn texture_from_state(
     )
 }
 
+/// Reopens a pickled texture read through a texture cache: its file,
+/// through the process's cache.
+#[pyfunction]
+pub(crate) fn texture_from_file(py: Python<'_>, path: PathBuf) -> PyResult<PyTexture> {
+    PyTexture::open(py, path, None, "box", "repeat", "repeat", None, None)
+}
+
 #[pymethods]
 impl PyTexture {
     /// A texture from an (H, W) or (H, W, C) array of uint8, uint16, float32
@@ -117,9 +126,14 @@ impl PyTexture {
         build(py, &opts, || Ok(image)).map(|p| PyTexture::from_pyramid(p, opts))
     }
 
-    /// A texture from an image file (PNG, JPEG, EXR, HDR).
+    /// A texture from an image file (PNG, JPEG, EXR, HDR). A tiled,
+    /// mip-mapped OpenEXR file (`parvo maketx`, OpenImageIO's maketx) keeps
+    /// its stored levels and is read tile by tile through `cache` (None: the
+    /// process's, `TextureCache.global_cache()`); any other image is
+    /// decoded and its pyramid built with the options.
     #[staticmethod]
-    #[pyo3(signature = (path, color_space=None, kernel="box", wrap_u="repeat", wrap_v="repeat", alpha_coverage=None))]
+    #[pyo3(signature = (path, color_space=None, kernel="box", wrap_u="repeat", wrap_v="repeat", alpha_coverage=None, cache=None))]
+    #[allow(clippy::too_many_arguments)]
     fn open(
         py: Python<'_>,
         path: PathBuf,
@@ -128,40 +142,53 @@ impl PyTexture {
         wrap_u: &str,
         wrap_v: &str,
         alpha_coverage: Option<f32>,
+        cache: Option<&PyTextureCache>,
     ) -> PyResult<PyTexture> {
         let load = load_options(color_space)?;
         let opts = mip_options(kernel, wrap_u, wrap_v, alpha_coverage)?;
-        build(py, &opts, || Image::open(&path, &load)).map(|p| PyTexture::from_pyramid(p, opts))
+        let cache = cache.map_or_else(
+            || parvo::TextureCache::global().clone(),
+            |c| c.cache.clone(),
+        );
+        py.detach(|| MipPyramid::open_cached(&path, &load, &opts, &cache))
+            .map_err(py_err)
+            .map(|p| PyTexture::from_pyramid(p, opts))
+    }
+
+    /// Whether the texture is read tile by tile through a texture cache.
+    #[getter]
+    fn is_cached(&self) -> bool {
+        self.pyramid.is_cached()
     }
 
     /// Width of level 0.
     #[getter]
     fn width(&self) -> u32 {
-        self.pyramid.base().width()
+        self.pyramid.width()
     }
 
     /// Height of level 0.
     #[getter]
     fn height(&self) -> u32 {
-        self.pyramid.base().height()
+        self.pyramid.height()
     }
 
     /// Channels per texel (1 to 4).
     #[getter]
     fn channels(&self) -> u8 {
-        self.pyramid.base().channels()
+        self.pyramid.channels()
     }
 
     /// Sample type: "uint8", "uint16" or "float32".
     #[getter]
     fn dtype(&self) -> &'static str {
-        format_name(self.pyramid.base().format())
+        format_name(self.pyramid.format())
     }
 
     /// "srgb" or "linear".
     #[getter]
     fn color_space(&self) -> &'static str {
-        color_space_name(self.pyramid.base().color_space())
+        color_space_name(self.pyramid.color_space())
     }
 
     /// Number of mip levels.
@@ -176,10 +203,11 @@ impl PyTexture {
         self.pyramid.byte_size()
     }
 
-    /// Level `level` as an (h, w, C) array of the stored samples.
+    /// Level `level` as an (h, w, C) array of the stored samples (a cached
+    /// texture reads all its levels whole, once, outside the cache).
     #[pyo3(signature = (level=0))]
     fn to_array<'py>(&self, py: Python<'py>, level: usize) -> PyResult<Bound<'py, PyAny>> {
-        let levels = self.pyramid.levels();
+        let levels = py.detach(|| self.pyramid.try_levels()).map_err(py_err)?;
         let image = levels.get(level).ok_or_else(|| {
             value_err(format!(
                 "level {level}: the texture has {} levels",
@@ -200,7 +228,7 @@ impl PyTexture {
         alpha_coverage: Option<f32>,
     ) -> PyResult<Vec<Bound<'py, PyAny>>> {
         let opts = mip_options(kernel, wrap_u, wrap_v, alpha_coverage)?;
-        let base = self.pyramid.base().clone();
+        let base = py.detach(|| self.pyramid.try_levels()).map_err(py_err)?[0].clone();
         let pyramid = build(py, &opts, || Ok(base))?;
         pyramid
             .levels()
@@ -278,6 +306,10 @@ impl PyTexture {
                 }
             });
         }
+        // A tile of a cached texture that could not be read was sampled as zero.
+        if let Some(e) = self.pyramid.take_error() {
+            return Err(py_err(e));
+        }
         Ok(out)
     }
 
@@ -293,10 +325,16 @@ impl PyTexture {
         )
     }
 
-    /// Pickling: level 0, its colour space and the build options.
+    /// Pickling: level 0, its colour space and the build options; a cached
+    /// texture, its file (reopened through the process's cache).
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
         let py = slf.py();
         let t = slf.get();
+        if let Some(path) = t.pyramid.cached_path() {
+            let f = py.import("parvo._parvo")?.getattr("texture_from_file")?;
+            let args = (path.to_path_buf(),).into_pyobject(py)?.into_any();
+            return Ok((f, args));
+        }
         let (kernel, wu, wv, cov) = t.build_options();
         let f = py.import("parvo._parvo")?.getattr("texture_from_state")?;
         let args = (
@@ -313,15 +351,16 @@ impl PyTexture {
     }
 
     fn __repr__(&self) -> String {
-        let b = self.pyramid.base();
+        let p = &*self.pyramid;
         format!(
-            "Texture({}x{}, {} channels, {}, {}, {} levels)",
-            b.width(),
-            b.height(),
-            b.channels(),
-            format_name(b.format()),
-            color_space_name(b.color_space()),
-            self.pyramid.level_count()
+            "Texture({}x{}, {} channels, {}, {}, {} levels{})",
+            p.width(),
+            p.height(),
+            p.channels(),
+            format_name(p.format()),
+            color_space_name(p.color_space()),
+            p.level_count(),
+            if p.is_cached() { ", cached" } else { "" }
         )
     }
 }

@@ -58,7 +58,7 @@ pub use texture::procedural::{
     Stop, Stripes, Wood,
 };
 pub use texture::{Texture, TextureEvalContext};
-pub use tiled::{TiledInfo, TiledLevels, TxFormat, TxOptions};
+pub use tiled::{CacheStats, FileStats, TextureCache, TiledInfo, TiledLevels, TxFormat, TxOptions};
 // The renderer.
 pub use batch::{
     render_task, BandWriter, BatchBackground, BatchSettings, BatchView, InputCache, Jobs, Task,

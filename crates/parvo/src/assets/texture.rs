@@ -35,7 +35,7 @@ pub(super) fn file_texture(
         wrap,
         ..MipOptions::default()
     };
-    let pyramid = MipPyramid::open(file, load, &mip)?;
+    let pyramid = MipPyramid::open_cached(file, load, &mip, crate::TextureCache::global())?;
     Ok(sampled(pyramid, wrap, filter))
 }
 

@@ -103,9 +103,16 @@ impl Default for MipOptions {
 /// [`MipPyramid::prepare_sampling`]), the sampler's copy of their levels:
 /// premultiplied linear RGBA in 16 bits per channel
 /// ([`Linear16`](crate::sampler::formats::Linear16)).
+///
+/// A pyramid opened from a tiled file through a [`TextureCache`]
+/// ([`MipPyramid::open_cached`]) holds no levels: the sampler reads its
+/// tiles through the cache. [`MipPyramid::levels`] then reads every level
+/// whole, once, for the uses that need them (see there).
 #[derive(Clone)]
 pub struct MipPyramid {
     levels: Vec<Image>,
+    /// The file, for a pyramid read through a texture cache.
+    tiled: Option<Arc<dyn ExternalLevels>>,
     derived: OnceLock<Derived>,
     /// The `area` filter's prefix sums, made only for pyramids it samples.
     area: OnceLock<Derived>,
@@ -119,7 +126,7 @@ type Derived = Option<Arc<dyn Any + Send + Sync>>;
 impl PartialEq for MipPyramid {
     /// Pyramids are equal when their levels are (the sampling copy follows from them).
     fn eq(&self, other: &MipPyramid) -> bool {
-        self.levels == other.levels
+        self.levels() == other.levels()
     }
 }
 
@@ -140,6 +147,7 @@ impl MipPyramid {
     fn with_levels(levels: Vec<Image>) -> MipPyramid {
         MipPyramid {
             levels,
+            tiled: None,
             derived: OnceLock::new(),
             area: OnceLock::new(),
         }
@@ -215,24 +223,157 @@ impl MipPyramid {
     }
 
     /// All levels, level 0 first.
+    ///
+    /// A pyramid read through a texture cache reads them all, whole, on the
+    /// first call, outside the cache's cap (the sampler never needs them;
+    /// the `area` filter's tables, alpha checks, contact sheets and the like
+    /// do). If that fails (the file's level 0 over its size limit, or a tile
+    /// that cannot be read), each level is a black one of its size when it
+    /// fits in the limit, or a single 1x1 level, and the error is kept for
+    /// [`MipPyramid::take_error`] (the renderer fails with it).
     pub fn levels(&self) -> &[Image] {
-        &self.levels
+        match &self.tiled {
+            Some(t) => t.whole(),
+            None => &self.levels,
+        }
     }
 
-    /// Level 0.
+    /// [`MipPyramid::levels`], or the error met reading them.
+    pub fn try_levels(&self) -> Result<&[Image]> {
+        let levels = self.levels();
+        match self.take_error() {
+            Some(e) => Err(e),
+            None => Ok(levels),
+        }
+    }
+
+    /// Level 0 (for a pyramid read through a texture cache, see
+    /// [`MipPyramid::levels`]).
     pub fn base(&self) -> &Image {
-        &self.levels[0]
+        &self.levels()[0]
+    }
+
+    /// Level 0's width in texels (without reading a cached pyramid's levels).
+    pub fn width(&self) -> u32 {
+        match &self.tiled {
+            Some(t) => t.header().0,
+            None => self.levels[0].width(),
+        }
+    }
+
+    /// Level 0's height in texels.
+    pub fn height(&self) -> u32 {
+        match &self.tiled {
+            Some(t) => t.header().1,
+            None => self.levels[0].height(),
+        }
+    }
+
+    /// Samples per texel.
+    pub fn channels(&self) -> u8 {
+        match &self.tiled {
+            Some(t) => t.header().2,
+            None => self.levels[0].channels(),
+        }
+    }
+
+    /// The sample format (a cached pyramid's is 32-bit float).
+    pub fn format(&self) -> SampleFormat {
+        match &self.tiled {
+            Some(_) => SampleFormat::F32,
+            None => self.levels[0].format(),
+        }
+    }
+
+    /// The colour space (a cached pyramid's is linear).
+    pub fn color_space(&self) -> crate::color::ColorSpace {
+        match &self.tiled {
+            Some(_) => crate::color::ColorSpace::Linear,
+            None => self.levels[0].color_space(),
+        }
     }
 
     /// Number of levels.
     pub fn level_count(&self) -> usize {
-        self.levels.len()
+        match &self.tiled {
+            Some(t) => t.sizes().len(),
+            None => self.levels.len(),
+        }
     }
 
-    /// Bytes of texel storage, all levels.
-    pub fn byte_size(&self) -> usize {
-        self.levels.iter().map(Image::byte_size).sum()
+    /// The size of each level, level 0 first.
+    pub fn sizes(&self) -> Vec<(u32, u32)> {
+        match &self.tiled {
+            Some(t) => t.sizes(),
+            None => self
+                .levels
+                .iter()
+                .map(|l| (l.width(), l.height()))
+                .collect(),
+        }
     }
+
+    /// Bytes of texel storage held in memory: all levels, or for a pyramid
+    /// read through a texture cache, its resident tiles (and its whole
+    /// levels, once read).
+    pub fn byte_size(&self) -> usize {
+        match &self.tiled {
+            Some(t) => t.byte_size(),
+            None => self.levels.iter().map(Image::byte_size).sum(),
+        }
+    }
+
+    /// Whether the pyramid is read through a texture cache.
+    pub fn is_cached(&self) -> bool {
+        self.tiled.is_some()
+    }
+
+    /// The file of a pyramid read through a texture cache.
+    pub fn cached_path(&self) -> Option<&std::path::Path> {
+        self.tiled.as_ref().map(|t| t.path())
+    }
+
+    /// For a pyramid read through a texture cache: the first error met
+    /// reading its tiles since the last call (a render that met one fails
+    /// with it). Always None for a pyramid in memory.
+    pub fn take_error(&self) -> Option<Error> {
+        self.tiled.as_ref().and_then(|t| t.take_error())
+    }
+
+    /// The levels kept outside, for a pyramid read through a texture cache.
+    pub(crate) fn external(&self) -> Option<&dyn ExternalLevels> {
+        self.tiled.as_deref()
+    }
+
+    /// A pyramid whose levels are `external`'s.
+    pub(crate) fn from_external(external: Arc<dyn ExternalLevels>) -> MipPyramid {
+        MipPyramid {
+            levels: Vec::new(),
+            tiled: Some(external),
+            derived: OnceLock::new(),
+            area: OnceLock::new(),
+        }
+    }
+}
+
+/// Levels kept outside the pyramid: a tiled file read through a texture
+/// cache (`crate::tiled`, which implements this; the sampler finds its
+/// tiles through `as_any`).
+pub(crate) trait ExternalLevels: Send + Sync {
+    /// Level 0's size and channels.
+    fn header(&self) -> (u32, u32, u8);
+    /// Every level's size, level 0 first.
+    fn sizes(&self) -> Vec<(u32, u32)>;
+    /// Every level, read whole on the first call (see [`MipPyramid::levels`]).
+    fn whole(&self) -> &[Image];
+    /// Bytes held in memory.
+    fn byte_size(&self) -> usize;
+    /// The first error met reading the levels, taken.
+    fn take_error(&self) -> Option<Error>;
+    /// The file.
+    fn path(&self) -> &std::path::Path;
+    /// The implementation, for the sampler.
+    fn as_any(&self) -> &dyn Any;
 }
 
 /// [`MipPyramid::build`], with the 8-bit sRGB fast path optional (tests check

@@ -80,8 +80,7 @@ pub(super) fn perturb_normals(
                 // least half a texel of the finest level.
                 let (tw, th) = match texture {
                     Texture::Image { pyramid, .. } => {
-                        let base = pyramid.base();
-                        (base.width() as f32, base.height() as f32)
+                        (pyramid.width() as f32, pyramid.height() as f32)
                     }
                     Texture::Procedural(_) => (4096.0, 4096.0),
                 };

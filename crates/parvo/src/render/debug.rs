@@ -104,8 +104,7 @@ pub(super) fn footprint_color(
         let (_, info) = sampler.sample_with_info(pyramid, tc);
         level_color(info.lod)
     } else {
-        let base = pyramid.base();
-        anisotropy_color(tc, base.width() as f32, base.height() as f32)
+        anisotropy_color(tc, pyramid.width() as f32, pyramid.height() as f32)
     }
 }
 

@@ -285,6 +285,15 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         return Err(crate::Error::Cancelled);
     }
     let tile_ms = ms(t1);
+    // A texture tile that could not be read (a texture read through the
+    // cache) was sampled as zero: the render fails with the file's error.
+    for t in &scene.textures {
+        if let Texture::Image { pyramid, .. } = t {
+            if let Some(e) = pyramid.take_error() {
+                return Err(e);
+            }
+        }
+    }
     let (raster_ns, shade_ns) = (tiles.raster_ns, tiles.shade_ns);
     let space = match (options.format, img.encoding) {
         (PixelFormat::U8, Encoding::Srgb) => ColorSpace::Srgb,

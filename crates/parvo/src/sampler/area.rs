@@ -57,6 +57,7 @@
 //! two per span).
 
 use super::formats::Format;
+use super::level::Level;
 use super::lod::{fast_log2, Footprint, LookupInfo};
 use super::prefix::{AreaTables, Cell, Tables, EXACT_MAX_SIDE};
 use super::taps::floor_frac;
@@ -122,7 +123,7 @@ const MAX_SPANS: f32 = 1024.0;
 
 /// A level's lines in one direction.
 struct Lines<'t, S, C> {
-    data: &'t [S],
+    level: Level<'t, S>,
     /// n + 1 cells a line.
     cells: &'t [C],
     /// Texels along a line.
@@ -136,7 +137,7 @@ struct Lines<'t, S, C> {
     wrap_across: Wrap,
 }
 
-impl<'a, F: Format> Pyramid<'a, F> {
+impl<'a, F: Format + Sync> Pyramid<'a, F> {
     /// The tables of this view's levels.
     pub(super) fn build_area_tables(&self) -> AreaTables {
         let exact = self.fmt.linear16().is_some()
@@ -167,7 +168,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let mut cols = vec![C::ZERO; col_total];
         for (d, l) in levels.iter().enumerate() {
             let (w, h) = (l.w as usize, l.h as usize);
-            let fetch = |i: usize| self.fmt.fetch(l.data, i);
+            let fetch = |i: usize| self.fmt.fetch(l, i);
             // P_0 = 0 (the cells start zeroed), P_{k+1} = P_k + t_k.
             let line = |out: &mut [C], first: usize, step: usize| {
                 let mut acc = C::ZERO;
@@ -194,7 +195,9 @@ impl<'a, F: Format> Pyramid<'a, F> {
             cols,
         }
     }
+}
 
+impl<'a, F: Format> Pyramid<'a, F> {
     /// The `area` filter; footprint assembly when the pyramid has no tables
     /// or the footprint no area.
     pub(super) fn area<const REP: bool>(
@@ -264,7 +267,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         let ext_y = a[1].abs() + b[1].abs();
         if ext_y <= ext_x {
             let rows = Lines {
-                data: l.data,
+                level: *l,
                 cells: &t.rows[t.row_offsets[d]..t.row_offsets[d] + (w + 1) * h],
                 n: l.w,
                 count: l.h,
@@ -276,7 +279,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
             self.chords::<REP, C>(&rows, c, a, b, border)
         } else {
             let cols = Lines {
-                data: l.data,
+                level: *l,
                 cells: &t.cols[t.col_offsets[d]..t.col_offsets[d] + (h + 1) * w],
                 n: l.h,
                 count: l.w,
@@ -528,7 +531,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
     #[inline(always)]
     fn texel_of<C>(&self, ln: &Lines<'_, F::S, C>, line: usize, i: i32) -> Vec4 {
         self.fmt
-            .fetch(ln.data, line * ln.stride + i as usize * ln.along)
+            .fetch(&ln.level, line * ln.stride + i as usize * ln.along)
     }
 
     /// The antiderivative of line `line` at x (0 at texel centre 0), any wrap

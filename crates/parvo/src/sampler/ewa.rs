@@ -6,8 +6,9 @@
 //! ellipse's longer image axis.
 
 use super::formats::Format;
+use super::level::Level;
 use super::lod::{fast_log2, major_direction, Footprint, LookupInfo};
-use super::view::{Level, Pyramid};
+use super::view::Pyramid;
 use crate::sampling::{Sampler, TexCoord2D};
 use glam::Vec4;
 
@@ -126,7 +127,7 @@ impl<F: Format> Pyramid<'_, F> {
                     (lw, l.h, l.mask_h, 1, l.w, l.mask_w)
                 };
                 let base = repeat_idx(j, on, om) * ow;
-                let at = |i: i32| self.fmt.fetch(l.data, base + repeat_idx(i, inn, im) * iw);
+                let at = |i: i32| self.fmt.fetch(l, base + repeat_idx(i, inn, im) * iw);
                 // Two texels a step, each with its own Q and sums, so that the
                 // two dependency chains overlap: Q(dx + 2) - Q(dx) =
                 // 2 (Q(dx + 1) - Q(dx)) + 2 qa, whose step is 8 qa.

@@ -2,6 +2,7 @@
 //! the 16-bit linear copy ([`Linear16`]) that 8-bit colour textures are
 //! filtered from.
 
+use super::level::Level;
 use crate::color::{srgb8_decode_table, ColorSpace};
 use crate::image::{Image, SampleFormat, TexelData};
 use crate::mipmap::MipPyramid;
@@ -9,7 +10,7 @@ use glam::Vec4;
 use rayon::prelude::*;
 
 /// A way of turning stored samples into premultiplied linear RGBA.
-pub(super) trait Format: Copy + Send + Sync {
+pub(super) trait Format: Copy {
     type S: Copy + Send + Sync + 'static;
     /// The 16-bit copy the AVX2 path samples: only [`Lin16`] has one.
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
@@ -20,7 +21,28 @@ pub(super) trait Format: Copy + Send + Sync {
     /// work on them, and results are divided by it at the end (a power of
     /// two, so that this is exact).
     const SCALE: f32 = 1.0;
-    fn fetch(self, data: &[Self::S], texel: usize) -> Vec4;
+    /// Texel `texel` (`y * w + x`) of level `l`, premultiplied.
+    fn fetch(self, l: &Level<'_, Self::S>, texel: usize) -> Vec4;
+    /// The texels (xa, ya), (xb, ya), (xa, yb), (xb, yb) of level `l`, all
+    /// inside it: a bilinear tap's four.
+    #[inline(always)]
+    fn fetch_quad(
+        self,
+        l: &Level<'_, Self::S>,
+        xa: usize,
+        xb: usize,
+        ya: usize,
+        yb: usize,
+    ) -> [Vec4; 4] {
+        let w = l.w as usize;
+        let (ra, rb) = (ya * w, yb * w);
+        [
+            self.fetch(l, ra + xa),
+            self.fetch(l, ra + xb),
+            self.fetch(l, rb + xa),
+            self.fetch(l, rb + xb),
+        ]
+    }
 }
 
 /// A format whose samples are an image's own
@@ -64,18 +86,18 @@ impl Format for Lin16<'_> {
         Some(self.0)
     }
     #[inline(always)]
-    fn fetch(self, data: &[u64], texel: usize) -> Vec4 {
+    fn fetch(self, l: &Level<'_, u64>, texel: usize) -> Vec4 {
         // SAFETY: as for `decode_texel`: the level holds w * h texels and the
         // index was wrapped into it.
-        debug_assert!(texel < data.len());
-        unpack16(unsafe { *data.get_unchecked(texel) })
+        debug_assert!(texel < l.data.len());
+        unpack16(unsafe { *l.data.get_unchecked(texel) })
     }
 }
 
 /// Assembles premultiplied RGBA from `C` decoded samples; `alpha` is the last
 /// sample when `C` is 2 or 4.
 #[inline(always)]
-fn assemble<const C: usize>(s: [f32; 4]) -> Vec4 {
+pub(super) fn assemble<const C: usize>(s: [f32; 4]) -> Vec4 {
     match C {
         1 => Vec4::new(s[0], s[0], s[0], 1.0),
         2 => {
@@ -138,8 +160,8 @@ impl<const C: usize, const SRGB: bool> Stored for U8<C, SRGB> {
 impl<const C: usize, const SRGB: bool> Format for U8<C, SRGB> {
     type S = u8;
     #[inline(always)]
-    fn fetch(self, data: &[u8], texel: usize) -> Vec4 {
-        decode_texel::<u8, C>(data, texel, |k, b| {
+    fn fetch(self, l: &Level<'_, u8>, texel: usize) -> Vec4 {
+        decode_texel::<u8, C>(l.data, texel, |k, b| {
             if SRGB && !is_alpha::<C>(k) {
                 self.lut[b as usize]
             } else {
@@ -198,8 +220,8 @@ impl<T: WideSample, const C: usize, const SRGB: bool> Stored for Wide<T, C, SRGB
 impl<T: WideSample, const C: usize, const SRGB: bool> Format for Wide<T, C, SRGB> {
     type S = T;
     #[inline(always)]
-    fn fetch(self, data: &[T], texel: usize) -> Vec4 {
-        decode_texel::<T, C>(data, texel, |k, b| {
+    fn fetch(self, l: &Level<'_, T>, texel: usize) -> Vec4 {
+        decode_texel::<T, C>(l.data, texel, |k, b| {
             let f = b.unit();
             if SRGB && !is_alpha::<C>(k) {
                 crate::color::srgb_to_linear(f)

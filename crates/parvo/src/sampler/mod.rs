@@ -48,7 +48,9 @@
 //!   dispatch to a texel format, once per call;
 //! - `formats`: texel formats and the 16-bit linear copy that 8-bit colour
 //!   textures are filtered from (`Linear16`);
-//! - `view`: a pyramid's levels as slices of one format;
+//! - `level`: one level as the filters see it; `view`: a pyramid's levels
+//!   in one format;
+//! - `tiles`: a texture read through the texture cache, tile by tile;
 //! - `lod`: footprints, levels of detail, [`LookupInfo`];
 //! - `prefix`: the `area` filter's prefix tables;
 //! - `taps`: one texel after wrapping, nearest and bilinear;
@@ -62,11 +64,13 @@ mod area;
 mod ewa;
 mod formats;
 mod fpa;
+mod level;
 mod lod;
 mod prefix;
 #[cfg(target_arch = "x86_64")]
 mod simd;
 mod taps;
+mod tiles;
 mod trace;
 mod trilinear;
 mod view;
@@ -127,8 +131,7 @@ impl Sampler {
     /// The level of detail trilinear filtering uses for `tc` on `texture`
     /// (before clamping to the pyramid's levels; <= 0 means magnification).
     pub fn trilinear_lod(&self, texture: &MipPyramid, tc: TexCoord2D) -> f32 {
-        let base = texture.base();
-        let fp = Footprint::new(base.width() as f32, base.height() as f32, &tc);
+        let fp = Footprint::new(texture.width() as f32, texture.height() as f32, &tc);
         fp.square_lod(&self.sanitized())
     }
 }
@@ -138,6 +141,23 @@ impl Sampler {
 fn dispatch(texture: &MipPyramid, area: bool, f: impl FnOnce(&dyn SampleOne)) {
     use crate::color::ColorSpace::{Linear, Srgb};
     use crate::image::SampleFormat;
+    // A pyramid read through the texture cache: its tiles, by a cursor of
+    // this call's (the `area` filter's tables need whole levels: they are
+    // read once, see `MipPyramid::levels`, and sampled like any float level).
+    let tiled = texture
+        .external()
+        .and_then(|e| e.as_any().downcast_ref::<crate::tiled::TiledSource>());
+    if let (Some(source), false) = (tiled, area) {
+        let file = &source.file;
+        let cursor = tiles::TileCursor::new(file);
+        let sizes = file.file.levels.iter().map(|l| (l.w, l.h));
+        return match file.file.info.channels {
+            1 => f(&Pyramid::tiled(tiles::Tiles::<1>(&cursor), sizes)),
+            2 => f(&Pyramid::tiled(tiles::Tiles::<2>(&cursor), sizes)),
+            3 => f(&Pyramid::tiled(tiles::Tiles::<3>(&cursor), sizes)),
+            _ => f(&Pyramid::tiled(tiles::Tiles::<4>(&cursor), sizes)),
+        };
+    }
     let base = texture.base();
     let srgb = base.color_space() == Srgb;
     macro_rules! go {

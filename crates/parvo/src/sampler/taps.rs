@@ -2,7 +2,8 @@
 //! (GL_LINEAR) on one level, with the grid arithmetic they share.
 
 use super::formats::Format;
-use super::view::{Level, Pyramid};
+use super::level::Level;
+use super::view::Pyramid;
 use crate::sampling::Sampler;
 use glam::Vec4;
 
@@ -23,7 +24,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         ) {
             (Some(x), Some(y)) => self
                 .fmt
-                .fetch(lvl.data, y as usize * lvl.w as usize + x as usize),
+                .fetch(lvl, y as usize * lvl.w as usize + x as usize),
             _ => border,
         }
     }
@@ -68,12 +69,9 @@ impl<'a, F: Format> Pyramid<'a, F> {
             // Fast path: all four indices wrap without a border.
             let xa = repeat(x0, l.w, l.mask_w);
             let xb = repeat(x0.wrapping_add(1), l.w, l.mask_w);
-            let ya = repeat(y0, l.h, l.mask_h) * l.w as usize;
-            let yb = repeat(y0.wrapping_add(1), l.h, l.mask_h) * l.w as usize;
-            t00 = self.fmt.fetch(l.data, ya + xa);
-            t10 = self.fmt.fetch(l.data, ya + xb);
-            t01 = self.fmt.fetch(l.data, yb + xa);
-            t11 = self.fmt.fetch(l.data, yb + xb);
+            let ya = repeat(y0, l.h, l.mask_h);
+            let yb = repeat(y0.wrapping_add(1), l.h, l.mask_h);
+            [t00, t10, t01, t11] = self.fmt.fetch_quad(l, xa, xb, ya, yb);
         } else {
             t00 = self.texel(l, s, border, x0, y0);
             t10 = self.texel(l, s, border, x0.wrapping_add(1), y0);

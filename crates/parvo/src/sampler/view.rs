@@ -2,27 +2,15 @@
 //! texel format, with the sizes the filters need.
 
 use super::formats::{Format, Lin16, Linear16, Stored};
+use super::level::Level;
 use super::lod::Footprint;
 use super::prefix::AreaTables;
+use super::tiles::Tiles;
 use crate::mipmap::MipPyramid;
 use crate::sampling::TexCoord2D;
 
 /// Most levels a view holds (a side of 2^32 texels has 33).
 const MAX_LEVELS: usize = 33;
-
-/// One level: its samples and its size, as integers and as floats.
-#[derive(Clone, Copy)]
-pub(super) struct Level<'a, S> {
-    pub(super) data: &'a [S],
-    pub(super) w: i32,
-    pub(super) h: i32,
-    /// w - 1 when w is a power of two (repeat by masking), else -1.
-    pub(super) mask_w: i32,
-    /// h - 1 when h is a power of two, else -1.
-    pub(super) mask_h: i32,
-    pub(super) fw: f32,
-    pub(super) fh: f32,
-}
 
 /// The first `n` levels of a pyramid in format `F`.
 pub(super) struct Pyramid<'a, F: Format> {
@@ -33,37 +21,13 @@ pub(super) struct Pyramid<'a, F: Format> {
     pub(super) area: Option<&'a AreaTables>,
 }
 
-impl<'a, S: Copy> Level<'a, S> {
-    fn new(data: &'a [S], w: u32, h: u32) -> Level<'a, S> {
-        Level {
-            data,
-            w: w as i32,
-            h: h as i32,
-            mask_w: pow2_mask(w),
-            mask_h: pow2_mask(h),
-            fw: w as f32,
-            fh: h as f32,
-        }
-    }
-
-    const EMPTY: Level<'a, S> = Level {
-        data: &[],
-        w: 1,
-        h: 1,
-        mask_w: 0,
-        mask_h: 0,
-        fw: 1.0,
-        fh: 1.0,
-    };
-}
-
 impl<'a> Pyramid<'a, Lin16<'a>> {
     pub(super) fn from_linear16(l16: &'a Linear16) -> Self {
         let mut levels = [Level::EMPTY; MAX_LEVELS];
         let n = l16.levels().len().min(MAX_LEVELS);
         for (d, slot) in levels[..n].iter_mut().enumerate() {
             let (_, w, h) = l16.levels()[d];
-            *slot = Level::new(l16.level(d), w, h);
+            *slot = Level::new(l16.level(d), d, w, h);
         }
         Pyramid {
             fmt: Lin16(l16),
@@ -79,7 +43,7 @@ impl<'a, F: Stored> Pyramid<'a, F> {
         let mut levels = [Level::EMPTY; MAX_LEVELS];
         let mut n = 0;
         let base = texture.base();
-        for (slot, img) in levels.iter_mut().zip(texture.levels()) {
+        for (d, (slot, img)) in levels.iter_mut().zip(texture.levels()).enumerate() {
             let data = F::slice(img.data());
             // Only levels that match level 0's layout; the unchecked fetches rely on it.
             let texels = img.width() as usize * img.height() as usize;
@@ -89,7 +53,26 @@ impl<'a, F: Stored> Pyramid<'a, F> {
             {
                 break;
             }
-            *slot = Level::new(data, img.width(), img.height());
+            *slot = Level::new(data, d, img.width(), img.height());
+            n += 1;
+        }
+        Pyramid {
+            fmt,
+            levels,
+            n,
+            area: None,
+        }
+    }
+}
+
+impl<'a, const C: usize> Pyramid<'a, Tiles<'a, C>> {
+    /// The levels of a file read through the texture cache, by `fmt`'s
+    /// cursor (the levels hold no samples: `fmt` fetches them).
+    pub(super) fn tiled(fmt: Tiles<'a, C>, sizes: impl Iterator<Item = (u32, u32)>) -> Self {
+        let mut levels = [Level::EMPTY; MAX_LEVELS];
+        let mut n = 0;
+        for (d, (slot, (w, h))) in levels.iter_mut().zip(sizes).enumerate() {
+            *slot = Level::new(&[], d, w, h);
             n += 1;
         }
         Pyramid {
@@ -104,7 +87,10 @@ impl<'a, F: Stored> Pyramid<'a, F> {
 impl<'a, F: Format> Pyramid<'a, F> {
     /// Attaches `texture`'s `area` tables (this view's pyramid), making them
     /// on first use.
-    pub(super) fn attach_area(&mut self, texture: &'a MipPyramid) {
+    pub(super) fn attach_area(&mut self, texture: &'a MipPyramid)
+    where
+        F: Sync,
+    {
         let tables = texture.derived_area(|| Some(self.build_area_tables()));
         self.area = tables;
     }
@@ -113,14 +99,5 @@ impl<'a, F: Format> Pyramid<'a, F> {
     #[inline(always)]
     pub(super) fn footprint(&self, tc: &TexCoord2D) -> Footprint {
         Footprint::new(self.levels[0].fw, self.levels[0].fh, tc)
-    }
-}
-
-/// n - 1 for a power of two n, else -1.
-fn pow2_mask(n: u32) -> i32 {
-    if n.is_power_of_two() {
-        n as i32 - 1
-    } else {
-        -1
     }
 }

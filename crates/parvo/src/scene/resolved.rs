@@ -139,7 +139,9 @@ impl Scene {
         }
         for (ti, cutoff) in want {
             if let Some(Texture::Image { pyramid, sampler }) = self.textures.get_mut(ti) {
-                if pyramid.base().channels() % 2 != 0 {
+                // A file read through the texture cache keeps its stored
+                // levels (their alpha is the file's, e.g. maketx's).
+                if pyramid.is_cached() || pyramid.channels() % 2 != 0 {
                     continue;
                 }
                 let rebuilt = MipPyramid::build(

@@ -71,17 +71,19 @@ impl Resolver<'_> {
             };
             files.push(path.clone());
             // A tiled, mip-mapped OpenEXR file (`parvo maketx`) brings its levels.
-            MipPyramid::open(&path, &opts, &mip).map_err(|e| match e {
-                Error::Limits(m) => Error::Limits(format!(
-                    "{}: {field}: {m}; in a scene the limit is SceneLimits::max_texture_bytes",
-                    self.path.display()
-                )),
-                e => self.err(
-                    Some(at),
-                    &format!("{field}.file"),
-                    format!("cannot load texture `{}`: {e}", path.display()),
-                ),
-            })?
+            MipPyramid::open_cached(&path, &opts, &mip, crate::TextureCache::global()).map_err(
+                |e| match e {
+                    Error::Limits(m) => Error::Limits(format!(
+                        "{}: {field}: {m}; in a scene the limit is SceneLimits::max_texture_bytes",
+                        self.path.display()
+                    )),
+                    e => self.err(
+                        Some(at),
+                        &format!("{field}.file"),
+                        format!("cannot load texture `{}`: {e}", path.display()),
+                    ),
+                },
+            )?
         } else {
             let p = t.pattern.as_ref().expect("one source");
             MipPyramid::build(self.pattern(&field, at, p)?, &mip)

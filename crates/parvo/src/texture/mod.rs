@@ -51,7 +51,7 @@ impl Texture {
     /// Whether texels carry an alpha channel (2 or 4 channel images).
     pub fn has_alpha(&self) -> bool {
         match self {
-            Texture::Image { pyramid, .. } => pyramid.base().channels() % 2 == 0,
+            Texture::Image { pyramid, .. } => pyramid.channels() % 2 == 0,
             Texture::Procedural(_) => false,
         }
     }

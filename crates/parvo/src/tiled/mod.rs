@@ -36,9 +36,14 @@
 //! a truncated or corrupt tile is an error that names the file, the level
 //! and the tile.
 //!
-//! Phase 2 (docs/textures-tiled.md) reads these files tile by tile through a
-//! bounded cache; today the whole pyramid is decoded into memory.
+//! [`MipPyramid::open`] decodes the whole pyramid into memory;
+//! [`MipPyramid::open_cached`] reads the header and the offset table only,
+//! and the sampler then reads tiles on first touch through a bounded
+//! [`TextureCache`] (see `cache`). Scenes and models load their textures
+//! the second way, through [`TextureCache::global`].
 
+mod auto;
+mod cache;
 mod read;
 mod write;
 
@@ -48,6 +53,8 @@ use crate::mipmap::{MipKernel, MipOptions, MipPyramid};
 use crate::sampling::Wrap;
 use std::path::Path;
 
+pub use cache::{CacheStats, FileStats, TextureCache};
+pub(crate) use cache::{CachedFile, Tile, TiledSource};
 pub(crate) use read::{read_levels, TiledFile};
 
 /// The sample type of a tiled texture file.
@@ -173,9 +180,35 @@ impl MipPyramid {
     pub fn open(path: &Path, load: &LoadOptions, mip: &MipOptions) -> Result<MipPyramid> {
         if let Some(file) = TiledFile::open(path)? {
             if file.info.levels != TiledLevels::Single {
-                let levels = read_levels(file, path, load)?;
+                let levels = read_levels(&file, load)?;
                 return MipPyramid::from_levels(levels);
             }
+        }
+        let image = crate::image::Image::open(path, load)?;
+        MipPyramid::build(image, mip)
+    }
+
+    /// Like [`MipPyramid::open`], but a tiled, mip-mapped OpenEXR file is
+    /// read lazily, tile by tile, through `cache`: only its header and offset
+    /// table are read now (a truncated file is refused here), and its size
+    /// is not limited by `load.max_bytes` (the cache's cap bounds its
+    /// memory; `max_bytes` limits reading its levels whole, see
+    /// [`MipPyramid::levels`]). A tile that cannot be read later is an error
+    /// of the render that meets it ([`MipPyramid::take_error`]). Any other
+    /// file loads as with [`MipPyramid::open`].
+    pub fn open_cached(
+        path: &Path,
+        load: &LoadOptions,
+        mip: &MipOptions,
+        cache: &TextureCache,
+    ) -> Result<MipPyramid> {
+        if let Some(file) = TiledFile::open(path)? {
+            if file.info.levels != TiledLevels::Single {
+                return open_tiled(file, load, cache);
+            }
+        }
+        if let Some(dir) = cache.auto_tx() {
+            return open_tiled(auto::convert(path, load, mip, &dir)?, load, cache);
         }
         let image = crate::image::Image::open(path, load)?;
         MipPyramid::build(image, mip)
@@ -187,6 +220,18 @@ impl MipPyramid {
     pub fn write_tx(&self, path: &Path, options: &TxOptions) -> Result<()> {
         write::write_tx(self, path, options)
     }
+}
+
+/// A tiled file with stored levels, through `cache`.
+fn open_tiled(file: TiledFile, load: &LoadOptions, cache: &TextureCache) -> Result<MipPyramid> {
+    file.check_layout()?;
+    // Tile coordinates must fit the sampler's tile keys (29 bits): always
+    // true of a file whose offset table fits in it, checked all the same.
+    if file.levels.iter().all(|l| l.nx < 1 << 29 && l.ny < 1 << 29) {
+        let source = TiledSource::new(cache.open(file), *load);
+        return Ok(MipPyramid::from_external(std::sync::Arc::new(source)));
+    }
+    MipPyramid::from_levels(read_levels(&file, load)?)
 }
 
 /// OpenImageIO's name of a wrap mode.
