@@ -9,12 +9,13 @@
 
 use crate::{outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use parvo::{render_task, BandWriter, InputCache, Jobs, RenderOptions, Task};
+use parvo::{
+    finished_outputs, render_task, sha256_file, BandWriter, InputCache, Jobs, Manifest,
+    ManifestLine, OutputDone, OutputFailed, RenderOptions, Task, MANIFEST,
+};
 use rayon::prelude::*;
-use serde_json::json;
-use sha2::{Digest, Sha256};
 use std::collections::HashMap;
-use std::io::{BufRead, IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -38,9 +39,6 @@ pub struct Args {
     #[arg(long, value_name = "N", value_parser = crate::arg_values::threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
 }
-
-/// The manifest's name in the output folder.
-pub const MANIFEST: &str = "manifest.jsonl";
 
 pub fn run(args: Args) -> CliResult {
     let t0 = Instant::now();
@@ -87,12 +85,7 @@ pub fn run(args: Args) -> CliResult {
         .num_threads(threads)
         .build()
         .map_err(|e| CliError::Msg(format!("cannot start worker threads: {e}")))?;
-    let manifest = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&manifest_path)
-        .map_err(|e| CliError::Msg(format!("{}: {e}", manifest_path.display())))?;
-    let manifest = Mutex::new(manifest);
+    let manifest = Manifest::append(&manifest_path)?;
     let node = node_name();
     let cache = InputCache::with_capacity(4 * pool.current_num_threads().max(1));
     let tasks_total: usize = groups.iter().map(Vec::len).sum();
@@ -126,18 +119,17 @@ pub fn run(args: Args) -> CliResult {
             });
             running.fetch_sub(1, Ordering::Relaxed);
             let line = match result {
-                Ok(r) => json!({
-                    "id": out,
-                    "output": out,
-                    "status": "ok",
-                    "tasks": group.iter().map(|t| t.id.as_str()).collect::<Vec<_>>(),
-                    "sha256": r.sha256,
-                    "size": r.size,
-                    "width": r.width,
-                    "height": r.height,
-                    "render_ms": (r.render_ms * 1000.0).round() / 1000.0,
-                    "node": node,
-                    "attempt": 1,
+                Ok(r) => ManifestLine::Done(OutputDone {
+                    id: out.clone(),
+                    output: out.clone(),
+                    tasks: group.iter().map(|t| t.id.clone()).collect(),
+                    sha256: r.sha256,
+                    size: r.size,
+                    width: r.width,
+                    height: r.height,
+                    render_ms: r.render_ms,
+                    node: node.clone(),
+                    attempt: 1,
                 }),
                 Err((task, e)) => {
                     let msg = e.to_string();
@@ -148,22 +140,20 @@ pub fn run(args: Args) -> CliResult {
                         .lock()
                         .unwrap_or_else(|p| p.into_inner())
                         .push((task.clone(), msg.clone()));
-                    json!({
-                        "id": task,
-                        "output": out,
-                        "status": "failed",
-                        "error": msg,
-                        "node": node,
-                        "attempt": 1,
+                    ManifestLine::Failed(OutputFailed {
+                        id: task,
+                        output: out.clone(),
+                        error: msg,
+                        node: node.clone(),
+                        attempt: 1,
                     })
                 }
             };
-            let mut f = manifest.lock().unwrap_or_else(|p| p.into_inner());
-            if let Err(e) = writeln!(f, "{line}").and_then(|()| f.flush()) {
+            if let Err(e) = manifest.write(&line) {
                 manifest_error
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
-                    .get_or_insert(format!("{}: {e}", manifest_path.display()));
+                    .get_or_insert(e.to_string());
             }
             update(&bar);
         });
@@ -264,7 +254,7 @@ fn render_output(
         .expect("a group has tasks")
         .finish()
         .map_err(|e| fail(last, e.into()))?;
-    let (sha256, size) = sha256_file(&path).map_err(|e| fail(last, e))?;
+    let (sha256, size) = sha256_file(&path).map_err(|e| fail(last, e.into()))?;
     Ok(Written {
         sha256,
         size,
@@ -272,44 +262,6 @@ fn render_output(
         height,
         render_ms,
     })
-}
-
-/// The sha256 (hex) and size of a file.
-pub fn sha256_file(path: &Path) -> Result<(String, u64), CliError> {
-    let bytes =
-        std::fs::read(path).map_err(|e| CliError::Msg(format!("{}: {e}", path.display())))?;
-    let digest = Sha256::digest(&bytes);
-    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
-    Ok((hex, bytes.len() as u64))
-}
-
-/// `--resume`: the outputs of the manifest's `ok` lines whose file is on
-/// disk with the recorded sha256 (the last line of an output counts). A
-/// line that does not parse (a run killed while writing it) is skipped.
-fn finished_outputs(manifest: &Path, dir: &Path) -> HashMap<String, String> {
-    let mut last: HashMap<String, Option<String>> = HashMap::new();
-    if let Ok(f) = std::fs::File::open(manifest) {
-        for line in std::io::BufReader::new(f).lines() {
-            let Ok(line) = line else { break };
-            let Ok(v) = serde_json::from_str::<serde_json::Value>(&line) else {
-                continue;
-            };
-            let (Some(out), Some(status)) = (v["output"].as_str(), v["status"].as_str()) else {
-                continue;
-            };
-            let sha = (status == "ok")
-                .then(|| v["sha256"].as_str().map(str::to_string))
-                .flatten();
-            last.insert(out.to_string(), sha);
-        }
-    }
-    last.into_iter()
-        .filter_map(|(out, sha)| {
-            let sha = sha?;
-            let (on_disk, _) = sha256_file(&dir.join(&out)).ok()?;
-            (on_disk == sha).then_some((out, sha))
-        })
-        .collect()
 }
 
 /// This machine's name, for the manifest's `node`.

@@ -1,7 +1,7 @@
 //! Batch rendering: a jobs file (TOML, docs/batch.md) expanded into tasks
 //! with stable ids, in a deterministic order; rendering one task from
-//! inputs loaded once per process; and the band writer that streams a
-//! frame's row bands into its PNG.
+//! inputs loaded once per process; the band writer that streams a
+//! frame's row bands into its PNG; the manifest of finished outputs.
 //!
 //! The executors (the CLI's `parvo batch`, the Python package's Ray
 //! executor) only schedule tasks, stitch bands and keep the manifest:
@@ -10,10 +10,14 @@
 mod band;
 mod desc;
 mod jobs;
+mod manifest;
 mod task;
 
 pub use band::BandWriter;
 pub use jobs::{Jobs, MAX_TASKS};
+pub use manifest::{
+    finished_outputs, sha256_file, Manifest, ManifestLine, OutputDone, OutputFailed, MANIFEST,
+};
 pub use task::{
     render_task, BatchBackground, BatchSettings, BatchView, InputCache, Task, TaskInput, TaskRender,
 };
