@@ -61,9 +61,9 @@ pub use texture::{Texture, TextureEvalContext};
 pub use tiled::{TiledInfo, TiledLevels, TxFormat, TxOptions};
 // The renderer.
 pub use batch::{
-    finished_outputs, render_task, sha256_file, BandWriter, BatchBackground, BatchSettings,
-    BatchView, InputCache, Jobs, Manifest, ManifestLine, OutputDone, OutputFailed, Task, TaskInput,
-    TaskRender, MANIFEST, MAX_TASKS,
+    absolute_normal, finished_outputs, render_task, sha256_file, BandWriter, BatchBackground,
+    BatchSettings, BatchView, InputCache, Jobs, Manifest, ManifestLine, OutputDone, OutputFailed,
+    Task, TaskInput, TaskRender, MANIFEST, MAX_TASKS,
 };
 pub use camera::Camera;
 pub use displace::{displace, View};

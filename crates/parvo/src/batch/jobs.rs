@@ -53,6 +53,23 @@ impl Jobs {
     /// Expands jobs text; `path` names it in errors, inputs are relative to
     /// `base_dir`.
     pub fn from_toml(text: &str, path: &Path, base_dir: &Path) -> Result<Jobs> {
+        Jobs::expand(text, path, base_dir, None)
+    }
+
+    /// [`Jobs::from_toml`] with every input moved under the folder `root`:
+    /// an input at `/a/b.glb` is read from `root/a/b.glb`. A Ray worker
+    /// expands the jobs so over the copy of the driver's input files it
+    /// was sent ([`Jobs::input_files`]); the files a scene or model names
+    /// relative to itself follow it there. `base_dir` should be absolute
+    /// (a relative one is taken from this process's folder) and exist
+    /// under `root` when inputs are named through `..`
+    /// (`../models/a.glb`: kept as written, so that errors name the file
+    /// as on the driver, and resolved by the file system).
+    pub fn from_toml_under(text: &str, path: &Path, base_dir: &Path, root: &Path) -> Result<Jobs> {
+        Jobs::expand(text, path, base_dir, Some(root))
+    }
+
+    fn expand(text: &str, path: &Path, base_dir: &Path, root: Option<&Path>) -> Result<Jobs> {
         let file: JobsFile = toml::from_str(text).map_err(|e| {
             let at = e.span().map(|s| location(text, s.start));
             Error::scene(path, at, e.message().trim().to_string())
@@ -61,6 +78,7 @@ impl Jobs {
             text,
             path,
             base: base_dir,
+            root,
         };
         x.expand(file)
     }
@@ -81,6 +99,7 @@ struct Expander<'a> {
     text: &'a str,
     path: &'a Path,
     base: &'a Path,
+    root: Option<&'a Path>,
 }
 
 impl Expander<'_> {
@@ -300,6 +319,10 @@ impl Expander<'_> {
     fn input(&self, file: &Spanned<String>, is_model: bool) -> Result<PathBuf> {
         let at = file.span().start;
         let p = self.base.join(file.get_ref());
+        let p = match self.root {
+            Some(root) => super::inputs::under_root(root, &p),
+            None => p,
+        };
         if !p.is_file() {
             return self.err(at, format!("{}: no such file", p.display()));
         }

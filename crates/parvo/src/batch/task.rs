@@ -100,7 +100,7 @@ pub struct Task {
 }
 
 /// A loaded input, shared by the tasks of one process.
-enum Loaded {
+pub(super) enum Loaded {
     Scene(Arc<Scene>),
     Model(Arc<Asset>),
 }
@@ -265,7 +265,7 @@ fn model_scene(
     Ok(scene)
 }
 
-fn load(task: &Task) -> Result<Loaded> {
+pub(super) fn load(task: &Task) -> Result<Loaded> {
     match task.input {
         TaskInput::Scene => Ok(Loaded::Scene(Arc::new(Scene::load_with_limits(
             &task.input_path,
