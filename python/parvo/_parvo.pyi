@@ -18,13 +18,15 @@ _Texels = Union[
 ]
 
 __all__ = [
-    "BatchJobs", "InputCache", "BandWriter", "render_batch_task", "compare_images", "to_srgb8", "parse_toml", "scene_from_doc", "to_toml_text", "png_bytes",
+    "BatchJobs", "InputCache", "BandWriter", "render_batch_task", "Manifest", "finished_outputs",
+    "sha256_file", "MANIFEST", "compare_images", "to_srgb8", "parse_toml", "scene_from_doc", "to_toml_text", "png_bytes",
     "read_image", "save_image", "Mesh", "procedural", "render", "render_stats", "load_scene",
     "scene_from_toml", "ResolvedScene", "stage_model", "texture_from_state", "Texture",
     "TEXTURE_MODES", "FILTERS", "WRAPS", "PROCEDURAL_KINDS", "DEBUG_VIEWS", "__version__",
 ]
 
 __version__: str
+MANIFEST: str
 TEXTURE_MODES: List[str]
 FILTERS: List[str]
 WRAPS: List[str]
@@ -99,7 +101,9 @@ class BatchJobs:
     @staticmethod
     def load(path: _Path) -> BatchJobs: ...
     @staticmethod
-    def from_toml(text: str, path: _Path, base_dir: _Path) -> BatchJobs: ...
+    def from_toml(
+        text: str, path: _Path, base_dir: _Path, root: Optional[_Path] = None
+    ) -> BatchJobs: ...
     @property
     def path(self) -> Path: ...
     @property
@@ -107,10 +111,13 @@ class BatchJobs:
     @property
     def base_dir(self) -> Path: ...
     @property
+    def root(self) -> Optional[Path]: ...
+    @property
     def threads(self) -> Optional[int]: ...
     def __len__(self) -> int: ...
     def tasks(self) -> List[Dict[str, Any]]: ...
-    def __reduce__(self) -> Tuple[Any, Tuple[str, Path, Path]]: ...
+    def input_files(self) -> List[str]: ...
+    def __reduce__(self) -> Tuple[Any, Tuple[str, Path, Path, Optional[Path]]]: ...
 
 @final
 class InputCache:
@@ -134,6 +141,30 @@ def render_batch_task(
     encode: bool = True,
     threads: Optional[int] = None,
 ) -> Dict[str, Any]: ...
+
+@final
+class Manifest:
+    def __new__(cls, path: _Path) -> Manifest: ...
+    @property
+    def path(self) -> Path: ...
+    def ok(
+        self,
+        *,
+        id: str,
+        output: str,
+        tasks: Sequence[str],
+        sha256: str,
+        size: int,
+        width: int,
+        height: int,
+        render_ms: float,
+        node: str,
+        attempt: int,
+    ) -> str: ...
+    def failed(self, *, id: str, output: str, error: str, node: str, attempt: int) -> str: ...
+
+def finished_outputs(manifest: _Path, out_dir: _Path) -> Dict[str, str]: ...
+def sha256_file(path: _Path) -> Tuple[str, int]: ...
 
 @final
 class Mesh:

@@ -11,13 +11,14 @@ import pickle
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 import parvo.batch as pb
 from parvo import _parvo
 from batch_ray_case import files, manifest, same_outputs, write_jobs
-from conftest import REPO
+from conftest import REPO, SCENES
 
 EXPECTED = [
     "box_30_20.png",
@@ -181,6 +182,57 @@ def test_the_bindings_tasks_pickles_and_band_writer(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["in", "s.png"], "no partial or temporary file"
     with pytest.raises(ValueError, match="task 10"):
         _parvo.render_batch_task(jobs, 10, cache)
+
+
+def test_the_bindings_input_files_and_jobs_over_a_copy(tmp_path):
+    jobs = _parvo.BatchJobs.load(write_jobs(tmp_path / "in"))
+    files = jobs.input_files()
+    # The showcase's textures are generated: no files besides the scene.
+    assert files == sorted([str(tmp_path / "in" / "box.glb"), str(SCENES / "showcase.toml")])
+    assert jobs.root is None
+    # The copies under a root, as a Ray worker writes them: the same tasks,
+    # read from there.
+    root = tmp_path / "root"
+    for f in files:
+        to = root.joinpath(*Path(f).parts[1:])
+        to.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(f, to)
+    under = _parvo.BatchJobs.from_toml(jobs.text, jobs.path, jobs.base_dir, root)
+    assert under.root == root and pickle.loads(pickle.dumps(under)).root == root
+    assert [t["id"] for t in under.tasks()] == [t["id"] for t in jobs.tasks()]
+    assert all(str(t["input"]).startswith(str(root) + os.sep) for t in under.tasks())
+    cache = _parvo.InputCache()
+    a, b = _parvo.render_batch_task(jobs, 9, cache), _parvo.render_batch_task(under, 9, cache)
+    assert a["input"] == SCENES / "showcase.toml" and str(b["input"]) == str(root) + str(a["input"])
+    assert a["data"] == b["data"] and cache.loads == 2
+    with pytest.raises(ValueError, match="no such file"):
+        _parvo.BatchJobs.from_toml(jobs.text, jobs.path, jobs.base_dir, tmp_path / "nothing")
+
+
+def test_the_bindings_manifest_lines_and_resume(tmp_path):
+    assert pb.MANIFEST == _parvo.MANIFEST == "manifest.jsonl"
+    (tmp_path / "a.png").write_bytes(b"abc")
+    sha, size = _parvo.sha256_file(tmp_path / "a.png")
+    assert (sha, size) == (hashlib.sha256(b"abc").hexdigest(), 3)
+    m = _parvo.Manifest(tmp_path / pb.MANIFEST)
+    ok = m.ok(
+        id="a.png", output="a.png", tasks=["a.png"], sha256=sha, size=size, width=4, height=2,
+        render_ms=1.23449, node="n", attempt=1,
+    )
+    assert ok == (
+        '{"attempt":1,"height":2,"id":"a.png","node":"n","output":"a.png","render_ms":1.234,'
+        f'"sha256":"{sha}","size":3,"status":"ok","tasks":["a.png"],"width":4}}'
+    )
+    bad = m.failed(id="b.png#1/2", output="b.png", error="é \"x\"", node="n", attempt=2)
+    assert bad == '{"attempt":2,"error":"é \\"x\\"","id":"b.png#1/2","node":"n","output":"b.png","status":"failed"}'
+    assert m.path == tmp_path / pb.MANIFEST
+    del m
+    assert (tmp_path / pb.MANIFEST).read_text(encoding="utf-8") == ok + "\n" + bad + "\n"
+    assert _parvo.finished_outputs(tmp_path / pb.MANIFEST, tmp_path) == {"a.png": sha}
+    (tmp_path / "a.png").write_bytes(b"abd")
+    assert _parvo.finished_outputs(tmp_path / pb.MANIFEST, tmp_path) == {}
+    with pytest.raises(FileNotFoundError, match="missing"):
+        _parvo.sha256_file(tmp_path / "missing")
 
 
 def test_ray_missing_says_how_to_install_it(tmp_path, monkeypatch, capsys):

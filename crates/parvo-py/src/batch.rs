@@ -1,26 +1,30 @@
 //! Batch rendering from Python (the executors of `parvo.batch`): a jobs
 //! file expanded by the library into tasks (plain dicts for the driver),
-//! one task rendered with a per-process input cache, and the library's
-//! band writer, which stitches a tiled frame's bands into its PNG.
+//! the files it reads (shipped to Ray workers), one task rendered with a
+//! per-process input cache, the library's band writer, which stitches a
+//! tiled frame's bands into its PNG, and the library's manifest.
 
 use crate::errors::{py_err, value_err};
 use crate::run::{on_pool, Pool};
 use parvo::{
-    render_task, BandWriter, ColorSpace, Image, InputCache, Jobs, RenderOptions, TaskInput,
+    render_task, BandWriter, ColorSpace, Image, InputCache, Jobs, Manifest, ManifestLine,
+    OutputDone, OutputFailed, RenderOptions, TaskInput,
 };
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict, PyList};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-/// A jobs file expanded into tasks. Pickles as its text, path and folder
-/// (unpickling expands it again).
+/// A jobs file expanded into tasks. Pickles as its text, path, folder and
+/// root (unpickling expands it again).
 #[pyclass(frozen, module = "parvo._parvo", name = "BatchJobs")]
 pub(crate) struct PyBatchJobs {
     jobs: Jobs,
     text: String,
     base_dir: PathBuf,
+    root: Option<PathBuf>,
 }
 
 #[pymethods]
@@ -39,27 +43,46 @@ impl PyBatchJobs {
                 jobs,
                 text,
                 base_dir,
+                root: None,
             })
         })
         .map_err(py_err)
     }
 
     /// Expands jobs text; `path` names it in errors, inputs are relative to
-    /// `base_dir`.
+    /// `base_dir`. With `root`, every input is read from its copy under
+    /// that folder (`parvo::Jobs::from_toml_under`: `/a/b.glb` from
+    /// `ROOT/a/b.glb`; `base_dir` absolute).
     #[staticmethod]
+    #[pyo3(signature = (text, path, base_dir, root=None))]
     fn from_toml(
         py: Python<'_>,
         text: String,
         path: PathBuf,
         base_dir: PathBuf,
+        root: Option<PathBuf>,
     ) -> PyResult<PyBatchJobs> {
-        py.detach(|| Jobs::from_toml(&text, &path, &base_dir))
-            .map_err(py_err)
-            .map(|jobs| PyBatchJobs {
-                jobs,
-                text,
-                base_dir,
-            })
+        py.detach(|| match &root {
+            Some(r) => Jobs::from_toml_under(&text, &path, &base_dir, r),
+            None => Jobs::from_toml(&text, &path, &base_dir),
+        })
+        .map_err(py_err)
+        .map(|jobs| PyBatchJobs {
+            jobs,
+            text,
+            base_dir,
+            root,
+        })
+    }
+
+    /// Every file the tasks read (`parvo::Jobs::input_files`: the models
+    /// and scenes and the files they name), absolute, sorted, each once.
+    /// Loads each input once to find out, the GIL released.
+    fn input_files(&self, py: Python<'_>) -> Vec<String> {
+        py.detach(|| self.jobs.input_files())
+            .into_iter()
+            .map(|p| p.to_string_lossy().into_owned())
+            .collect()
     }
 
     /// The jobs file's path.
@@ -76,6 +99,11 @@ impl PyBatchJobs {
     #[getter]
     fn base_dir(&self) -> PathBuf {
         self.base_dir.clone()
+    }
+    /// The folder inputs are read under (`from_toml`'s `root`), or None.
+    #[getter]
+    fn root(&self) -> Option<PathBuf> {
+        self.root.clone()
     }
     /// `threads` of `[defaults]`.
     #[getter]
@@ -110,14 +138,23 @@ impl PyBatchJobs {
         }
         Ok(list)
     }
+    #[allow(clippy::type_complexity)]
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, (String, PathBuf, PathBuf))> {
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (String, PathBuf, PathBuf, Option<PathBuf>),
+    )> {
         let me = slf.get();
         let ctor = slf.getattr("from_toml")?;
         Ok((
             ctor,
-            (me.text.clone(), me.jobs.path.clone(), me.base_dir.clone()),
+            (
+                me.text.clone(),
+                me.jobs.path.clone(),
+                me.base_dir.clone(),
+                me.root.clone(),
+            ),
         ))
     }
 }
@@ -151,7 +188,8 @@ impl PyInputCache {
 /// `data` (bytes: with `encode` and a whole frame, its PNG file as the
 /// band writer writes it; else the band's 8-bit rows, top to bottom),
 /// `png` (whether `data` is a PNG), `width`, `rows`, `channels` of the
-/// band, `frame` (the frame's width and height) and `render_ms`.
+/// band, `frame` (the frame's width and height), `render_ms` and `input`
+/// (the model or scene file read: under the jobs' root if they have one).
 #[pyfunction]
 #[pyo3(signature = (jobs, index, cache, encode=true, threads=None))]
 pub(crate) fn render_batch_task<'py>(
@@ -202,6 +240,7 @@ pub(crate) fn render_batch_task<'py>(
     d.set_item("channels", channels)?;
     d.set_item("frame", (frame[0], frame[1]))?;
     d.set_item("render_ms", render_ms)?;
+    d.set_item("input", &task.input_path)?;
     Ok(d)
 }
 
@@ -294,4 +333,106 @@ impl PyBandWriter {
         drop(w);
         Ok(())
     }
+}
+
+/// The library's manifest (`parvo::Manifest`): `manifest.jsonl` open for
+/// appending, its lines formatted as `parvo batch` writes them.
+#[pyclass(frozen, module = "parvo._parvo", name = "Manifest")]
+pub(crate) struct PyManifest {
+    manifest: Manifest,
+}
+
+impl PyManifest {
+    fn put(&self, py: Python<'_>, line: ManifestLine) -> PyResult<String> {
+        py.detach(|| self.manifest.write(&line)).map_err(py_err)?;
+        Ok(line.to_json())
+    }
+}
+
+#[pymethods]
+impl PyManifest {
+    /// Opens `path` for appending (created if missing; a last line cut
+    /// short by a killed run is ended first).
+    #[new]
+    fn new(py: Python<'_>, path: PathBuf) -> PyResult<PyManifest> {
+        let manifest = py.detach(|| Manifest::append(&path)).map_err(py_err)?;
+        Ok(PyManifest { manifest })
+    }
+
+    /// The manifest's path.
+    #[getter]
+    fn path(&self) -> PathBuf {
+        self.manifest.path().to_path_buf()
+    }
+
+    /// Appends the line of a finished output; returns its text (no newline).
+    #[pyo3(signature = (*, id, output, tasks, sha256, size, width, height, render_ms, node, attempt))]
+    #[allow(clippy::too_many_arguments)]
+    fn ok(
+        &self,
+        py: Python<'_>,
+        id: String,
+        output: String,
+        tasks: Vec<String>,
+        sha256: String,
+        size: u64,
+        width: u32,
+        height: u32,
+        render_ms: f64,
+        node: String,
+        attempt: u32,
+    ) -> PyResult<String> {
+        let line = ManifestLine::Done(OutputDone {
+            id,
+            output,
+            tasks,
+            sha256,
+            size,
+            width,
+            height,
+            render_ms,
+            node,
+            attempt,
+        });
+        self.put(py, line)
+    }
+
+    /// Appends the line of a failed output; returns its text (no newline).
+    #[pyo3(signature = (*, id, output, error, node, attempt))]
+    fn failed(
+        &self,
+        py: Python<'_>,
+        id: String,
+        output: String,
+        error: String,
+        node: String,
+        attempt: u32,
+    ) -> PyResult<String> {
+        let line = ManifestLine::Failed(OutputFailed {
+            id,
+            output,
+            error,
+            node,
+            attempt,
+        });
+        self.put(py, line)
+    }
+}
+
+/// `resume`: the outputs (and their sha256) whose last line in the
+/// manifest is `ok` and whose file in `out_dir` has that sha256
+/// (`parvo::finished_outputs`).
+#[pyfunction]
+pub(crate) fn finished_outputs(
+    py: Python<'_>,
+    manifest: PathBuf,
+    out_dir: PathBuf,
+) -> HashMap<String, String> {
+    py.detach(|| parvo::finished_outputs(&manifest, &out_dir))
+}
+
+/// The sha256 (lower-case hex) and size of a file, read in pieces.
+#[pyfunction]
+pub(crate) fn sha256_file(py: Python<'_>, path: PathBuf) -> PyResult<(String, u64)> {
+    py.detach(|| parvo::sha256_file(&path)).map_err(py_err)
 }

@@ -25,8 +25,9 @@
 //!   resolved scenes; `stage`: a model on stage as a scene document;
 //! - `render`: rendering a resolved scene; `run`: pools of the requested
 //!   size, one a call, and work that Ctrl-C interrupts;
-//! - `batch`: jobs files expanded into tasks, one task rendered with a
-//!   per-process input cache, the band writer (`parvo.batch`'s executors).
+//! - `batch`: jobs files expanded into tasks and the files they read, one
+//!   task rendered with a per-process input cache, the band writer, the
+//!   manifest (`parvo.batch`'s executors).
 
 mod arrays;
 mod batch;
@@ -51,7 +52,10 @@ use pyo3::prelude::*;
 #[pymodule]
 mod _parvo {
     #[pymodule_export]
-    use super::batch::{render_batch_task, PyBandWriter, PyBatchJobs, PyInputCache};
+    use super::batch::{
+        finished_outputs, render_batch_task, sha256_file, PyBandWriter, PyBatchJobs, PyInputCache,
+        PyManifest,
+    };
     #[pymodule_export]
     use super::compare::{compare_images, to_srgb8};
     #[pymodule_export]
@@ -94,6 +98,7 @@ mod _parvo {
             "DEBUG_VIEWS",
             names(&parvo::DebugView::ALL, parvo::DebugView::name),
         )?;
+        m.add("MANIFEST", parvo::MANIFEST)?;
         m.add("__version__", env!("CARGO_PKG_VERSION"))?;
         Ok(())
     }
