@@ -16,38 +16,51 @@ through the library's band writer, and appends one line per output to
 same jobs give the same files, byte for byte, locally, on Ray and from
 the Rust CLI.
 
-On Ray: the jobs (their text, expanded again once per worker process) go
-into the object store once (``ray.put``); each task is a remote call with
+On Ray: the jobs (their text, expanded again once per worker process)
+and the bundle of their input files (every model, scene, texture, MTL
+library and glTF buffer they read, ``BatchJobs.input_files``) go into the
+object store once each (``ray.put``); every worker process fetches the
+bundle once, writes it under a private folder and expands the jobs over
+it (``BatchJobs.from_toml(..., root=...)``), so workers need no access to
+the driver's files. A bundle over ``max_bundle_bytes`` (2 GiB) is not
+shipped: the workers then read the inputs by path (one machine, or
+shared storage), with a warning. Each task is a remote call with
 ``max_retries`` (a worker or node that dies has its tasks run again
 elsewhere); every worker process keeps its loaded inputs (a module-level
-``InputCache``); tasks in flight are bounded (``ray.wait``). Inputs are
-read by path on the workers, so they must see the same files (one
-machine, or shared storage).
+``InputCache``); tasks in flight are bounded (``ray.wait``).
 """
 
 from __future__ import annotations
 
 import argparse
+import atexit
 import concurrent.futures as cf
 import hashlib
 import importlib
 import itertools
-import json
-import math
 import os
+import pickle
+import shutil
 import sys
+import tempfile
 import threading
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 from . import _parvo
 
-__all__ = ["MANIFEST", "BatchResult", "RayMissing", "main", "run"]
+__all__ = ["MANIFEST", "MAX_BUNDLE_BYTES", "BatchResult", "RayMissing", "main", "run"]
 
 #: The manifest's name in the output folder (as ``parvo batch``'s).
-MANIFEST = "manifest.jsonl"
+MANIFEST: str = _parvo.MANIFEST
+
+#: ``run``'s default ``max_bundle_bytes``: inputs shipped through Ray's
+#: object store up to 2 GiB in all (the driver holds the bundle twice while
+#: putting it: its files and their serialised copy).
+MAX_BUNDLE_BYTES = 2 << 30
 
 RAY_INSTALL = (
     'pip install "parvo[ray]"   (from a checkout of parvo: pip install "./python[ray]")'
@@ -82,6 +95,10 @@ class BatchResult:
     loads: int = 0
     #: Tasks that ran more than once (Ray's retries).
     retried: int = 0
+    #: Ray: input files shipped through the object store, and their bytes
+    #: (0, 0: read by path on the workers; always so locally).
+    shipped_files: int = 0
+    shipped_bytes: int = 0
     seconds: float = 0.0
 
     @property
@@ -101,25 +118,91 @@ class BatchResult:
 # ---------------------------------------------------------------------------
 # Worker side: one task, with the process's inputs loaded once.
 
+#: What the driver puts in the object store about the jobs: their text,
+#: path, folder (absolute), the folder as the driver named it, and the
+#: bundle's key ("": inputs read by path).
+Spec = Tuple[str, str, str, str, str]
+
 _WORKER_LOCK = threading.Lock()
-#: Jobs by key (the sha256 of their text, path and folder), expanded once a process.
-_WORKER_JOBS: Dict[str, Any] = {}
+#: The process's jobs: their key, what the driver sent, the jobs expanded
+#: (over the bundle's copy if there is one), the copy's folder.
+_WORKER_JOBS: Optional[Tuple[str, Spec, Any, Optional[str]]] = None
 #: The process's loaded inputs (models, scenes).
 _WORKER_CACHE: Optional[Any] = None
+#: The bundle written by this process: (its key, the folder it is under).
+_WORKER_BUNDLE: Optional[Tuple[str, str]] = None
 
 
-def _worker_state(spec: Tuple[str, str, str, str]) -> Tuple[Any, Any]:
-    global _WORKER_CACHE
-    key, text, path, base_dir = spec
+def _under_root(root: str, path: str) -> str:
+    """Where the copy of the absolute `path` is under `root` (as the
+    library's ``Jobs::from_toml_under`` looks for it)."""
+    return os.path.join(root, *Path(path).parts[1:])
+
+
+def _remove_bundle_folder(root: str) -> None:
+    shutil.rmtree(root, ignore_errors=True)
+
+
+def _bundle_root(key: str, ref: Any) -> str:
+    """The folder holding this process's copy of the bundle `key`: fetched
+    from the object store (`ref`) and written out on the first task of the
+    process, kept for the next ones (and the next batches on the same
+    files); the copy of an earlier bundle is removed. Called under
+    ``_WORKER_LOCK``."""
+    global _WORKER_BUNDLE
+    if _WORKER_BUNDLE is not None and _WORKER_BUNDLE[0] == key:
+        return _WORKER_BUNDLE[1]
+    ray: Any = importlib.import_module("ray")
+    files: Dict[str, bytes] = ray.get(ref)
+    root = tempfile.mkdtemp(prefix="parvo-bundle-")
+    atexit.register(_remove_bundle_folder, root)
+    try:
+        for path, data in files.items():
+            dst = _under_root(root, path)
+            os.makedirs(os.path.dirname(dst), exist_ok=True)
+            with open(dst, "wb") as f:
+                f.write(data)
+    except BaseException:
+        _remove_bundle_folder(root)
+        raise
+    del files
+    if _WORKER_BUNDLE is not None:
+        _remove_bundle_folder(_WORKER_BUNDLE[1])
+    _WORKER_BUNDLE = (key, root)
+    return root
+
+
+def _worker_state(key: str, refs: List[Any]) -> Tuple[Spec, Any, Any, Optional[str]]:
+    """The jobs `key` (`refs`: the references of their spec and of the
+    bundle, fetched on the process's first task of the batch only), the
+    process's input cache, and the bundle's folder (None: read by path)."""
+    global _WORKER_CACHE, _WORKER_JOBS
     with _WORKER_LOCK:
-        jobs = _WORKER_JOBS.get(key)
-        if jobs is None:
-            jobs = _parvo.BatchJobs.from_toml(text, path, base_dir)
-            _WORKER_JOBS.clear()
-            _WORKER_JOBS[key] = jobs
+        if _WORKER_JOBS is None or _WORKER_JOBS[0] != key:
+            ray: Any = importlib.import_module("ray")
+            spec: Spec = ray.get(refs[0])
+            text, path, base_dir, _, bundle_key = spec
+            root = _bundle_root(bundle_key, refs[1]) if bundle_key else None
+            if root is not None:
+                # The jobs' folder, which inputs named through `..` go through.
+                os.makedirs(_under_root(root, base_dir), exist_ok=True)
+            jobs = _parvo.BatchJobs.from_toml(text, path, base_dir, root)
+            _WORKER_JOBS = (key, spec, jobs, root)
         if _WORKER_CACHE is None:
             _WORKER_CACHE = _parvo.InputCache(16)
-        return jobs, _WORKER_CACHE
+        _, spec, jobs, root = _WORKER_JOBS
+        return spec, jobs, _WORKER_CACHE, root
+
+
+def _driver_names(msg: str, spec: Spec, root: Optional[str]) -> str:
+    """An error message naming files as ``parvo batch`` on the driver
+    would: the bundle's folder `root` taken out of the paths, and the
+    jobs' folder (absolute on the workers) back to the driver's spelling
+    of it."""
+    _, _, base_dir, named_base, _ = spec
+    here = _under_root(root, base_dir) if root is not None else base_dir.rstrip(os.sep)
+    msg = msg.replace(here + os.sep, named_base + os.sep if named_base else "")
+    return msg.replace(root, "") if root is not None else msg
 
 
 def _render_one(jobs: Any, cache: Any, index: int, threads: Optional[int]) -> Result:
@@ -143,17 +226,21 @@ def _ray_attempt() -> int:
         return 1
 
 
-def _ray_task(
-    spec: Tuple[str, str, str, str], indices: List[int], threads: Optional[int]
-) -> List[Result]:
+def _ray_task(key: str, refs: List[Any], indices: List[int], threads: Optional[int]) -> List[Result]:
     """The body of the Ray task (``ray.remote`` wraps it in the driver): the
-    tasks `indices` (one, or a chunk of consecutive ones), in order."""
+    tasks `indices` (one, or a chunk of consecutive ones) of the jobs
+    `key`, in order. `refs` holds the references of the jobs' spec and of
+    the input files' bundle (if shipped) in the object store: in a list,
+    so that Ray passes them over instead of fetching them for every task;
+    a worker process fetches them on its first task of the batch."""
     ray: Any = importlib.import_module("ray")
-    jobs, cache = _worker_state(spec)
+    spec, jobs, cache, root = _worker_state(key, refs)
     node, attempt = ray.get_runtime_context().get_node_id(), _ray_attempt()
     out = []
     for index in indices:
         r = _render_one(jobs, cache, index, threads)
+        if "error" in r:
+            r["error"] = _driver_names(str(r["error"]), spec, root)
         r.update(node=node, attempt=attempt, pid=os.getpid())
         out.append(r)
     return out
@@ -211,20 +298,42 @@ class _Ray:
         max_retries: int,
         cpus_per_task: int,
         max_in_flight: Optional[int],
+        max_bundle_bytes: int,
+        on_bundle: Optional[Callable[[Dict[str, Any]], None]],
     ) -> None:
         self.ray = ray
         self.owns = False
+        # The input files, read before Ray starts (an unreadable one stops the run).
+        files = _bundle_files(jobs, max_bundle_bytes)
+        bundle_key, data = _read_bundle(files) if files is not None else ("", None)
         if not ray.is_initialized():
             if address == "local":
                 ray.init(address="local", include_dashboard=False, log_to_driver=False)
             else:
                 ray.init(address=address, log_to_driver=False)
             self.owns = True
-        key = hashlib.sha256(
-            "\0".join([jobs.text, os.fspath(jobs.path), os.fspath(jobs.base_dir)]).encode()
-        ).hexdigest()
-        # The jobs once into the object store; each task gets the reference.
-        self.spec = ray.put((key, jobs.text, os.fspath(jobs.path), os.fspath(jobs.base_dir)))
+        # The jobs and the input files once into the object store (or no
+        # files: read by path); each task gets the references.
+        base_dir = os.path.abspath(os.fspath(jobs.base_dir))
+        named_base = os.path.dirname(os.fspath(jobs.path))
+        spec: Spec = (jobs.text, os.fspath(jobs.path), base_dir, named_base, bundle_key)
+        self.key = hashlib.sha256("\0".join(spec).encode()).hexdigest()
+        self.shipped_files, self.shipped_bytes = 0, 0
+        try:
+            self.refs: List[Any] = [ray.put(spec)]
+            if data is not None:
+                self.refs.append(ray.put(data))
+        except BaseException:
+            self.close()
+            raise
+        if data is not None:
+            self.shipped_files, self.shipped_bytes = len(data), sum(len(b) for b in data.values())
+            del data
+        if on_bundle is not None:
+            on_bundle({
+                "files": self.shipped_files, "bytes": self.shipped_bytes, "key": bundle_key,
+                "spec_bytes": len(pickle.dumps(spec)),
+            })
         # SPREAD: tasks go to every node (Ray's default fills the driver's
         # node first, while it is under half busy).
         self.remote = ray.remote(
@@ -237,7 +346,7 @@ class _Ray:
         self.errors = (ray.exceptions.RayError,)
 
     def submit(self, indices: List[int]) -> Any:
-        return self.remote.remote(self.spec, indices, self.threads)
+        return self.remote.remote(self.key, self.refs, indices, self.threads)
 
     def wait(self, handles: Sequence[Any], timeout: float) -> List[Any]:
         ready, _ = self.ray.wait(list(handles), num_returns=1, timeout=timeout)
@@ -317,52 +426,46 @@ def _write_atomically(path: Path, data: bytes) -> None:
         raise
 
 
-def _sha256_file(path: Path) -> Tuple[str, int]:
+def _bundle_files(jobs: Any, max_bytes: int) -> Optional[List[str]]:
+    """The input files to ship, or None: `max_bytes` 0 (read by path), or
+    a bundle over `max_bytes` (a warning says so)."""
+    if max_bytes <= 0:
+        return None
+    files: List[str] = jobs.input_files()
+    total = 0
+    for f in files:
+        try:
+            total += os.stat(f).st_size
+        except OSError as e:
+            raise OSError(f"{f}: an input of {jobs.path}: {e}") from e
+    if total > max_bytes:
+        warnings.warn(
+            f"parvo: batch {jobs.path}: its {len(files)} input file(s) are {total} bytes, over "
+            f"max_bundle_bytes ({max_bytes}): not shipped through Ray's object store; the "
+            "workers read them by path (they must see the driver's files: one machine or "
+            "shared storage)",
+            RuntimeWarning,
+            stacklevel=4,
+        )
+        return None
+    return files
+
+
+def _read_bundle(files: List[str]) -> Tuple[str, Dict[str, bytes]]:
+    """The files' bytes by absolute path, and the sha256 of all (paths,
+    sizes and bytes): the key a worker keeps its copy under."""
     h = hashlib.sha256()
-    size = 0
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-            size += len(chunk)
-    return h.hexdigest(), size
-
-
-def _finished_outputs(manifest: Path, out: Path) -> Dict[str, str]:
-    """``resume``: outputs whose last manifest line is ``ok`` and whose file
-    has that sha256 (a line that does not parse is skipped), as the CLI's."""
-    last: Dict[str, Optional[str]] = {}
-    try:
-        text = manifest.read_text(encoding="utf-8", errors="replace")
-    except OSError:
-        return {}
-    for line in text.splitlines():
+    data: Dict[str, bytes] = {}
+    for f in files:
         try:
-            v = json.loads(line)
-        except ValueError:
-            continue
-        if not isinstance(v, dict):
-            continue
-        o, status = v.get("output"), v.get("status")
-        if not isinstance(o, str) or not isinstance(status, str):
-            continue
-        sha = v.get("sha256") if status == "ok" else None
-        last[o] = sha if isinstance(sha, str) else None
-    done = {}
-    for o, sha in last.items():
-        if sha is None:
-            continue
-        try:
-            on_disk, _ = _sha256_file(out / o)
-        except OSError:
-            continue
-        if on_disk == sha:
-            done[o] = sha
-    return done
-
-
-def _json_line(d: Dict[str, Any]) -> str:
-    # serde_json's `json!` objects: sorted keys, compact, UTF-8 as is.
-    return json.dumps(d, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+            with open(f, "rb") as fh:
+                b = fh.read()
+        except OSError as e:
+            raise OSError(f"{f}: cannot read an input: {e}") from e
+        h.update(f"{f}\0{len(b)}\0".encode())
+        h.update(b)
+        data[f] = b
+    return h.hexdigest(), data
 
 
 def _same_file(a: Path, b: Path) -> bool:
@@ -430,6 +533,8 @@ def run(
     timeout: Optional[float] = None,
     progress: bool = True,
     on_result: Optional[Callable[[Dict[str, Any]], None]] = None,
+    max_bundle_bytes: int = MAX_BUNDLE_BYTES,
+    on_bundle: Optional[Callable[[Dict[str, Any]], None]] = None,
 ) -> BatchResult:
     """Renders the jobs file `jobs` into the folder `out`.
 
@@ -444,13 +549,21 @@ def run(
     `chunk` > 1 makes each call render up to that many consecutive tasks
     (fewer calls for small frames; a retry reruns the whole chunk).
 
+    On Ray the input files go to the workers through the object store
+    (once a batch, written out once a worker process) when they are at most
+    `max_bundle_bytes` in all; over it, or with 0, the workers read them by
+    path (over it with a ``RuntimeWarning``). `on_bundle` is called once
+    the bundle is in the object store (before any task), with its ``files``,
+    ``bytes`` and ``key`` (0, 0 and "" if nothing is shipped), and
+    ``spec_bytes``, the pickled size of the jobs' spec put beside it.
+
     resume skips outputs whose manifest line and sha256 match the file.
     A jobs file error raises ``ValueError`` (``OSError`` if unreadable)
     before anything is written; render errors fail their output only (see
     ``BatchResult.failed``). `timeout` (seconds) bounds the whole run
     (``TimeoutError``); `on_result` is called after each finished task with
-    the counts ``done``, ``failed``, ``running`` and the task's ``id`` and
-    ``node``.
+    the counts ``done``, ``failed``, ``running`` and the task's ``id``,
+    ``node`` and ``input`` (the file the worker read it from).
     """
     t0 = time.monotonic()
     jobs_path = Path(os.fspath(jobs))
@@ -482,7 +595,7 @@ def run(
                     "choose another output file"
                 )
     manifest_path = out_dir / MANIFEST
-    finished = _finished_outputs(manifest_path, out_dir) if resume else {}
+    finished = _parvo.finished_outputs(manifest_path, out_dir) if resume else {}
     groups: Dict[str, _Output] = {}
     order: List[Task] = []
     skipped = 0
@@ -500,13 +613,18 @@ def run(
         n = threads or bj.threads or os.cpu_count() or 1
         executor: Union[_Local, _Ray] = _Local(bj, n)
     else:
-        executor = _Ray(ray_mod, bj, address, max_retries, cpus_per_task, max_in_flight)
+        executor = _Ray(
+            ray_mod, bj, address, max_retries, cpus_per_task, max_in_flight, max_bundle_bytes,
+            on_bundle,
+        )
     # Tasks submitted or waiting to be stitched, at most.
     executor.capacity = max_in_flight if max_in_flight is not None else executor.capacity * chunk
     result = BatchResult(
         jobs=jobs_path, out=out_dir, manifest=manifest_path, executor=executor.name,
         skipped=skipped,
     )
+    if isinstance(executor, _Ray):
+        result.shipped_files, result.shipped_bytes = executor.shipped_files, executor.shipped_bytes
     bar = _Progress(len(order), sys.stderr, progress)
     in_flight: Dict[Any, List[Task]] = {}
     queued = 0  # tasks in flight (over all calls)
@@ -515,14 +633,10 @@ def run(
     loads: Dict[Tuple[str, int], int] = {}
     next_task = 0
     try:
-        manifest = open(manifest_path, "a", encoding="utf-8")
-    except OSError as e:
+        manifest = _parvo.Manifest(manifest_path)
+    except OSError:
         executor.close()
-        raise OSError(f"{manifest_path}: {e}") from e
-
-    def write_line(d: Dict[str, Any]) -> None:
-        manifest.write(_json_line(d) + "\n")
-        manifest.flush()
+        raise
 
     def fail(g: _Output, task_id: str, msg: str, node: str, attempt: int) -> None:
         nonlocal held
@@ -534,10 +648,7 @@ def run(
             g.writer = None
         result.failed.append((task_id, msg))
         counts["failed"] += 1
-        write_line({
-            "id": task_id, "output": g.name, "status": "failed", "error": msg,
-            "node": node, "attempt": attempt,
-        })
+        manifest.failed(id=task_id, output=g.name, error=msg, node=node, attempt=attempt)
 
     def take(t: Task, r: Result) -> None:
         """A finished task: into its output (in band order)."""
@@ -585,18 +696,16 @@ def run(
                         continue
                     g.writer.finish()
                     g.writer = None
-                    sha, size = _sha256_file(path)
+                    sha, size = _parvo.sha256_file(path)
             except (OSError, ValueError, RuntimeError) as e:
                 fail(g, bt["id"], str(e), node, attempt)
                 return
             result.written += 1
-            write_line({
-                "id": g.name, "output": g.name, "status": "ok",
-                "tasks": [x["id"] for x in g.tasks], "sha256": sha, "size": size,
-                "width": g.size[0], "height": g.size[1],
-                "render_ms": math.floor(g.render_ms * 1000.0 + 0.5) / 1000.0,
-                "node": ",".join(g.nodes), "attempt": g.attempt,
-            })
+            manifest.ok(
+                id=g.name, output=g.name, tasks=[x["id"] for x in g.tasks], sha256=sha,
+                size=size, width=g.size[0], height=g.size[1], render_ms=g.render_ms,
+                node=",".join(g.nodes), attempt=g.attempt,
+            )
 
     try:
         while next_task < len(order) or in_flight:
@@ -623,7 +732,9 @@ def run(
                     take(t, r)
                     counts["running"] = queued
                     if on_result is not None:
-                        on_result({**counts, "id": t["id"], "node": r.get("node")})
+                        on_result({
+                            **counts, "id": t["id"], "node": r.get("node"), "input": r.get("input"),
+                        })
         bar.show(counts["done"], counts["failed"], 0, final=True)
     except BaseException:
         executor.cancel(list(in_flight))
@@ -632,7 +743,7 @@ def run(
         for g in groups.values():
             if g.writer is not None:
                 g.writer.close()
-        manifest.close()
+        del manifest
         executor.close()
     if isinstance(executor, _Local):
         result.loads = executor.cache.loads
@@ -660,11 +771,17 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--cpus-per-task", type=int, default=1, metavar="N", help="Ray: CPUs (threads) a task [1]")
     p.add_argument("--max-in-flight", type=int, metavar="N", help="tasks submitted at once [twice the CPUs]")
     p.add_argument("--chunk", type=int, default=1, metavar="N", help="consecutive tasks a call renders [1]")
+    p.add_argument(
+        "--max-bundle-bytes", type=int, default=MAX_BUNDLE_BYTES, metavar="N",
+        help="Ray: ship the input files through the object store up to N bytes in all; over it, "
+        "or 0, workers read them by path [2 GiB]",
+    )
     a = p.parse_args(argv)
     try:
         r = run(
             a.jobs, a.out, ray=a.ray, resume=a.resume, threads=a.threads, max_retries=a.max_retries,
             cpus_per_task=a.cpus_per_task, max_in_flight=a.max_in_flight, chunk=a.chunk,
+            max_bundle_bytes=a.max_bundle_bytes,
         )
     except RayMissing as e:
         print(f"parvo: {e}", file=sys.stderr)

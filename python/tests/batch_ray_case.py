@@ -8,15 +8,22 @@ Starts a 2-node `ray.cluster_utils.Cluster` (a head and a worker node of
 1 CPU each), then: the Ray executor gives the local executor's bytes and
 manifest; a resumed run renders nothing; a run whose worker node is
 removed mid-run completes with every output correct, no partial or
-duplicate file. Exit code 0 if all hold; the failed check on stderr else.
-Also the jobs files of test_batch.py (`write_jobs`).
+duplicate file; the input files shipped through the object store (the
+originals renamed away once the bundle is in: the workers read their
+copies, with the same bytes and the same error message for a failed
+input), and read by path with a warning over `max_bundle_bytes`. Exit
+code 0 if all hold; the failed check on stderr else. Also the jobs files
+of test_batch.py (`write_jobs`).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import sys
 import time
+import warnings
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -65,6 +72,63 @@ background = "transparent"
     return jobs
 
 
+QUAD_OBJ = """mtllib quad.mtl
+v -1 -1 0
+v 1 -1 0
+v 1 1 0
+v -1 1 0
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+vn 0 0 1
+usemtl tex
+f 1/1/1 2/2/1 3/3/1 4/4/1
+"""
+
+
+def write_ship_jobs(folder: Path) -> tuple[Path, list[Path]]:
+    """Jobs whose inputs all live in `folder`, named relative to
+    `folder/jobs/` through `..`: a textured scene (the repository's
+    phong_spheres and its texture, copied), an OBJ with an MTL library
+    and a texture, the written box (GLB), and an OBJ without faces (its
+    output fails). Returns the jobs file and the input files."""
+    sys.path.insert(0, str(HERE))
+    from conftest import write_box_glb
+
+    for d in ("jobs", "scenes", "obj", "models"):
+        (folder / d).mkdir(parents=True, exist_ok=True)
+    for f in ("phong_spheres.toml", "phong_spheres_texture_512.png"):
+        shutil.copy(SCENES / "bench" / f, folder / "scenes" / f)
+    shutil.copy(SCENES / "bench" / "phong_spheres_texture_512.png", folder / "obj" / "tex.png")
+    (folder / "obj" / "quad.obj").write_text(QUAD_OBJ)
+    (folder / "obj" / "quad.mtl").write_text("newmtl tex\nKd 1 1 1\nmap_Kd tex.png\n")
+    (folder / "obj" / "empty.obj").write_text("# no faces\n")
+    write_box_glb(folder / "models" / "box.glb")
+    jobs = folder / "jobs" / "jobs.toml"
+    jobs.write_text("""[defaults]
+width = 48
+height = 32
+
+[[render]]
+scene = "../scenes/phong_spheres.toml"
+tiles = 2
+
+[[render]]
+model = "../obj/quad.obj"
+views = ["front", "20,10"]
+
+[[render]]
+model = "../models/box.glb"
+turntable = 3
+
+[[render]]
+model = "../obj/empty.obj"
+""")
+    inputs = sorted(p for p in folder.rglob("*") if p.is_file() and p != jobs)
+    return jobs, inputs
+
+
 def files(folder: Path) -> list[str]:
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file())
 
@@ -86,8 +150,9 @@ def same_outputs(a: Path, b: Path, what: str) -> None:
     assert ma.keys() == mb.keys(), what
     for k in ma:
         assert set(ma[k]) == set(mb[k]), f"{what}: {k}: fields {sorted(ma[k])} vs {sorted(mb[k])}"
-        for f in ("output", "status", "tasks", "sha256", "size", "width", "height"):
-            assert ma[k][f] == mb[k][f], f"{what}: {k}: {f}: {ma[k][f]} vs {mb[k][f]}"
+        for f in ("output", "status", "tasks", "sha256", "size", "width", "height", "error"):
+            if f in ma[k]:
+                assert ma[k][f] == mb[k][f], f"{what}: {k}: {f}: {ma[k][f]} vs {mb[k][f]}"
 
 
 def main() -> int:
@@ -125,7 +190,12 @@ def main() -> int:
         # A tiled output whose bands came from both nodes names both.
         nodes = {n for v in manifest(work / "ray-small").values() for n in str(v["node"]).split(",")}
         assert nodes <= {head_id, worker_id}, f"nodes {nodes} are not the cluster's"
-        log(f"1. ray == local ({r.summary()}); nodes {sorted(n[:8] for n in nodes)}")
+        sizes = [int(str(v["size"])) for v in manifest(work / "ray-small").values()]
+        log(
+            f"1. ray == local ({r.summary()}); nodes {sorted(n[:8] for n in nodes)}; shipped "
+            f"{r.shipped_files} files, {r.shipped_bytes} bytes; outputs {min(sizes)} - {max(sizes)} bytes"
+        )
+        assert r.shipped_files == 2, "the box and the showcase scene (its textures are generated)"
 
         # 2. Resuming the finished batch renders nothing.
         r = pb.run(small, work / "ray-small", ray=cluster.address, resume=True, timeout=60, progress=False)
@@ -135,10 +205,17 @@ def main() -> int:
 
         # 3. The worker node removed mid-run: its tasks run again on the head.
         removed: dict[str, object] = {}
+        worker_results: list[object] = []
 
         def kill(info: dict[str, object]) -> None:
-            # At the worker node's first result: it has more tasks in flight.
-            if not removed and info["node"] == worker_id:
+            # Once the worker node has rendered, at a result of the head's
+            # with calls in flight beside it: the worker node is then busy
+            # with one of them (at the worker's own result it may be idle
+            # for a moment, waiting for its next call, and nothing reruns).
+            if info["node"] == worker_id:
+                worker_results.append(info["id"])
+                return
+            if not removed and worker_results and int(str(info["running"])) >= 4:
                 t = time.monotonic()
                 cluster.remove_node(worker, allow_graceful=False)
                 removed.update(at=info["done"], running=info["running"], secs=time.monotonic() - t)
@@ -160,7 +237,63 @@ def main() -> int:
         )
         assert on_worker, "no output from the worker node"
         assert r.retried >= 1, "no task ran again after the node went"
-        print(json.dumps({"ok": True, "retried": r.retried, "on_worker": len(on_worker)}))
+        retried = r.retried
+
+        # 4. The inputs through the object store. A worker node again, and
+        # the jobs named relatively (this process's folder is `work`).
+        cluster.add_node(num_cpus=1)
+        cluster.wait_for_nodes(timeout=60)
+        ship_dir = work / "ship"
+        ship_jobs, inputs = write_ship_jobs(ship_dir)
+        rel = os.path.relpath(ship_jobs)
+        pb.run(rel, work / "local-ship", progress=False)
+        failed = manifest(work / "local-ship")["empty.png"]
+        # Named as the jobs file names it, relative to this folder.
+        assert failed["status"] == "failed" and ": ship/jobs/../obj/empty.obj: " in str(failed["error"]), failed
+
+        # 4a. Over max_bundle_bytes: a warning, and the workers read the originals.
+        seen: list[str] = []
+        # The file each task was rendered from (failed tasks say none).
+        note = lambda info: info["input"] is not None and seen.append(str(info["input"]))  # noqa: E731
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            r = pb.run(
+                rel, work / "ray-paths", ray=cluster.address, max_bundle_bytes=1, timeout=90,
+                progress=False, on_result=note,
+            )
+        assert any("max_bundle_bytes" in str(w.message) for w in caught), [str(w.message) for w in caught]
+        assert (r.shipped_files, r.shipped_bytes) == (0, 0), r.summary()
+        assert seen and all(x.startswith(str(ship_dir) + os.sep) for x in seen), seen
+        same_outputs(work / "local-ship", work / "ray-paths", "read by path vs local")
+        log(f"4a. over max_bundle_bytes: read by path ({r.summary()})")
+
+        # 4b. Shipped: the originals are renamed away as soon as the bundle
+        # is in the object store, so a worker reading them would fail.
+        moved = work / "ship-moved"
+        bundle: dict[str, object] = {}
+
+        def hide(info: dict[str, object]) -> None:
+            bundle.update(info)
+            ship_dir.rename(moved)
+
+        seen.clear()
+        r = pb.run(rel, work / "ray-ship", ray=cluster.address, timeout=90, progress=False, on_result=note, on_bundle=hide)
+        assert bundle and not ship_dir.exists(), bundle
+        want_bytes = sum(p.stat().st_size for p in [moved / p.relative_to(ship_dir) for p in inputs])
+        assert (r.shipped_files, r.shipped_bytes) == (len(inputs), want_bytes), (r.summary(), len(inputs), want_bytes)
+        assert bundle["files"] == len(inputs) and bundle["bytes"] == want_bytes, bundle
+        assert seen and all("parvo-bundle-" in x and not x.startswith(str(ship_dir)) for x in seen), seen
+        assert [f for f, _ in r.failed] == ["empty.png"], r.failed
+        same_outputs(work / "local-ship", work / "ray-ship", "shipped vs local")
+        workers = {x[: x.index(str(ship_dir))] for x in seen}
+        log(
+            f"4b. shipped {r.shipped_files} files, {r.shipped_bytes} bytes, once; jobs spec "
+            f"{bundle['spec_bytes']} bytes pickled; {len(workers)} worker copies; {r.summary()}"
+        )
+        print(json.dumps({
+            "ok": True, "retried": retried, "on_worker": len(on_worker),
+            "shipped_files": r.shipped_files, "shipped_bytes": r.shipped_bytes,
+        }))
         return 0
     finally:
         ray.shutdown()
