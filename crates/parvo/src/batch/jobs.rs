@@ -320,7 +320,7 @@ impl Expander<'_> {
         let at = file.span().start;
         let p = self.base.join(file.get_ref());
         let p = match self.root {
-            Some(root) => super::inputs::under_root(root, &p),
+            Some(root) => super::paths::under_root(root, &p),
             None => p,
         };
         if !p.is_file() {

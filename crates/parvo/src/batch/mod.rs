@@ -14,14 +14,15 @@ mod desc;
 mod inputs;
 mod jobs;
 mod manifest;
+mod paths;
 mod task;
 
 pub use band::BandWriter;
-pub use inputs::absolute_normal;
 pub use jobs::{Jobs, MAX_TASKS};
 pub use manifest::{
     finished_outputs, sha256_file, Manifest, ManifestLine, OutputDone, OutputFailed, MANIFEST,
 };
+pub use paths::absolute_normal;
 pub use task::{
     render_task, BatchBackground, BatchSettings, BatchView, InputCache, Task, TaskInput, TaskRender,
 };
