@@ -41,13 +41,7 @@ pub fn crop(s: &str) -> Result<parvo::Crop, String> {
 }
 
 /// `--background`: `transparent`, or a linear RGB colour `R,G,B`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Background {
-    /// Alpha holds coverage.
-    Transparent,
-    /// An opaque colour.
-    Color([f32; 3]),
-}
+pub use parvo::Background;
 
 /// `--background`.
 pub fn background(s: &str) -> Result<Background, String> {

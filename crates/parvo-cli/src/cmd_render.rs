@@ -9,7 +9,7 @@ use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
     Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat, RenderOptions,
-    Scene, SceneLimits, StageOptions, UpAxis,
+    RenderSettings, Scene, SceneLimits, StageOptions, UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -170,26 +170,17 @@ pub fn run(args: Args) -> CliResult {
     pool.install(|| {
         let mut scene = Scene::load_with_limits(&args.scene, &args.scene_limits())?;
         check_warnings(&scene.warnings, args.strict)?;
-        scene.cull_backfaces |= args.cull_backfaces;
         refuse_overwriting_inputs(&args.output, &scene)?;
-        if let Some(w) = args.width {
-            scene.image.width = w;
+        RenderSettings {
+            width: args.width,
+            height: args.height,
+            spp: args.spp,
+            filter,
+            max_aniso: args.max_aniso,
+            background: args.background,
+            cull_backfaces: args.cull_backfaces,
         }
-        if let Some(h) = args.height {
-            scene.image.height = h;
-        }
-        if let Some(s) = args.spp {
-            scene.image.spp = s;
-        }
-        if let Some(b) = args.background {
-            set_background(&mut scene, b);
-        }
-        if let Some(f) = filter {
-            scene.set_filter(f);
-        }
-        if let Some(a) = args.max_aniso {
-            scene.set_max_aniso(a);
-        }
+        .apply(&mut scene);
         SceneLimits::default().render.check(&scene.image)?;
         let load_ms = ms(t0);
         render_and_save(
@@ -277,16 +268,15 @@ fn run_model(
     let load_ms = ms(t0);
     for (i, camera) in cameras.into_iter().enumerate() {
         let mut scene = asset.scene_with_camera(camera, &stage);
-        scene.cull_backfaces = args.cull_backfaces;
-        if let Some(f) = filter {
-            scene.set_filter(f);
+        // The size and samples are the stage's (from the same arguments).
+        RenderSettings {
+            filter,
+            max_aniso: args.max_aniso,
+            background: args.background,
+            cull_backfaces: args.cull_backfaces,
+            ..RenderSettings::default()
         }
-        if let Some(a) = args.max_aniso {
-            scene.set_max_aniso(a);
-        }
-        if let Some(b) = args.background {
-            set_background(&mut scene, b);
-        }
+        .apply(&mut scene);
         let bounds = asset.bounds().expect("a loaded asset has triangles");
         if args.ground {
             scene.add_ground(bounds);
@@ -317,17 +307,6 @@ fn run_model(
         )?;
     }
     Ok(())
-}
-
-/// `--background`: transparent, or an opaque colour.
-fn set_background(scene: &mut Scene, b: arg_values::Background) {
-    match b {
-        arg_values::Background::Transparent => scene.image.transparent = true,
-        arg_values::Background::Color(c) => {
-            scene.image.transparent = false;
-            scene.image.background = c.into();
-        }
-    }
 }
 
 /// `out.png` → `out_007.png` for frame 7 (at least three digits).

@@ -68,21 +68,15 @@ pub(crate) fn render<'py>(
                 return parvo::render(base, &options);
             }
             let mut s = base.clone();
-            if let Some(w) = width {
-                s.image.width = w;
+            parvo::RenderSettings {
+                width,
+                height,
+                spp,
+                filter,
+                max_aniso,
+                ..Default::default()
             }
-            if let Some(h) = height {
-                s.image.height = h;
-            }
-            if let Some(n) = spp {
-                s.image.spp = n;
-            }
-            if let Some(f) = filter {
-                s.set_filter(f);
-            }
-            if let Some(a) = max_aniso {
-                s.set_max_aniso(a);
-            }
+            .apply(&mut s);
             parvo::render(&s, &options)
         };
         on_pool(pool.as_ref(), run)

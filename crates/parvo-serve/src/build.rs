@@ -58,21 +58,15 @@ impl Loaded {
                 a.scene_with_camera(cam, &stage)
             }
         };
-        if let Some(w) = p.width {
-            scene.image.width = w;
+        parvo::RenderSettings {
+            width: p.width,
+            height: p.height,
+            spp: p.spp,
+            filter: p.filter,
+            max_aniso: p.max_aniso,
+            ..Default::default()
         }
-        if let Some(h) = p.height {
-            scene.image.height = h;
-        }
-        if let Some(s) = p.spp {
-            scene.image.spp = s;
-        }
-        if let Some(f) = p.filter {
-            scene.set_filter(f);
-        }
-        if let Some(a) = p.max_aniso {
-            scene.set_max_aniso(a);
-        }
+        .apply(&mut scene);
         if let Some(b) = p.lod_bias {
             for t in &mut scene.textures {
                 if let Some(s) = t.sampler_mut() {

@@ -79,7 +79,7 @@ pub use output::{Crop, Encoding, ImageSettings, PixelFormat, RenderLimits};
 pub use render::{
     allowed_modes, render, sample_offsets, DebugView, RenderOptions, RenderStats, Rendered,
 };
-pub use scene::{Object, Scene, SceneLimits};
+pub use scene::{Background, Object, RenderSettings, Scene, SceneLimits};
 pub use shading::{light_sums, LightSums, ShadingMode};
 pub use tangent::{mikktspace, uv_derivatives};
 

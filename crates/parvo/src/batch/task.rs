@@ -6,21 +6,14 @@ use crate::error::{Error, Result};
 use crate::output::{Crop, PixelFormat};
 use crate::render::{render, RenderOptions, Rendered};
 use crate::sampling::Filter;
-use crate::scene::{Scene, SceneLimits};
-use glam::Vec3;
+use crate::scene::{Background, RenderSettings, Scene, SceneLimits};
 use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
-/// The background of a task.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum BatchBackground {
-    /// Alpha holds coverage.
-    Transparent,
-    /// An opaque linear RGB colour.
-    Color([f32; 3]),
-}
+/// The background of a task (the library's [`Background`]).
+pub type BatchBackground = Background;
 
 /// The render settings of a task; `None` keeps the input's own (a scene's
 /// `[image]`, or the model stage's defaults: 640 x 480, 1 spp, trilinear).
@@ -46,6 +39,21 @@ pub struct BatchSettings {
     pub ground: bool,
     /// Back faces are not drawn.
     pub cull_backfaces: bool,
+}
+
+impl BatchSettings {
+    /// The settings put over the scene's ([`RenderSettings::apply`]).
+    pub fn render_settings(&self) -> RenderSettings {
+        RenderSettings {
+            width: self.width,
+            height: self.height,
+            spp: self.spp,
+            filter: self.filter,
+            max_aniso: self.max_aniso,
+            background: self.background,
+            cull_backfaces: self.cull_backfaces,
+        }
+    }
 }
 
 /// Where a model task looks from.
@@ -179,19 +187,7 @@ impl InputCache {
         };
         let s = &task.settings;
         let mut scene = match (loaded, &task.input) {
-            (Loaded::Scene(scene), _) => {
-                let mut scene = Scene::clone(scene);
-                if let Some(w) = s.width {
-                    scene.image.width = w;
-                }
-                if let Some(h) = s.height {
-                    scene.image.height = h;
-                }
-                if let Some(n) = s.spp {
-                    scene.image.spp = n;
-                }
-                scene
-            }
+            (Loaded::Scene(scene), _) => Scene::clone(scene),
             (Loaded::Model(asset), input) => {
                 let (view, frame, frames) = match *input {
                     TaskInput::Model {
@@ -204,21 +200,8 @@ impl InputCache {
                 model_scene(asset, view, frame, frames, s)?
             }
         };
-        scene.cull_backfaces |= s.cull_backfaces;
-        match s.background {
-            Some(BatchBackground::Transparent) => scene.image.transparent = true,
-            Some(BatchBackground::Color(c)) => {
-                scene.image.transparent = false;
-                scene.image.background = Vec3::from(c);
-            }
-            None => {}
-        }
-        if let Some(f) = s.filter {
-            scene.set_filter(f);
-        }
-        if let Some(a) = s.max_aniso {
-            scene.set_max_aniso(a);
-        }
+        // A model's stage already has the size and samples: the same values again.
+        s.render_settings().apply(&mut scene);
         Ok(scene)
     }
 }

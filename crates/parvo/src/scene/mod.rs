@@ -22,9 +22,11 @@ mod model;
 mod object;
 mod resolved;
 mod resolver;
+mod settings;
 mod stage;
 mod texture;
 
 pub use limits::SceneLimits;
 pub use resolved::{Object, Scene};
 pub(crate) use resolver::location;
+pub use settings::{Background, RenderSettings};
