@@ -96,6 +96,7 @@ def main() -> int:
         cluster.wait_for_nodes(timeout=60)
         ray.init(address=cluster.address, log_to_driver=False)
         print(f"2-node cluster up in {time.perf_counter() - t:.1f} s")
+        shipped: dict[str, tuple[int, int]] = {}
         try:
             for name, path in jobs.items():
                 for chunk in (1, 8):
@@ -107,6 +108,7 @@ def main() -> int:
                         secs = time.perf_counter() - t
                         assert r.ok, r.failed
                         same(tmp / f"local-{name}", out)
+                        shipped[name] = (r.shipped_files, r.shipped_bytes)
                         key = "ray, 2 nodes x 1 CPU" + (f", chunk {chunk}" if chunk > 1 else "")
                         if chunk == 1 and i == 0:
                             key += " (first run)"
@@ -148,6 +150,8 @@ def main() -> int:
             print(f"{name}: Ray - local = {ray_s - loc:+.3f} s wall, {per:+.1f} ms of core time a task")
         e = statistics.median(rows["empty"]["ray empty task, 4 in flight"]) / n * 1000
         print(f"empty Ray task through the driver loop: {e:.2f} ms a task (median of {repeat})")
+        for name, (files, size) in shipped.items():
+            print(f"{name}: {files} input file(s), {size} bytes shipped through the object store once a batch")
         return 0
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

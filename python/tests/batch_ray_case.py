@@ -204,39 +204,49 @@ def main() -> int:
         log("2. resume rendered nothing")
 
         # 3. The worker node removed mid-run: its tasks run again on the head.
+        # With SPREAD scheduling the worker node can be idle at any result
+        # (its queued calls leased to the head's node): then nothing reruns,
+        # and the run is tried again on a new worker node, up to 3 times;
+        # the bytes are checked every time.
+        node = {"handle": worker, "id": worker_id}
         removed: dict[str, object] = {}
         worker_results: list[object] = []
 
         def kill(info: dict[str, object]) -> None:
             # Once the worker node has rendered, at a result of the head's
-            # with calls in flight beside it: the worker node is then busy
-            # with one of them (at the worker's own result it may be idle
-            # for a moment, waiting for its next call, and nothing reruns).
-            if info["node"] == worker_id:
+            # with calls in flight beside it.
+            if info["node"] == node["id"]:
                 worker_results.append(info["id"])
                 return
             if not removed and worker_results and int(str(info["running"])) >= 4:
                 t = time.monotonic()
-                cluster.remove_node(worker, allow_graceful=False)
+                cluster.remove_node(node["handle"], allow_graceful=False)
                 removed.update(at=info["done"], running=info["running"], secs=time.monotonic() - t)
 
-        # In chunks of 2 tasks a call: a retry reruns the chunk.
-        r = pb.run(
-            big, work / "ray-big", ray=cluster.address, chunk=2, timeout=120, progress=False, on_result=kill
-        )
-        assert removed, "the worker node was never removed"
-        assert r.ok, r.summary() + " " + repr(r.failed)
-        same_outputs(work / "local-big", work / "ray-big", "node kill vs local")
-        assert not [f for f in files(work / "ray-big") if f.endswith(".tmp")], "temporary files left"
-        m = manifest(work / "ray-big")
-        on_worker = [k for k, v in m.items() if str(v["node"]).find(worker_id) >= 0]
-        log(
-            f"3. worker removed after {removed['at']} results, {removed['running']} in flight "
-            f"({removed['secs']:.1f} s): {r.summary()}; "
-            f"outputs from the worker node {len(on_worker)}, retried tasks {r.retried}"
-        )
-        assert on_worker, "no output from the worker node"
-        assert r.retried >= 1, "no task ran again after the node went"
+        for trial in range(1, 4):
+            removed.clear()
+            worker_results.clear()
+            out = work / f"ray-big-{trial}"
+            # In chunks of 2 tasks a call: a retry reruns the chunk.
+            r = pb.run(big, out, ray=cluster.address, chunk=2, timeout=120, progress=False, on_result=kill)
+            assert removed, "the worker node was never removed"
+            assert r.ok, r.summary() + " " + repr(r.failed)
+            same_outputs(work / "local-big", out, "node kill vs local")
+            assert not [f for f in files(out) if f.endswith(".tmp")], "temporary files left"
+            m = manifest(out)
+            on_worker = [k for k, v in m.items() if str(v["node"]).find(str(node["id"])) >= 0]
+            log(
+                f"3. (trial {trial}) worker removed after {removed['at']} results, {removed['running']} in "
+                f"flight ({removed['secs']:.1f} s): {r.summary()}; "
+                f"outputs from the worker node {len(on_worker)}, retried tasks {r.retried}"
+            )
+            assert on_worker, "no output from the worker node"
+            if r.retried >= 1:
+                break
+            added = cluster.add_node(num_cpus=1)
+            cluster.wait_for_nodes(timeout=60)
+            node.update(handle=added, id=added.node_id)
+        assert r.retried >= 1, "no task ran again after the node went, in 3 trials"
         retried = r.retried
 
         # 4. The inputs through the object store. A worker node again, and
