@@ -143,6 +143,32 @@ def _remove_bundle_folder(root: str) -> None:
     shutil.rmtree(root, ignore_errors=True)
 
 
+#: A bundle folder's name: its worker process's id after the prefix.
+_BUNDLE_PREFIX = "parvo-bundle-"
+
+
+def _sweep_stale_bundles(tmp: str) -> None:
+    """Removes the bundle folders in `tmp` of worker processes that are
+    gone: Ray ends its workers with a signal, so their ``atexit`` clean-up
+    often never runs; the next worker on the machine does it."""
+    try:
+        names = os.listdir(tmp)
+    except OSError:
+        return
+    for name in names:
+        if not name.startswith(_BUNDLE_PREFIX):
+            continue
+        pid_text = name[len(_BUNDLE_PREFIX):].split("-", 1)[0]
+        if not pid_text.isdigit() or int(pid_text) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid_text), 0)
+        except ProcessLookupError:
+            _remove_bundle_folder(os.path.join(tmp, name))
+        except OSError:
+            pass  # alive, another user's: not ours to remove
+
+
 def _bundle_root(key: str, ref: Any) -> str:
     """The folder holding this process's copy of the bundle `key`: fetched
     from the object store (`ref`) and written out on the first task of the
@@ -154,7 +180,8 @@ def _bundle_root(key: str, ref: Any) -> str:
         return _WORKER_BUNDLE[1]
     ray: Any = importlib.import_module("ray")
     files: Dict[str, bytes] = ray.get(ref)
-    root = tempfile.mkdtemp(prefix="parvo-bundle-")
+    _sweep_stale_bundles(tempfile.gettempdir())
+    root = tempfile.mkdtemp(prefix=f"{_BUNDLE_PREFIX}{os.getpid()}-")
     atexit.register(_remove_bundle_folder, root)
     try:
         for path, data in files.items():

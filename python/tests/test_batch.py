@@ -235,6 +235,18 @@ def test_the_bindings_manifest_lines_and_resume(tmp_path):
         _parvo.sha256_file(tmp_path / "missing")
 
 
+def test_bundle_folders_of_dead_workers_are_swept(tmp_path):
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"], capture_output=True, text=True)
+    dead = int(gone.stdout)
+    for name in (f"parvo-bundle-{dead}-abc", f"parvo-bundle-{os.getpid()}-def", "parvo-bundle-x", "other"):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "f").write_text("x")
+    pb._sweep_stale_bundles(str(tmp_path))
+    # The dead worker's copy goes; this process's, and names not of a pid, stay.
+    left = sorted(os.listdir(tmp_path))
+    assert left == sorted([f"parvo-bundle-{os.getpid()}-def", "parvo-bundle-x", "other"]), left
+
+
 def test_ray_missing_says_how_to_install_it(tmp_path, monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
     jobs = write_jobs(tmp_path / "in")
