@@ -61,8 +61,9 @@ pub use texture::{Texture, TextureEvalContext};
 pub use tiled::{CacheStats, FileStats, TextureCache, TiledInfo, TiledLevels, TxFormat, TxOptions};
 // The renderer.
 pub use batch::{
-    render_task, BandWriter, BatchBackground, BatchSettings, BatchView, InputCache, Jobs, Task,
-    TaskInput, TaskRender, MAX_TASKS,
+    absolute_normal, finished_outputs, render_task, sha256_file, BandWriter, BatchBackground,
+    BatchSettings, BatchView, InputCache, Jobs, Manifest, ManifestLine, OutputDone, OutputFailed,
+    Task, TaskInput, TaskRender, MANIFEST, MAX_TASKS,
 };
 pub use camera::Camera;
 pub use displace::{displace, View};
@@ -78,7 +79,7 @@ pub use output::{Crop, Encoding, ImageSettings, PixelFormat, RenderLimits};
 pub use render::{
     allowed_modes, render, sample_offsets, DebugView, RenderOptions, RenderStats, Rendered,
 };
-pub use scene::{Object, Scene, SceneLimits};
+pub use scene::{Background, Object, RenderSettings, Scene, SceneLimits};
 pub use shading::{light_sums, LightSums, ShadingMode};
 pub use tangent::{mikktspace, uv_derivatives};
 
