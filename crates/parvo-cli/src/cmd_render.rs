@@ -477,6 +477,7 @@ fn render_and_save(
     }
     bar.finish_and_clear();
     let rendered = last.expect("repeat >= 1");
+    check_warnings(&rendered.warnings, blank.strict)?;
     let (w, h) = (rendered.image.width(), rendered.image.height());
     if rendered.stats.looks_blank(w, h) {
         let msg = format!(

@@ -328,6 +328,18 @@ impl MipPyramid {
         self.tiled.is_some()
     }
 
+    /// For a UDIM set: the warning about lookups in tiles with no file since
+    /// the last call (the renderer collects them in `Rendered::warnings`).
+    pub fn take_warning(&self) -> Option<String> {
+        self.tiled.as_ref().and_then(|t| t.take_warning())
+    }
+
+    /// The files a pyramid read through a texture cache reads: its file, or
+    /// a UDIM set's tiles (empty for a pyramid in memory).
+    pub fn source_files(&self) -> Vec<std::path::PathBuf> {
+        self.tiled.as_ref().map_or_else(Vec::new, |t| t.files())
+    }
+
     /// The file of a pyramid read through a texture cache.
     pub fn cached_path(&self) -> Option<&std::path::Path> {
         self.tiled.as_ref().map(|t| t.path())
@@ -370,8 +382,16 @@ pub(crate) trait ExternalLevels: Send + Sync {
     fn byte_size(&self) -> usize;
     /// The first error met reading the levels, taken.
     fn take_error(&self) -> Option<Error>;
-    /// The file.
+    /// A warning about the lookups since the last call, taken.
+    fn take_warning(&self) -> Option<String> {
+        None
+    }
+    /// The file (a UDIM set's pattern).
     fn path(&self) -> &std::path::Path;
+    /// The files read (a UDIM set's tiles).
+    fn files(&self) -> Vec<std::path::PathBuf> {
+        vec![self.path().to_path_buf()]
+    }
     /// The implementation, for the sampler.
     fn as_any(&self) -> &dyn Any;
 }

@@ -139,6 +139,9 @@ pub struct Rendered {
     pub image: Image,
     /// Timings.
     pub stats: RenderStats,
+    /// What the render met that the caller should hear of (lookups in
+    /// missing UDIM tiles).
+    pub warnings: Vec<String>,
 }
 
 /// The textures some lookup samples with the `area` filter: by their own
@@ -287,11 +290,13 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
     let tile_ms = ms(t1);
     // A texture tile that could not be read (a texture read through the
     // cache) was sampled as zero: the render fails with the file's error.
+    let mut warnings = Vec::new();
     for t in &scene.textures {
         if let Texture::Image { pyramid, .. } = t {
             if let Some(e) = pyramid.take_error() {
                 return Err(e);
             }
+            warnings.extend(pyramid.take_warning());
         }
     }
     let (raster_ns, shade_ns) = (tiles.raster_ns, tiles.shade_ns);
@@ -312,7 +317,11 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         coverage: tiles.covered as f64 / (tiles.pixels as f64 * img.spp as f64),
         fragment_passes: tiles.passes,
     };
-    Ok(Rendered { image, stats })
+    Ok(Rendered {
+        image,
+        stats,
+        warnings,
+    })
 }
 
 /// The A-buffer's fragments per sample and pass, after checking that its

@@ -112,6 +112,9 @@ impl Sampler {
         out: &mut [Vec4],
         simd: bool,
     ) {
+        if let Some(set) = udim_set(texture) {
+            return set.sample_batch(self, coords, out);
+        }
         let s = self.sanitized();
         dispatch(texture, s.filter == Filter::Area, |pyr| {
             pyr.sample_batch(&s, coords, out, simd)
@@ -120,6 +123,11 @@ impl Sampler {
 
     /// Like [`Sampler::sample`], also telling which level and how many probes were used.
     pub fn sample_with_info(&self, texture: &MipPyramid, tc: TexCoord2D) -> (Vec4, LookupInfo) {
+        if let Some(set) = udim_set(texture) {
+            let mut out = [Vec4::ZERO];
+            set.sample_batch(self, &[tc], &mut out);
+            return (out[0], LookupInfo::default());
+        }
         let mut res = (Vec4::ZERO, LookupInfo::default());
         let s = self.sanitized();
         dispatch(texture, s.filter == Filter::Area, |pyr| {
@@ -134,6 +142,13 @@ impl Sampler {
         let fp = Footprint::new(texture.width() as f32, texture.height() as f32, &tc);
         fp.square_lod(&self.sanitized())
     }
+}
+
+/// The UDIM set `texture` is, if it is one.
+fn udim_set(texture: &MipPyramid) -> Option<&crate::tiled::UdimSet> {
+    texture
+        .external()
+        .and_then(|e| e.as_any().downcast_ref::<crate::tiled::UdimSet>())
 }
 
 /// Calls `f` with a [`Pyramid`] view of `texture` specialised to its texel

@@ -69,10 +69,15 @@ impl Resolver<'_> {
                 color_space: Some(cs),
                 max_bytes: self.limits.max_texture_bytes,
             };
-            files.push(path.clone());
-            // A tiled, mip-mapped OpenEXR file (`parvo maketx`) brings its levels.
-            MipPyramid::open_cached(&path, &opts, &mip, crate::TextureCache::global()).map_err(
-                |e| match e {
+            // A UDIM set's files are its tiles, listed when it is opened.
+            let udim = file.contains(crate::tiled::UDIM_TOKEN);
+            if !udim {
+                files.push(path.clone());
+            }
+            // A tiled, mip-mapped OpenEXR file (`parvo maketx`) brings its
+            // levels; `<UDIM>` in the name opens a UDIM set.
+            let opened = MipPyramid::open_cached(&path, &opts, &mip, crate::TextureCache::global())
+                .map_err(|e| match e {
                     Error::Limits(m) => Error::Limits(format!(
                         "{}: {field}: {m}; in a scene the limit is SceneLimits::max_texture_bytes",
                         self.path.display()
@@ -82,8 +87,11 @@ impl Resolver<'_> {
                         &format!("{field}.file"),
                         format!("cannot load texture `{}`: {e}", path.display()),
                     ),
-                },
-            )?
+                })?;
+            if udim {
+                files.extend(opened.source_files());
+            }
+            opened
         } else {
             let p = t.pattern.as_ref().expect("one source");
             MipPyramid::build(self.pattern(&field, at, p)?, &mip)

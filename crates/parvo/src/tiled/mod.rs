@@ -45,6 +45,7 @@
 mod auto;
 mod cache;
 mod read;
+mod udim;
 mod write;
 
 use crate::error::{Error, Result};
@@ -56,6 +57,8 @@ use std::path::Path;
 pub use cache::{CacheStats, FileStats, TextureCache};
 pub(crate) use cache::{CachedFile, Tile, TiledSource};
 pub(crate) use read::{read_levels, TiledFile};
+pub(crate) use udim::UdimSet;
+pub use udim::UDIM_TOKEN;
 
 /// The sample type of a tiled texture file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
@@ -194,14 +197,24 @@ impl MipPyramid {
     /// is not limited by `load.max_bytes` (the cache's cap bounds its
     /// memory; `max_bytes` limits reading its levels whole, see
     /// [`MipPyramid::levels`]). A tile that cannot be read later is an error
-    /// of the render that meets it ([`MipPyramid::take_error`]). Any other
-    /// file loads as with [`MipPyramid::open`].
+    /// of the render that meets it ([`MipPyramid::take_error`]). A file
+    /// name with `<UDIM>` in it opens a UDIM set (see `tiled::udim`). With
+    /// the cache's `auto_tx` folder set, any other file is converted once
+    /// into a tiled file there (see `tiled::auto`); else it loads as with
+    /// [`MipPyramid::open`].
     pub fn open_cached(
         path: &Path,
         load: &LoadOptions,
         mip: &MipOptions,
         cache: &TextureCache,
     ) -> Result<MipPyramid> {
+        if path
+            .file_name()
+            .is_some_and(|n| n.to_string_lossy().contains(UDIM_TOKEN))
+        {
+            let set = UdimSet::open(path, load, mip, cache)?;
+            return Ok(MipPyramid::from_external(std::sync::Arc::new(set)));
+        }
         if let Some(file) = TiledFile::open(path)? {
             if file.info.levels != TiledLevels::Single {
                 return open_tiled(file, load, cache);

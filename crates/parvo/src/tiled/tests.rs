@@ -802,3 +802,191 @@ fn auto_tx_converts_an_untiled_texture_once_and_reads_it_through_the_cache() {
     let m = MipPyramid::open_cached(&png, &load, &MipOptions::default(), &cache).unwrap();
     assert!(!m.is_cached());
 }
+
+/// A solid 8-bit sRGB RGB image.
+fn solid(w: u32, h: u32, rgb: [f32; 3]) -> Image {
+    Image::from_fn(w, h, 3, SampleFormat::U8, ColorSpace::Srgb, |_, _| {
+        [rgb[0], rgb[1], rgb[2], 1.0]
+    })
+    .unwrap()
+}
+
+#[test]
+fn a_udim_set_samples_each_tile_and_reports_the_missing_ones() {
+    let d = Dir::new("udim");
+    // 1001 and 1011 as PNGs, 1002 as a tiled file; no 1012; a stray name.
+    solid(32, 32, [1.0, 0.0, 0.0])
+        .save(&d.0.join("albedo.1001.png"))
+        .unwrap();
+    solid(16, 16, [0.0, 0.0, 1.0])
+        .save(&d.0.join("albedo.1011.png"))
+        .unwrap();
+    let green = MipPyramid::build(solid(64, 64, [0.0, 1.0, 0.0]), &MipOptions::default()).unwrap();
+    // (A tiled file is found by its bytes, whatever its name.)
+    let g = d.0.join("g.exr");
+    green
+        .write_tx(&g, &tx(16, TxFormat::Half, MipOptions::default()))
+        .unwrap();
+    std::fs::rename(&g, d.0.join("albedo.1002.png")).unwrap();
+    solid(8, 8, [1.0, 1.0, 1.0])
+        .save(&d.0.join("albedo.12.png"))
+        .unwrap();
+    let cache = TextureCache::new(1 << 30);
+    let pattern = d.0.join("albedo.<UDIM>.png");
+    let set = MipPyramid::open_cached(
+        &pattern,
+        &LoadOptions::default(),
+        &MipOptions::default(),
+        &cache,
+    )
+    .unwrap();
+    // The lowest tile gives the size; only it is open so far.
+    assert_eq!((set.width(), set.height(), set.channels()), (32, 32, 3));
+    assert_eq!(
+        cache.stats().files.len(),
+        0,
+        "the tiled tile is not open yet"
+    );
+    let mut names: Vec<String> = set
+        .source_files()
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["albedo.1001.png", "albedo.1002.png", "albedo.1011.png"]
+    );
+    let at = |u: f32, v: f32| TexCoord2D {
+        u,
+        v,
+        dudx: 0.01,
+        dvdy: 0.01,
+        ..TexCoord2D::default()
+    };
+    let s = Sampler {
+        border: Vec4::new(1.0, 0.0, 1.0, 1.0),
+        ..Sampler::default()
+    };
+    let coords = [
+        at(0.5, 0.5),
+        at(1.5, 0.25),
+        at(0.5, 1.5),
+        at(1.5, 1.5),
+        at(-0.5, 0.5),
+        at(0.99, 0.5),
+    ];
+    let mut out = [Vec4::ZERO; 6];
+    s.sample_batch(&set, &coords, &mut out);
+    let near = |a: Vec4, b: [f32; 4]| (a - Vec4::from(b)).abs().max_element() < 2e-3;
+    assert!(near(out[0], [1.0, 0.0, 0.0, 1.0]), "{:?}", out[0]);
+    assert!(near(out[1], [0.0, 1.0, 0.0, 1.0]), "{:?}", out[1]);
+    assert!(near(out[2], [0.0, 0.0, 1.0, 1.0]), "{:?}", out[2]);
+    // 1012 has no file, u < 0 is outside the range: the border colour.
+    assert!(near(out[3], [1.0, 0.0, 1.0, 1.0]), "{:?}", out[3]);
+    assert!(near(out[4], [1.0, 0.0, 1.0, 1.0]), "{:?}", out[4]);
+    // At a tile's edge the filter clamps: no green from the next tile.
+    assert!(near(out[5], [1.0, 0.0, 0.0, 1.0]), "{:?}", out[5]);
+    assert_eq!(cache.stats().files.len(), 1, "1002 opened on first touch");
+    let w = set.take_warning().expect("a warning");
+    assert!(w.contains("albedo.<UDIM>.png") && w.contains("1012"), "{w}");
+    assert!(set.take_warning().is_none(), "one warning, taken");
+    assert!(set.take_error().is_none());
+    // Each lookup is its tile's own lookup at the local coordinates.
+    let one = MipPyramid::open(
+        &d.0.join("albedo.1001.png"),
+        &LoadOptions::default(),
+        &MipOptions::default(),
+    )
+    .unwrap();
+    let clamp = Sampler {
+        wrap_u: Wrap::ClampToEdge,
+        wrap_v: Wrap::ClampToEdge,
+        ..s
+    };
+    let probe = lookups(200)
+        .into_iter()
+        .map(|c| TexCoord2D {
+            u: c.u.rem_euclid(1.0),
+            v: c.v.rem_euclid(1.0),
+            ..c
+        })
+        .collect::<Vec<_>>();
+    assert_eq!(
+        sample_all(&set, &s, &probe),
+        sample_all(&one, &clamp, &probe)
+    );
+    // No tile at all: an error naming the pattern.
+    let e = MipPyramid::open_cached(
+        &d.0.join("none.<UDIM>.png"),
+        &LoadOptions::default(),
+        &MipOptions::default(),
+        &cache,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("none.<UDIM>.png") && e.contains("no UDIM tile"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_render_of_a_udim_set_warns_of_missing_tiles() {
+    let d = Dir::new("udim-render");
+    solid(32, 32, [1.0, 0.0, 0.0])
+        .save(&d.0.join("t.1001.png"))
+        .unwrap();
+    solid(32, 32, [0.0, 1.0, 0.0])
+        .save(&d.0.join("t.1002.png"))
+        .unwrap();
+    solid(32, 32, [0.0, 0.0, 1.0])
+        .save(&d.0.join("t.1011.png"))
+        .unwrap();
+    let scene = r#"
+[camera]
+eye = [0.0, 1.0, 0.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 0.0, -1.0]
+fov_y = 90.0
+[image]
+width = 64
+height = 64
+[textures.t]
+file = "t.<UDIM>.png"
+filter = "trilinear"
+[materials.m]
+unlit = true
+layers = [{ texture = "t", mode = "replace" }]
+[[objects]]
+material = "m"
+plane = { size = [2.0, 2.0], uv_repeat = [2.0, 2.0] }
+"#;
+    let path = d.0.join("s.toml");
+    std::fs::write(&path, scene).unwrap();
+    let scene = crate::Scene::load(&path).unwrap();
+    assert_eq!(scene.input_files.len(), 4, "{:?}", scene.input_files);
+    let r = crate::render(&scene, &crate::RenderOptions::default()).unwrap();
+    assert_eq!(r.warnings.len(), 1, "{:?}", r.warnings);
+    assert!(r.warnings[0].contains("1012"), "{:?}", r.warnings);
+    // The four quarters: red, green, blue and the border (black).
+    let px = |x: u32, y: u32| r.image.texel(x, y).to_array();
+    let colours: Vec<[f32; 4]> = [(16, 16), (48, 16), (16, 48), (48, 48)]
+        .iter()
+        .map(|&(x, y)| px(x, y))
+        .collect();
+    let count = |want: [f32; 3]| {
+        colours
+            .iter()
+            .filter(|c| (0..3).all(|k| (c[k] - want[k]).abs() < 0.02))
+            .count()
+    };
+    for want in [
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.0, 0.0, 0.0],
+    ] {
+        assert_eq!(count(want), 1, "{want:?} in {colours:?}");
+    }
+}
