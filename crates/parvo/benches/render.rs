@@ -37,6 +37,33 @@ fn bench(c: &mut Criterion) {
         b.iter(|| render(&ps, &RenderOptions::default()).unwrap())
     });
     g.finish();
+    // Triangle throughput (issue 18): phong_spheres with 8x finer spheres
+    // (1.3 M triangles) at 64x36, where the vertex stage, setup and binning
+    // are nearly the whole frame.
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes/bench/phong_spheres.toml");
+    let text = std::fs::read_to_string(&path)
+        .expect("bench scene")
+        .replace("slices = 64, stacks = 32", "slices = 512, stacks = 256");
+    let mut fine = Scene::from_toml(
+        &text,
+        &path,
+        path.parent().expect("a folder"),
+        &parvo::SceneLimits::default(),
+    )
+    .expect("the fine scene");
+    fine.image.width = 64;
+    fine.image.height = 36;
+    let triangles = render(&fine, &RenderOptions::default())
+        .unwrap()
+        .stats
+        .triangles;
+    let mut g = c.benchmark_group("setup");
+    g.sample_size(10);
+    g.throughput(criterion::Throughput::Elements(triangles as u64));
+    g.bench_function("phong_spheres_1.3m_triangles_64x36", |b| {
+        b.iter(|| render(&fine, &RenderOptions::default()).unwrap())
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench);

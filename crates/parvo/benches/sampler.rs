@@ -132,6 +132,59 @@ fn bench(c: &mut Criterion) {
         }
         g.finish();
     }
+    // Two threads (the batch split in chunks of 4096, as the renderer's
+    // tiles split it), for the filters of the benchmark table.
+    let coords = grazing_coords();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("a pool");
+    let mut g = c.benchmark_group("sample_grazing_2_threads");
+    g.throughput(Throughput::Elements(coords.len() as u64));
+    g.sample_size(10);
+    let mut out = vec![parvo::glam::Vec4::ZERO; coords.len()];
+    for f in [Filter::Trilinear, Filter::Fpa, Filter::Ewa, Filter::Area] {
+        let s = Sampler::new(f);
+        g.bench_function(f.name(), |b| {
+            b.iter(|| {
+                use rayon::prelude::*;
+                pool.install(|| {
+                    out.par_chunks_mut(4096)
+                        .zip(coords.par_chunks(4096))
+                        .for_each(|(o, c)| s.sample_batch(&tex, c, o))
+                })
+            })
+        });
+    }
+    g.finish();
+    // The same texture as a tiled file (half, 64² tiles): read through a
+    // texture cache that holds it, and decoded whole (the float path the
+    // cache's lookups equal); the in-memory 8-bit pyramid above is the
+    // reference (docs/textures-tiled.md).
+    let dir = std::env::temp_dir().join(format!("parvo-bench-tx-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("a temporary folder");
+    let path = dir.join("checker.exr");
+    tex.write_tx(&path, &parvo::TxOptions::default())
+        .expect("a tiled file");
+    let load = parvo::LoadOptions::default();
+    let mip = parvo::MipOptions::default();
+    let cache = parvo::TextureCache::new(1 << 30);
+    let cached = MipPyramid::open_cached(&path, &load, &mip, &cache).expect("cached");
+    let whole = MipPyramid::open(&path, &load, &mip).expect("whole");
+    let mut g = c.benchmark_group("sample_grazing_tiled");
+    g.throughput(Throughput::Elements(coords.len() as u64));
+    g.sample_size(10);
+    for f in [Filter::Trilinear, Filter::Fpa] {
+        let s = Sampler::new(f);
+        g.bench_function(format!("{}_cached", f.name()), |b| {
+            b.iter(|| s.sample_batch(&cached, &coords, &mut out))
+        });
+        g.bench_function(format!("{}_whole_float", f.name()), |b| {
+            b.iter(|| s.sample_batch(&whole, &coords, &mut out))
+        });
+    }
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 criterion_group!(benches, bench);
