@@ -277,6 +277,4 @@ pub(crate) fn channel_names(channels: u8) -> &'static [&'static str] {
 }
 
 #[cfg(test)]
-mod cache_tests;
-#[cfg(test)]
 mod tests;

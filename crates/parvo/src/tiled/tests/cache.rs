@@ -1,10 +1,7 @@
 //! Reading through the texture cache: lookups against the file decoded
 //! whole, the cap, statistics, errors mid-render, `--auto-tx`, UDIM sets.
 
-use super::tests::{hash, noise, open, tx, Dir};
 use super::*;
-use crate::color::ColorSpace;
-use crate::image::{Image, SampleFormat};
 use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::path::PathBuf;

@@ -8,6 +8,9 @@ use exr::prelude::{
 };
 use std::path::PathBuf;
 
+/// Reading through the texture cache.
+mod cache;
+
 pub(super) fn hash(x: u32, y: u32, k: u32) -> u32 {
     let mut h =
         x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77) ^ k.wrapping_mul(0xC2B2_AE3D);
