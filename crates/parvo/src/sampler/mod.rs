@@ -124,9 +124,10 @@ impl Sampler {
     /// Like [`Sampler::sample`], also telling which level and how many probes were used.
     pub fn sample_with_info(&self, texture: &MipPyramid, tc: TexCoord2D) -> (Vec4, LookupInfo) {
         if let Some(set) = udim_set(texture) {
-            let mut out = [Vec4::ZERO];
-            set.sample_batch(self, &[tc], &mut out);
-            return (out[0], LookupInfo::default());
+            return match set.locate(self, tc) {
+                Ok((tile, inner, local)) => inner.sample_with_info(tile, local),
+                Err(colour) => (colour, LookupInfo::default()),
+            };
         }
         let mut res = (Vec4::ZERO, LookupInfo::default());
         let s = self.sanitized();

@@ -161,13 +161,9 @@ impl TextureCache {
         lock(&self.shared.auto_tx).clone()
     }
 
-    /// Whether two handles are the same cache.
-    pub fn same(&self, other: &TextureCache) -> bool {
-        Arc::ptr_eq(&self.shared, &other.shared)
-    }
-
-    /// The statistics so far (files closed since are left out of `files`,
-    /// not of the totals' history: totals are summed over open files).
+    /// The statistics so far. The counts are those of the files open now
+    /// (summed over `files`; a closed file's counts go with it), except
+    /// `evictions` and `peak_resident_bytes`, which are the cache's own.
     pub fn stats(&self) -> CacheStats {
         let s = &self.shared;
         let files: Vec<FileStats> = lock(&s.files)
@@ -303,7 +299,7 @@ impl std::fmt::Debug for TextureCache {
 
 /// A lock whose holder cannot leave the data half-changed (every critical
 /// section here is a few assignments): poisoning is ignored.
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
@@ -371,9 +367,7 @@ impl CachedFile {
             }
             Err(e) => {
                 self.keep_error(&e);
-                let (t_w, t_h) = (self.file.info.tile_width, self.file.info.tile_height);
-                let w = t_w.min(lv.w - tx * t_w);
-                let h = t_h.min(lv.h - ty * t_h);
+                let (w, h) = self.file.tile_size(l, tx, ty);
                 let n = w as usize * h as usize * self.file.info.channels as usize;
                 Tile {
                     w,

@@ -340,6 +340,14 @@ impl TiledFile {
         (l, k % lv.nx.max(1), k / lv.nx.max(1))
     }
 
+    /// Texels across and down of tile (tx, ty) of level `l` (edge tiles
+    /// are cut at the level's border). The tile must exist.
+    pub(crate) fn tile_size(&self, l: usize, tx: u32, ty: u32) -> (u32, u32) {
+        let lv = &self.levels[l];
+        let (t_w, t_h) = (self.info.tile_width, self.info.tile_height);
+        (t_w.min(lv.w - tx * t_w), t_h.min(lv.h - ty * t_h))
+    }
+
     /// Number of tiles of all stored levels.
     pub(crate) fn tile_count(&self) -> usize {
         self.offsets.len()
@@ -391,8 +399,7 @@ impl TiledFile {
                 )
             })?;
         let (t_w, t_h) = (self.info.tile_width, self.info.tile_height);
-        let w = t_w.min(lv.w - tx * t_w);
-        let h = t_h.min(lv.h - ty * t_h);
+        let (w, h) = self.tile_size(l, tx, ty);
         let c = self.ours.len();
         let mut samples = vec![0.0f32; w as usize * h as usize * c];
         let (x0, y0) = ((tx * t_w) as usize, (ty * t_h) as usize);

@@ -21,6 +21,7 @@
 //!   per set naming the missing tiles (`Rendered::warnings`). A tile file
 //!   that exists but fails to open is also an error of the render.
 
+use super::cache::lock;
 use super::TextureCache;
 use crate::error::{Error, Result};
 use crate::image::Image;
@@ -64,6 +65,18 @@ fn tile_of(u: f32, v: f32) -> Option<(u32, f32, f32)> {
     } else {
         None
     }
+}
+
+/// The sampler of a tile's lookups (clamped at the tile's edges) and the
+/// colour of a missing tile's (the border, premultiplied).
+fn tile_sampler(s: &Sampler) -> (Sampler, Vec4) {
+    let inner = Sampler {
+        wrap_u: Wrap::ClampToEdge,
+        wrap_v: Wrap::ClampToEdge,
+        ..*s
+    };
+    let b = s.border;
+    (inner, Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w))
 }
 
 impl UdimSet {
@@ -141,10 +154,7 @@ impl UdimSet {
     /// cannot be opened (its error kept).
     fn tile(&self, n: u32) -> Option<&Arc<MipPyramid>> {
         let Some(t) = self.tiles.get(&n) else {
-            self.missing
-                .lock()
-                .unwrap_or_else(|p| p.into_inner())
-                .insert(n);
+            lock(&self.missing).insert(n);
             return None;
         };
         t.pyramid
@@ -155,10 +165,7 @@ impl UdimSet {
                         Some(Arc::new(p))
                     }
                     Err(e) => {
-                        self.error
-                            .lock()
-                            .unwrap_or_else(|p| p.into_inner())
-                            .get_or_insert(e);
+                        lock(&self.error).get_or_insert(e);
                         None
                     }
                 }
@@ -169,13 +176,7 @@ impl UdimSet {
     /// Samples `coords` into `out`, tile by tile (runs of lookups in one
     /// tile go to it together).
     pub(crate) fn sample_batch(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
-        let inner = Sampler {
-            wrap_u: Wrap::ClampToEdge,
-            wrap_v: Wrap::ClampToEdge,
-            ..*s
-        };
-        let b = s.border;
-        let border = Vec4::new(b.x * b.w, b.y * b.w, b.z * b.w, b.w);
+        let (inner, border) = tile_sampler(s);
         let n = coords.len().min(out.len());
         let mut i = 0;
         while i < n {
@@ -206,9 +207,31 @@ impl UdimSet {
         }
     }
 
+    /// Where one lookup goes: its tile, the tile's sampler and the local
+    /// coordinates, or (a missing tile) the colour it gives.
+    pub(crate) fn locate(
+        &self,
+        s: &Sampler,
+        tc: TexCoord2D,
+    ) -> std::result::Result<(&MipPyramid, Sampler, TexCoord2D), Vec4> {
+        let (inner, border) = tile_sampler(s);
+        match tile_of(tc.u, tc.v).and_then(|(id, fu, fv)| Some((self.tile(id)?, fu, fv))) {
+            Some((p, fu, fv)) => Ok((
+                p,
+                inner,
+                TexCoord2D {
+                    u: tc.u - fu,
+                    v: tc.v - fv,
+                    ..tc
+                },
+            )),
+            None => Err(border),
+        }
+    }
+
     /// The warning for the missing tiles looked up since the last call.
     pub(crate) fn take_warning(&self) -> Option<String> {
-        let mut m = self.missing.lock().unwrap_or_else(|p| p.into_inner());
+        let mut m = lock(&self.missing);
         if m.is_empty() {
             return None;
         }
@@ -246,7 +269,7 @@ impl crate::mipmap::ExternalLevels for UdimSet {
     }
 
     fn take_error(&self) -> Option<Error> {
-        if let Some(e) = self.error.lock().unwrap_or_else(|p| p.into_inner()).take() {
+        if let Some(e) = lock(&self.error).take() {
             return Some(e);
         }
         self.tiles

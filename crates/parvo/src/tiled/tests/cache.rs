@@ -2,6 +2,7 @@
 //! whole, the cap, statistics, errors mid-render, `--auto-tx`, UDIM sets.
 
 use super::*;
+use crate::sampler::LookupInfo;
 use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::path::PathBuf;
@@ -504,6 +505,20 @@ fn a_udim_set_samples_each_tile_and_reports_the_missing_ones() {
         sample_all(&set, &s, &probe),
         sample_all(&one, &clamp, &probe)
     );
+    // One lookup with its info: the tile's own, at the local coordinates
+    // (a missing tile: the border colour and no level).
+    let tiled_tile = open(&d.0.join("albedo.1002.png")).unwrap();
+    let wide = |u: f32, v: f32| TexCoord2D {
+        dudx: 0.1,
+        dvdy: 0.1,
+        ..at(u, v)
+    };
+    let (c, info) = s.sample_with_info(&set, wide(1.5, 0.25));
+    assert!(near(c, [0.0, 1.0, 0.0, 1.0]), "{c:?}");
+    assert_eq!(info, clamp.sample_with_info(&tiled_tile, wide(0.5, 0.25)).1);
+    assert!(info.lod > 0.0, "{info:?}");
+    let (c, info) = s.sample_with_info(&set, at(1.5, 1.5));
+    assert!(near(c, [1.0, 0.0, 1.0, 1.0]) && info == LookupInfo::default());
     // No tile at all: an error naming the pattern.
     let e = MipPyramid::open_cached(
         &d.0.join("none.<UDIM>.png"),
