@@ -182,6 +182,22 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("{}_whole_float", f.name()), |b| {
             b.iter(|| s.sample_batch(&whole, &coords, &mut out))
         });
+        g.bench_function(format!("{}_memory", f.name()), |b| {
+            b.iter(|| s.sample_batch(&tex, &coords, &mut out))
+        });
+        // In batches of 64, as the renderer's spans call it: each batch
+        // makes its own tile cursor.
+        let spans = |p: &MipPyramid, out: &mut [parvo::glam::Vec4]| {
+            for (c, o) in coords.chunks(64).zip(out.chunks_mut(64)) {
+                s.sample_batch(p, c, o);
+            }
+        };
+        g.bench_function(format!("{}_cached_spans_64", f.name()), |b| {
+            b.iter(|| spans(&cached, &mut out))
+        });
+        g.bench_function(format!("{}_memory_spans_64", f.name()), |b| {
+            b.iter(|| spans(&tex, &mut out))
+        });
     }
     g.finish();
     let _ = std::fs::remove_dir_all(&dir);

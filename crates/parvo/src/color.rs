@@ -15,6 +15,23 @@ pub enum ColorSpace {
     Linear,
 }
 
+/// Premultiplied RGBA from `C` decoded linear samples of a texel (grey,
+/// grey + alpha, RGB or RGBA; straight alpha is the last sample when `C` is
+/// 2 or 4): what every texel format and the texture cache's tiles sample.
+#[inline(always)]
+pub(crate) fn premultiplied<const C: usize>(s: [f32; 4]) -> glam::Vec4 {
+    use glam::Vec4;
+    match C {
+        1 => Vec4::new(s[0], s[0], s[0], 1.0),
+        2 => {
+            let c = s[0] * s[1];
+            Vec4::new(c, c, c, s[1])
+        }
+        3 => Vec4::new(s[0], s[1], s[2], 1.0),
+        _ => Vec4::new(s[0] * s[3], s[1] * s[3], s[2] * s[3], s[3]),
+    }
+}
+
 /// sRGB-encoded value in [0, 1] to linear (IEC 61966-2-1).
 #[inline]
 pub fn srgb_to_linear(c: f32) -> f32 {

@@ -30,3 +30,11 @@ pub(crate) fn avx2() -> bool {
 pub(crate) fn avx2() -> bool {
     false
 }
+
+/// Whether [`avx2`] holds and the CPU converts halves (F16C; every AVX2 CPU
+/// made has it, but it is a feature of its own).
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn avx2_f16c() -> bool {
+    static DETECTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    avx2() && *DETECTED.get_or_init(|| is_x86_feature_detected!("f16c"))
+}

@@ -52,7 +52,7 @@ pub use error::{Error, Result};
 pub use image::{Image, SampleFormat, TexelData};
 pub use io::{ImageInfo, LoadOptions};
 pub use mipmap::{MipKernel, MipOptions, MipPyramid};
-pub use sampler::{Filter, LookupTrace, Sampler, TexCoord2D, TraceProbe, Wrap};
+pub use sampler::{Cursors, Filter, LookupTrace, Sampler, TexCoord2D, TraceProbe, Wrap};
 pub use texture::procedural::{
     CellFeature, Cellular, Checker, Dots, LectureWood, Marble, Noise, Procedural, Ramp, Space,
     Stop, Stripes, Wood,

@@ -7,6 +7,7 @@ use super::layers::lookup_layer;
 use super::plan::MaterialPlan;
 use super::scratch::Batch;
 use crate::material::{GreenAxis, TextureMode};
+use crate::sampler::Cursors;
 use crate::sampler::TexCoord2D;
 use crate::shading::{SpanLighting, SPAN};
 use crate::texture::{Texture, TextureEvalContext};
@@ -40,6 +41,7 @@ pub(super) fn perturb_normals(
     ctxs: &[TextureEvalContext],
     tex: &mut [Vec<Vec4>],
     sl: &mut SpanLighting,
+    cursors: &Cursors,
 ) {
     let textures = &frame.scene.textures;
     let mut n = [Vec3::ZERO; SPAN];
@@ -132,6 +134,7 @@ pub(super) fn perturb_normals(
                         &uv_base[..len],
                         if solid { &sctx[j][..len] } else { &ctxs[..len] },
                         &mut h[j][..len],
+                        cursors,
                     );
                 }
                 let ch = plan.channels[li];

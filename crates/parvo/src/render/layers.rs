@@ -5,6 +5,7 @@
 
 use super::plan::MaterialPlan;
 use crate::material::{TextureLayer, UvTransform};
+use crate::sampler::Cursors;
 use crate::sampler::{TexCoord2D, Wrap};
 use crate::shading::SPAN;
 use crate::texture::{Texture, TextureEvalContext};
@@ -41,7 +42,7 @@ pub(super) fn layer_scalar(plan: &MaterialPlan, tex: &[Vec<Vec4>], li: usize, k:
 
 /// Looks up `layer` at the mesh's uvs `base + coords` (in two parts, see
 /// [`super::interp`]; the layer's transform is applied here), with `ctxs`
-/// for procedural textures.
+/// for procedural textures and the thread's tile cursors `cursors`.
 ///
 /// Repeat and mirrored repeat have periods dividing 2: a layer without a
 /// transform samples `coords` as they are. Any other layer forms the whole
@@ -56,6 +57,7 @@ pub(super) fn lookup_layer(
     base: &[DVec2],
     ctxs: &[TextureEvalContext],
     out: &mut [Vec4],
+    cursors: &Cursors,
 ) {
     let len = coords.len().min(out.len()).min(base.len());
     let identity = layer.uv.is_identity();
@@ -65,13 +67,13 @@ pub(super) fn lookup_layer(
             let periodic = [sampler.wrap_u, sampler.wrap_v]
                 .map(|w| matches!(w, Wrap::Repeat | Wrap::MirroredRepeat));
             if identity && periodic == [true, true] {
-                sampler.sample_batch(pyramid, &coords[..len], &mut out[..len]);
+                sampler.sample_batch_in(pyramid, &coords[..len], &mut out[..len], cursors);
             } else {
                 let mut tmp = [TexCoord2D::default(); SPAN];
                 for k in 0..len.min(SPAN) {
                     tmp[k] = layer_coord(&layer.uv, coords[k], base[k], periodic);
                 }
-                sampler.sample_batch(pyramid, &tmp[..len], &mut out[..len]);
+                sampler.sample_batch_in(pyramid, &tmp[..len], &mut out[..len], cursors);
             }
         }
         Texture::Procedural(p) => {

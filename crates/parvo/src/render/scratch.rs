@@ -3,7 +3,7 @@
 //! lighting lanes; and the runs of equal triangle ids in them.
 
 use crate::raster::{Fragment, NO_TRIANGLE, TILE_SIZE};
-use crate::sampler::TexCoord2D;
+use crate::sampler::{Cursors, TexCoord2D};
 use crate::shading::{SpanLighting, SPAN};
 use crate::texture::TextureEvalContext;
 use glam::{DVec2, Vec3, Vec4};
@@ -54,6 +54,9 @@ pub(super) struct Scratch {
     pub(super) frag_rgba: Vec<Vec4>,
     pub(super) order: Vec<u32>,
     pub(super) batch: Box<Batch>,
+    /// The texture cache's tile cursors of this tile's lookups (cleared
+    /// after each tile, freeing the tiles they hold).
+    pub(super) cursors: Cursors,
     /// The samples' texture coordinates: `coords[k].u` in [0, 2], the even
     /// integer `uv_base[k].x` that completes it (see [`super::interp`]).
     pub(super) coords: Vec<TexCoord2D>,

@@ -101,6 +101,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         tex,
         w: ws,
         light: sl,
+        cursors,
         ..
     } = s;
     let b = &mut **batch;
@@ -144,6 +145,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             &uv_base[..len],
             &ctxs[..len],
             &mut tex[li][..len],
+            cursors,
         );
     }
 
@@ -178,7 +180,9 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             k0 = k1;
         }
         if !plan.perturb.is_empty() {
-            perturb_normals(frame, plan, b, len, ws, coords, uv_base, ctxs, tex, sl);
+            perturb_normals(
+                frame, plan, b, len, ws, coords, uv_base, ctxs, tex, sl, cursors,
+            );
         }
     }
 

@@ -340,6 +340,8 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
             transparent.then(|| &s.accum_a[..n]),
         )
     };
+    // The tiles this tile's lookups held are freed (if evicted).
+    s.cursors.clear();
     TileStats {
         raster_ns: raster_ns as u64,
         shade_ns: (shade_ns + ta.elapsed().as_nanos()) as u64,

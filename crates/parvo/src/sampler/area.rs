@@ -103,7 +103,7 @@ impl crate::mipmap::MipPyramid {
     /// Makes the `area` filter's tables now (they are otherwise made by its
     /// first lookup).
     pub fn prepare_area_sampling(&self) {
-        super::dispatch(self, true, |_| {});
+        super::dispatch(self, true, None, |_| {});
     }
 }
 

@@ -3,7 +3,8 @@
 //! filtered from.
 
 use super::level::Level;
-use crate::color::{srgb8_decode_table, ColorSpace};
+use super::tiles::TileCursor;
+use crate::color::{premultiplied as assemble, srgb8_decode_table, ColorSpace};
 use crate::image::{Image, SampleFormat, TexelData};
 use crate::mipmap::MipPyramid;
 use glam::Vec4;
@@ -15,6 +16,11 @@ pub(super) trait Format: Copy {
     /// The 16-bit copy the AVX2 path samples: only [`Lin16`] has one.
     #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     fn linear16(&self) -> Option<&Linear16> {
+        None
+    }
+    /// The tile cursor the AVX2 path reads: only [`Tiles`] has one.
+    #[cfg(target_arch = "x86_64")]
+    fn tiles(&self) -> Option<&TileCursor> {
         None
     }
     /// Stored units per 1.0: `fetch` returns values times `SCALE`, filters
@@ -91,21 +97,6 @@ impl Format for Lin16<'_> {
         // index was wrapped into it.
         debug_assert!(texel < l.data.len());
         unpack16(unsafe { *l.data.get_unchecked(texel) })
-    }
-}
-
-/// Assembles premultiplied RGBA from `C` decoded samples; `alpha` is the last
-/// sample when `C` is 2 or 4.
-#[inline(always)]
-pub(super) fn assemble<const C: usize>(s: [f32; 4]) -> Vec4 {
-    match C {
-        1 => Vec4::new(s[0], s[0], s[0], 1.0),
-        2 => {
-            let c = s[0] * s[1];
-            Vec4::new(c, c, c, s[1])
-        }
-        3 => Vec4::new(s[0], s[1], s[2], 1.0),
-        _ => Vec4::new(s[0] * s[3], s[1] * s[3], s[2] * s[3], s[3]),
     }
 }
 
@@ -229,6 +220,41 @@ impl<T: WideSample, const C: usize, const SRGB: bool> Format for Wide<T, C, SRGB
                 f
             }
         })
+    }
+}
+
+/// Texels read through a [`TileCursor`].
+#[derive(Clone, Copy)]
+pub(super) struct Tiles<'a>(pub(super) &'a TileCursor);
+
+impl Format for Tiles<'_> {
+    /// The levels hold no samples (see [`Level::data`]).
+    type S = f32;
+    #[cfg(target_arch = "x86_64")]
+    fn tiles(&self) -> Option<&TileCursor> {
+        Some(self.0)
+    }
+    #[inline(always)]
+    fn fetch(self, l: &Level<'_, f32>, texel: usize) -> Vec4 {
+        let w = l.w as usize;
+        let (x, y) = if l.mask_w >= 0 {
+            (texel & l.mask_w as usize, texel >> w.trailing_zeros())
+        } else {
+            (texel % w, texel / w)
+        };
+        self.0.texel(l.d, x, y)
+    }
+
+    #[inline(always)]
+    fn fetch_quad(
+        self,
+        l: &Level<'_, f32>,
+        xa: usize,
+        xb: usize,
+        ya: usize,
+        yb: usize,
+    ) -> [Vec4; 4] {
+        self.0.quad(l.d, xa, xb, ya, yb)
     }
 }
 

@@ -77,6 +77,7 @@ mod view;
 
 pub use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
 pub use lod::LookupInfo;
+pub use tiles::Cursors;
 pub use trace::{LookupTrace, TraceProbe};
 
 use crate::mipmap::MipPyramid;
@@ -101,7 +102,21 @@ impl Sampler {
     /// (trilinear, fpa) eight taps at a time; the results are
     /// bit-identical to the portable path's.
     pub fn sample_batch(&self, texture: &MipPyramid, coords: &[TexCoord2D], out: &mut [Vec4]) {
-        self.sample_batch_with(texture, coords, out, true);
+        self.sample_batch_with(texture, coords, out, true, None);
+    }
+
+    /// [`Sampler::sample_batch`], with the tile cursors of `cursors` for
+    /// textures read through the texture cache: batches that share one
+    /// [`Cursors`] find the tiles the earlier ones looked up (the renderer
+    /// passes one per thread and screen tile). Same results as without.
+    pub fn sample_batch_in(
+        &self,
+        texture: &MipPyramid,
+        coords: &[TexCoord2D],
+        out: &mut [Vec4],
+        cursors: &Cursors,
+    ) {
+        self.sample_batch_with(texture, coords, out, true, Some(cursors));
     }
 
     /// [`Sampler::sample_batch`], with the SIMD path allowed or not.
@@ -111,12 +126,13 @@ impl Sampler {
         coords: &[TexCoord2D],
         out: &mut [Vec4],
         simd: bool,
+        cursors: Option<&Cursors>,
     ) {
         if let Some(set) = udim_set(texture) {
             return set.sample_batch(self, coords, out);
         }
         let s = self.sanitized();
-        dispatch(texture, s.filter == Filter::Area, |pyr| {
+        dispatch(texture, s.filter == Filter::Area, cursors, |pyr| {
             pyr.sample_batch(&s, coords, out, simd)
         });
     }
@@ -131,7 +147,7 @@ impl Sampler {
         }
         let mut res = (Vec4::ZERO, LookupInfo::default());
         let s = self.sanitized();
-        dispatch(texture, s.filter == Filter::Area, |pyr| {
+        dispatch(texture, s.filter == Filter::Area, None, |pyr| {
             res = pyr.sample(&s, tc)
         });
         res
@@ -153,8 +169,14 @@ fn udim_set(texture: &MipPyramid) -> Option<&crate::tiled::UdimSet> {
 }
 
 /// Calls `f` with a [`Pyramid`] view of `texture` specialised to its texel
-/// format, with the `area` filter's tables if `area`.
-fn dispatch(texture: &MipPyramid, area: bool, f: impl FnOnce(&dyn SampleOne)) {
+/// format, with the `area` filter's tables if `area`; a texture read
+/// through the cache by a cursor of `cursors`, or of this call's.
+fn dispatch(
+    texture: &MipPyramid,
+    area: bool,
+    cursors: Option<&Cursors>,
+    f: impl FnOnce(&dyn SampleOne),
+) {
     use crate::color::ColorSpace::{Linear, Srgb};
     use crate::image::SampleFormat;
     // A pyramid read through the texture cache: its tiles, by a cursor of
@@ -164,14 +186,10 @@ fn dispatch(texture: &MipPyramid, area: bool, f: impl FnOnce(&dyn SampleOne)) {
         .external()
         .and_then(|e| e.as_any().downcast_ref::<crate::tiled::TiledSource>());
     if let (Some(source), false) = (tiled, area) {
-        let file = &source.file;
-        let cursor = tiles::TileCursor::new(file);
-        let sizes = file.file.levels.iter().map(|l| (l.w, l.h));
-        return match file.file.info.channels {
-            1 => f(&Pyramid::tiled(tiles::Tiles::<1>(&cursor), sizes)),
-            2 => f(&Pyramid::tiled(tiles::Tiles::<2>(&cursor), sizes)),
-            3 => f(&Pyramid::tiled(tiles::Tiles::<3>(&cursor), sizes)),
-            _ => f(&Pyramid::tiled(tiles::Tiles::<4>(&cursor), sizes)),
+        let sample = |cursor: &tiles::TileCursor| f(&Pyramid::tiled(formats::Tiles(cursor)));
+        return match cursors {
+            Some(c) => c.with(&source.file, sample),
+            None => sample(&tiles::TileCursor::new(&source.file)),
         };
     }
     let base = texture.base();
@@ -279,6 +297,9 @@ impl<F: Format> Pyramid<'_, F> {
     /// The AVX2 path, if it handles this format and filter (see `simd`).
     #[cfg(target_arch = "x86_64")]
     fn sample_batch_simd(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) -> bool {
+        if let Some(cursor) = self.fmt.tiles() {
+            return simd::sample_tiles(cursor, s, Self::border(s), coords, out);
+        }
         let Some(l16) = self.fmt.linear16() else {
             return false;
         };

@@ -21,6 +21,7 @@
 //! turn it off with [`crate::set_simd`] (the CLI does for `PARVO_SIMD=0`).
 
 use super::lod::fast_log2;
+use super::tiles::{Table, TileCursor};
 use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::arch::x86_64::*;
@@ -47,46 +48,89 @@ pub(super) fn sample_lin16(
     coords: &[TexCoord2D],
     out: &mut [Vec4],
 ) -> bool {
-    let n = levels.len();
-    if matches!(s.filter, Filter::Ewa | Filter::Area)
-        || n == 0
-        || n > MAX_LEVELS
-        || all.len() > i32::MAX as usize
-        || !enabled()
+    if all.len() > i32::MAX as usize
+        || levels
+            .iter()
+            .any(|&(at, w, h)| at + (w as usize * h as usize) > all.len())
     {
+        return false;
+    }
+    let texels = Texels::Flat(all.as_ptr() as *const i64);
+    let sizes = levels.iter().map(|&(at, w, h)| (at, w, h));
+    sample(texels, sizes, s, border, coords, out)
+}
+
+/// [`sample_lin16`] for a texture read through the texture cache: the
+/// texels of `cursor`'s tiles (premultiplied linear RGBA, floats or halves;
+/// halves need F16C too).
+pub(super) fn sample_tiles(
+    cursor: &TileCursor,
+    s: &Sampler,
+    border: Vec4,
+    coords: &[TexCoord2D],
+    out: &mut [Vec4],
+) -> bool {
+    if cursor.half() && !crate::cpu::avx2_f16c() {
+        return false;
+    }
+    let sizes = cursor.level_sizes().map(|(w, h)| (0, w, h));
+    sample(Texels::Tiles(cursor), sizes, s, border, coords, out)
+}
+
+/// The AVX2 path on `texels`, whose levels have the (offset, width,
+/// height) `levels`, if it handles this case (see [`sample_lin16`]).
+fn sample(
+    texels: Texels<'_>,
+    levels: impl ExactSizeIterator<Item = (usize, u32, u32)>,
+    s: &Sampler,
+    border: Vec4,
+    coords: &[TexCoord2D],
+    out: &mut [Vec4],
+) -> bool {
+    let n = levels.len();
+    if matches!(s.filter, Filter::Ewa | Filter::Area) || n == 0 || n > MAX_LEVELS || !enabled() {
         return false;
     }
     let mut t = Tables {
         w: [1; MAX_LEVELS],
         h: [1; MAX_LEVELS],
         off: [0; MAX_LEVELS],
-        base: all.as_ptr() as *const i64,
+        texels,
         n,
     };
-    for (d, &(at, w, h)) in levels.iter().enumerate() {
-        if !(1..=MAX_SIDE as u32).contains(&w)
-            || !(1..=MAX_SIDE as u32).contains(&h)
-            || at + (w as usize * h as usize) > all.len()
-        {
+    for (d, (at, w, h)) in levels.enumerate() {
+        if !(1..=MAX_SIDE as u32).contains(&w) || !(1..=MAX_SIDE as u32).contains(&h) {
             return false;
         }
         t.w[d] = w as i32;
         t.h[d] = h as i32;
         t.off[d] = at as i32;
     }
-    // SAFETY: `enabled()` checked that the CPU has AVX2; every level lies
-    // inside `all` (checked above), which has fewer than 2^31 texels.
+    // SAFETY: `enabled()` checked that the CPU has AVX2; the callers checked
+    // that every level lies inside a flat texel array, which has fewer than
+    // 2^31 texels.
     unsafe { run(&t, s, border, coords, out) }
     true
 }
 
+/// Where the texels are.
+#[derive(Clone, Copy)]
+enum Texels<'a> {
+    /// One array of [`Linear16`](super::formats::Linear16) texels, all
+    /// levels; a texel's index is its level's offset plus `y * w + x`.
+    Flat(*const i64),
+    /// Tiles of the texture cache, read through a batch's cursor by level
+    /// and position.
+    Tiles(&'a TileCursor),
+}
+
 /// Per-level parameters, indexed by level.
-struct Tables {
+struct Tables<'a> {
     w: [i32; MAX_LEVELS],
     h: [i32; MAX_LEVELS],
-    /// Index of the level's first texel in the texel array.
+    /// Index of the level's first texel in a flat texel array (0 for tiles).
     off: [i32; MAX_LEVELS],
-    base: *const i64,
+    texels: Texels<'a>,
     n: usize,
 }
 
@@ -324,8 +368,13 @@ fn nearest8(
     let (j, _) = floor_frac8(_mm256_mul_ps(v, l.fh));
     let (x, vx) = wrap8(s.wrap_u, i, l.w, l.pow2_w);
     let (y, vy) = wrap8(s.wrap_v, j, l.h, l.pow2_h);
-    let idx = _mm256_add_epi32(l.off, _mm256_add_epi32(_mm256_mullo_epi32(y, l.w), x));
-    let c = fetch8(t, idx);
+    let c = match t.texels {
+        Texels::Flat(base) => {
+            let idx = _mm256_add_epi32(l.off, _mm256_add_epi32(_mm256_mullo_epi32(y, l.w), x));
+            fetch8(base, idx)
+        }
+        Texels::Tiles(cursor) => tile_texels8(cursor, l.d, x, y),
+    };
     if s.wrap_u == Wrap::ClampToBorder || s.wrap_v == Wrap::ClampToBorder {
         return with_border(c, border_pair(border), _mm256_and_si256(vx, vy));
     }
@@ -354,7 +403,7 @@ fn with_border(mut c: [__m256; 4], bc: __m256, inside: __m256i) -> [__m256; 4] {
 }
 
 /// `out[i] = lookup(coords[i])`, eight at a time (the last group padded
-/// with default coordinates).
+/// with copies of the last lookup).
 #[inline(always)]
 fn by_eight(
     coords: &[TexCoord2D],
@@ -371,8 +420,10 @@ fn by_eight(
         k += 8;
     }
     if k < len {
+        // Padded with the last lookup, so that the padding touches no texel
+        // (no tile of the texture cache) the batch does not touch anyway.
         let m = len - k;
-        let mut lanes = [TexCoord2D::default(); 8];
+        let mut lanes = [coords[len - 1]; 8];
         lanes[..m].copy_from_slice(&coords[k..len]);
         let c = lookup(&lanes);
         let mut tmp = [Vec4::ZERO; 8];
@@ -441,6 +492,14 @@ fn fpa8(
             if any_single {
                 pu = _mm256_blendv_ps(pu, u, single);
                 pv = _mm256_blendv_ps(pv, v, single);
+            }
+            if p >= all {
+                // Lanes done with their probes sample their centre (and
+                // drop it), not beyond their footprint: no texels (tiles)
+                // the lookup does not need.
+                let done = _mm256_cmp_ps::<_CMP_GE_OQ>(i, count);
+                pu = _mm256_blendv_ps(pu, u, done);
+                pv = _mm256_blendv_ps(pv, v, done);
             }
             // SAFETY: this function has AVX2.
             let mut c = unsafe { bilinear8(t, &l, s, border, pu, pv) };
@@ -674,13 +733,13 @@ fn pairs(x: __m256) -> [__m256; 4] {
 /// linear RGBA pairs (see [`pairs`]): `unpack16` per lane.
 #[inline]
 #[target_feature(enable = "avx2")]
-fn fetch8(t: &Tables, idx: __m256i) -> [__m256; 4] {
+fn fetch8(base: *const i64, idx: __m256i) -> [__m256; 4] {
     // SAFETY: every index lies inside a level, inside the texel array
     // (`sample_lin16` checked the levels; indices are wrapped into them).
     let (lo, hi) = unsafe {
         (
-            _mm256_i32gather_epi64::<8>(t.base, _mm256_castsi256_si128(idx)),
-            _mm256_i32gather_epi64::<8>(t.base, _mm256_extracti128_si256::<1>(idx)),
+            _mm256_i32gather_epi64::<8>(base, _mm256_castsi256_si128(idx)),
+            _mm256_i32gather_epi64::<8>(base, _mm256_extracti128_si256::<1>(idx)),
         )
     };
     let widen = |x: __m128i| _mm256_cvtepi32_ps(_mm256_cvtepu16_epi32(x));
@@ -699,7 +758,7 @@ fn fetch8(t: &Tables, idx: __m256i) -> [__m256; 4] {
 #[inline]
 #[target_feature(enable = "avx2")]
 fn bilinear_rows(
-    t: &Tables,
+    base: *const i64,
     row_a: __m256i,
     row_b: __m256i,
     fx: __m256,
@@ -720,8 +779,8 @@ fn bilinear_rows(
         // inside the texel array.
         let row = unsafe {
             _mm256_loadu2_m128i(
-                t.base.add(at[2 * k + 1] as usize) as *const __m128i,
-                t.base.add(at[2 * k] as usize) as *const __m128i,
+                base.add(at[2 * k + 1] as usize) as *const __m128i,
+                base.add(at[2 * k] as usize) as *const __m128i,
             )
         };
         (
@@ -755,6 +814,8 @@ fn lerp2(t00: __m256, t10: __m256, t01: __m256, t11: __m256, fx: __m256, fy: __m
 
 /// The parameters of each lane's level.
 struct Lanes {
+    /// The levels.
+    d: __m256i,
     w: __m256i,
     h: __m256i,
     off: __m256i,
@@ -777,6 +838,7 @@ fn lanes_of(lv: &LevelRegs, d: __m256i) -> Lanes {
         _mm256_movemask_epi8(zero) == -1
     };
     Lanes {
+        d,
         w,
         h,
         off: lookup16(&lv.off, d),
@@ -815,25 +877,44 @@ unsafe fn bilinear8(
     let (xb, vxb) = wrap8(s.wrap_u, _mm256_add_epi32(x0, one), w, l.pow2_w);
     let (ya, vya) = wrap8(s.wrap_v, y0, h, l.pow2_h);
     let (yb, vyb) = wrap8(s.wrap_v, _mm256_add_epi32(y0, one), h, l.pow2_h);
+    let bordered = s.wrap_u == Wrap::ClampToBorder || s.wrap_v == Wrap::ClampToBorder;
+    let inside = || {
+        [
+            _mm256_and_si256(vya, vxa),
+            _mm256_and_si256(vya, vxb),
+            _mm256_and_si256(vyb, vxa),
+            _mm256_and_si256(vyb, vxb),
+        ]
+    };
+    let base = match t.texels {
+        Texels::Flat(base) => base,
+        Texels::Tiles(cursor) => {
+            let at = [xa, xb, ya, yb];
+            // SAFETY: `sample_tiles` checked F16C for a cursor of halves.
+            let c = unsafe {
+                if cursor.half() {
+                    tile_corners8::<true>(cursor, l.d, at, bordered, border, inside())
+                } else {
+                    tile_corners8::<false>(cursor, l.d, at, bordered, border, inside())
+                }
+            };
+            let [t00, t10, t01, t11] = c;
+            let (fx, fy) = (pairs(fx), pairs(fy));
+            return std::array::from_fn(|k| lerp2(t00[k], t10[k], t01[k], t11[k], fx[k], fy[k]));
+        }
+    };
     let ra = _mm256_add_epi32(l.off, _mm256_mullo_epi32(ya, w));
     let rb = _mm256_add_epi32(l.off, _mm256_mullo_epi32(yb, w));
-    let bordered = s.wrap_u == Wrap::ClampToBorder || s.wrap_v == Wrap::ClampToBorder;
     // Where every right neighbour is the next texel in memory (all but the
     // last column, without a border), each row of a tap is one 16-byte load.
     let adjacent = _mm256_cmpeq_epi32(xb, _mm256_add_epi32(xa, one));
     if !bordered && _mm256_movemask_epi8(adjacent) == -1 {
         let (a, b) = (_mm256_add_epi32(ra, xa), _mm256_add_epi32(rb, xa));
-        return bilinear_rows(t, a, b, fx, fy);
+        return bilinear_rows(base, a, b, fx, fy);
     }
     let rows = [ra, ra, rb, rb];
     let cols = [xa, xb, xa, xb];
-    let inside = [
-        _mm256_and_si256(vya, vxa),
-        _mm256_and_si256(vya, vxb),
-        _mm256_and_si256(vyb, vxa),
-        _mm256_and_si256(vyb, vxb),
-    ];
-    let [t00, t10, t01, t11] = corners(t, bordered, border, rows, cols, inside);
+    let [t00, t10, t01, t11] = corners(base, bordered, border, rows, cols, inside());
     let (fx, fy) = (pairs(fx), pairs(fy));
     std::array::from_fn(|k| lerp2(t00[k], t10[k], t01[k], t11[k], fx[k], fy[k]))
 }
@@ -844,7 +925,7 @@ unsafe fn bilinear8(
 #[inline(never)]
 #[target_feature(enable = "avx2")]
 fn corners(
-    t: &Tables,
+    base: *const i64,
     bordered: bool,
     border: Vec4,
     rows: [__m256i; 4],
@@ -853,13 +934,234 @@ fn corners(
 ) -> [[__m256; 4]; 4] {
     let bc = border_pair(border);
     std::array::from_fn(|k| {
-        let c = fetch8(t, _mm256_add_epi32(rows[k], cols[k]));
+        let c = fetch8(base, _mm256_add_epi32(rows[k], cols[k]));
         if bordered {
             with_border(c, bc, inside[k])
         } else {
             c
         }
     })
+}
+
+/// The lanes of an integer register.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn lanes_i32(x: __m256i) -> [i32; 8] {
+    let mut a = [0i32; 8];
+    // SAFETY: `a` holds 8 i32s.
+    unsafe { _mm256_storeu_si256(a.as_mut_ptr() as *mut __m256i, x) };
+    a
+}
+
+/// Eight texels in memory as pairs (see [`pairs`]): texels 2k and 2k + 1
+/// are one 32-byte load.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn load_pairs(c: &[Vec4; 8]) -> [__m256; 4] {
+    // SAFETY: `c` holds 8 Vec4s, 32 floats.
+    std::array::from_fn(|k| unsafe { _mm256_loadu_ps((c.as_ptr() as *const f32).add(8 * k)) })
+}
+
+/// Texels (x, y) of levels `d`, one per lane, read through the batch's tile
+/// cursor, as pairs.
+#[inline]
+#[target_feature(enable = "avx2")]
+fn tile_texels8(cursor: &TileCursor, d: __m256i, x: __m256i, y: __m256i) -> [__m256; 4] {
+    let (d, x, y) = (lanes_i32(d), lanes_i32(x), lanes_i32(y));
+    let c: [Vec4; 8] =
+        std::array::from_fn(|i| cursor.texel(d[i] as u32, x[i] as usize, y[i] as usize));
+    load_pairs(&c)
+}
+
+/// The four corners of eight bilinear taps on levels `d` at columns xa, xb
+/// and rows ya, yb (`[xa, xb, ya, yb]`, wrapped into the levels), read
+/// through the batch's tile cursor, with the border colour where a corner
+/// is outside (`inside` is 0) if `bordered`; as [`corners`] gives them.
+///
+/// A tap whose four texels share a tile, its right column next to its left
+/// one (most taps), is one tile lookup and one load a row (of 32 bytes, or
+/// of 16 converted from halves if `HALF`: F16C's conversion is exact, as
+/// the scalar one); others look up each corner.
+///
+/// # Safety
+/// With `HALF`, the CPU must have F16C (this is compiled with it).
+#[inline(never)]
+#[target_feature(enable = "avx2,f16c")]
+unsafe fn tile_corners8<const HALF: bool>(
+    cursor: &TileCursor,
+    d: __m256i,
+    at: [__m256i; 4],
+    bordered: bool,
+    border: Vec4,
+    inside: [__m256i; 4],
+) -> [[__m256; 4]; 4] {
+    if HALF {
+        // SAFETY: this function has AVX2 and F16C; the table is the
+        // cursor's, read before it enters any tile.
+        if let Some(mut c) = unsafe { tile_gather8(&cursor.table(), d, at) } {
+            if bordered {
+                let bc = border_pair(border);
+                for (corner, inside) in c.iter_mut().zip(inside) {
+                    *corner = with_border(*corner, bc, inside);
+                }
+            }
+            return c;
+        }
+    }
+    let d = lanes_i32(d);
+    let [xa, xb, ya, yb] = at.map(|r| lanes_i32(r));
+    // Taps wholly outside a border axis read nothing (their corners are
+    // the border colour).
+    let any_inside = if bordered {
+        let m = |r: __m256i| _mm256_movemask_ps(_mm256_castsi256_ps(r));
+        inside.iter().fold(0, |a, &r| a | m(r))
+    } else {
+        0xff
+    };
+    // Per lane, its two rows: (left, right) texels of row a and of row b.
+    let mut row_a = [_mm256_setzero_ps(); 8];
+    let mut row_b = row_a;
+    for i in 0..8 {
+        if any_inside & (1 << i) == 0 {
+            continue;
+        }
+        let (l, x0, x1) = (d[i] as u32, xa[i] as usize, xb[i] as usize);
+        let (y0, y1) = (ya[i] as usize, yb[i] as usize);
+        let rows = if x1 == x0 + 1 {
+            cursor.rows_at(l, x0, y0, y1)
+        } else {
+            None
+        };
+        // SAFETY: the pointers are to texels x0 and x0 + 1 of two rows of a
+        // tile the cursor holds, read before its next call (`rows_at`);
+        // `q` holds four Vec4s.
+        unsafe {
+            if let Some((pa, pb)) = rows {
+                if HALF {
+                    row_a[i] = _mm256_cvtph_ps(_mm_loadu_si128(pa as *const __m128i));
+                    row_b[i] = _mm256_cvtph_ps(_mm_loadu_si128(pb as *const __m128i));
+                } else {
+                    row_a[i] = _mm256_loadu_ps(pa as *const f32);
+                    row_b[i] = _mm256_loadu_ps(pb as *const f32);
+                }
+            } else {
+                let q = cursor.quad(l, x0, x1, y0, y1);
+                let q = q.as_ptr() as *const f32;
+                row_a[i] = _mm256_loadu_ps(q);
+                row_b[i] = _mm256_loadu_ps(q.add(8));
+            }
+        }
+    }
+    // Lanes 2k and 2k + 1 of a corner in one register, as `pairs` lays out.
+    let low = |r: &[__m256; 8], k: usize| _mm256_permute2f128_ps::<0x20>(r[2 * k], r[2 * k + 1]);
+    let high = |r: &[__m256; 8], k: usize| _mm256_permute2f128_ps::<0x31>(r[2 * k], r[2 * k + 1]);
+    let mut c: [[__m256; 4]; 4] = [
+        std::array::from_fn(|k| low(&row_a, k)),
+        std::array::from_fn(|k| high(&row_a, k)),
+        std::array::from_fn(|k| low(&row_b, k)),
+        std::array::from_fn(|k| high(&row_b, k)),
+    ];
+    if bordered {
+        let bc = border_pair(border);
+        for (corner, inside) in c.iter_mut().zip(inside) {
+            *corner = with_border(*corner, bc, inside);
+        }
+    }
+    c
+}
+
+/// [`tile_corners8`] for halves when every lane's tap lies in one tile that
+/// the cursor holds (None, touching nothing, otherwise): the lookups of the
+/// cursor's table ([`Table`]) eight lanes at a time, and each corner's
+/// texels by two 64-bit gathers, as the flat path's `fetch8`.
+///
+/// # Safety
+/// The CPU must have AVX2 and F16C; `t` must be a cursor's table, used
+/// before the cursor enters another tile.
+#[inline]
+#[target_feature(enable = "avx2,f16c")]
+unsafe fn tile_gather8(t: &Table, d: __m256i, at: [__m256i; 4]) -> Option<[[__m256; 4]; 4]> {
+    let [xa, xb, ya, yb] = at;
+    let (sx, sy) = (
+        _mm_cvtsi32_si128(t.shift_x as i32),
+        _mm_cvtsi32_si128(t.shift_y as i32),
+    );
+    let tx = _mm256_srl_epi32(xa, sx);
+    let ty = _mm256_srl_epi32(ya, sy);
+    let same = _mm256_and_si256(
+        _mm256_cmpeq_epi32(tx, _mm256_srl_epi32(xb, sx)),
+        _mm256_cmpeq_epi32(ty, _mm256_srl_epi32(yb, sy)),
+    );
+    if _mm256_movemask_epi8(same) != -1 {
+        return None;
+    }
+    // The entry (tx ^ 5 ty ^ 3 d) mod 16 and the key of each lane's tile.
+    let five_ty = _mm256_add_epi32(_mm256_slli_epi32::<2>(ty), ty);
+    let three_d = _mm256_add_epi32(_mm256_slli_epi32::<1>(d), d);
+    let way = _mm256_and_si256(
+        _mm256_xor_si256(_mm256_xor_si256(tx, five_ty), three_d),
+        _mm256_set1_epi32(15),
+    );
+    let halves = |x: __m256i| {
+        [
+            _mm256_cvtepu32_epi64(_mm256_castsi256_si128(x)),
+            _mm256_cvtepu32_epi64(_mm256_extracti128_si256::<1>(x)),
+        ]
+    };
+    let ways = [
+        _mm256_castsi256_si128(way),
+        _mm256_extracti128_si256::<1>(way),
+    ];
+    let (d64, ty64, tx64) = (halves(d), halves(ty), halves(tx));
+    let mut bases = [_mm256_setzero_si256(); 2];
+    for h in 0..2 {
+        let key = _mm256_or_si256(
+            _mm256_or_si256(
+                _mm256_slli_epi64::<58>(d64[h]),
+                _mm256_slli_epi64::<29>(ty64[h]),
+            ),
+            tx64[h],
+        );
+        // SAFETY: every way is below 16, and each table has 16 entries.
+        let held = unsafe { _mm256_i32gather_epi64::<8>(t.keys, ways[h]) };
+        if _mm256_movemask_epi8(_mm256_cmpeq_epi64(held, key)) != -1 {
+            return None;
+        }
+        // SAFETY: as above.
+        bases[h] = unsafe { _mm256_i32gather_epi64::<8>(t.bases, ways[h]) };
+    }
+    // SAFETY: as above (the low 32 bits of each 8-byte entry).
+    let row = unsafe { _mm256_i32gather_epi32::<8>(t.rows, way) };
+    let mx = _mm256_set1_epi32((1 << t.shift_x) - 1);
+    let my = _mm256_set1_epi32((1 << t.shift_y) - 1);
+    let corner = |x: __m256i, y: __m256i| {
+        // Byte offset in the tile: ((y mod th) row + x mod tw) 8.
+        let texel = _mm256_add_epi32(
+            _mm256_mullo_epi32(_mm256_and_si256(y, my), row),
+            _mm256_and_si256(x, mx),
+        );
+        let off = halves(_mm256_slli_epi32::<3>(texel));
+        let g = |h: usize| {
+            let addr = _mm256_add_epi64(bases[h], off[h]);
+            // SAFETY: each address is a texel of a tile the cursor holds
+            // (its key matched), inside it (the position lies in the level
+            // and the tile covers its part of it).
+            unsafe { _mm256_i64gather_epi64::<1>(std::ptr::null(), addr) }
+        };
+        let (lo, hi) = (g(0), g(1));
+        [
+            _mm256_cvtph_ps(_mm256_castsi256_si128(lo)),
+            _mm256_cvtph_ps(_mm256_extracti128_si256::<1>(lo)),
+            _mm256_cvtph_ps(_mm256_castsi256_si128(hi)),
+            _mm256_cvtph_ps(_mm256_extracti128_si256::<1>(hi)),
+        ]
+    };
+    Some([
+        corner(xa, ya),
+        corner(xb, ya),
+        corner(xa, yb),
+        corner(xb, yb),
+    ])
 }
 
 /// Lanes of `x` that are not finite replaced by 0.

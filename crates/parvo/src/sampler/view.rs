@@ -1,11 +1,10 @@
 //! The specialised pyramid view: a [`MipPyramid`]'s levels as slices of one
 //! texel format, with the sizes the filters need.
 
-use super::formats::{Format, Lin16, Linear16, Stored};
+use super::formats::{Format, Lin16, Linear16, Stored, Tiles};
 use super::level::Level;
 use super::lod::Footprint;
 use super::prefix::AreaTables;
-use super::tiles::Tiles;
 use crate::mipmap::MipPyramid;
 use crate::sampling::TexCoord2D;
 
@@ -65,13 +64,13 @@ impl<'a, F: Stored> Pyramid<'a, F> {
     }
 }
 
-impl<'a, const C: usize> Pyramid<'a, Tiles<'a, C>> {
+impl<'a> Pyramid<'a, Tiles<'a>> {
     /// The levels of a file read through the texture cache, by `fmt`'s
     /// cursor (the levels hold no samples: `fmt` fetches them).
-    pub(super) fn tiled(fmt: Tiles<'a, C>, sizes: impl Iterator<Item = (u32, u32)>) -> Self {
+    pub(super) fn tiled(fmt: Tiles<'a>) -> Self {
         let mut levels = [Level::EMPTY; MAX_LEVELS];
         let mut n = 0;
-        for (d, (slot, (w, h))) in levels.iter_mut().zip(sizes).enumerate() {
+        for (d, (slot, (w, h))) in levels.iter_mut().zip(fmt.0.level_sizes()).enumerate() {
             *slot = Level::new(&[], d, w, h);
             n += 1;
         }

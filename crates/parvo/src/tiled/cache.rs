@@ -27,7 +27,9 @@
 //!   does a Python lookup.
 
 use super::read::{TileData, TiledFile};
+use crate::color::premultiplied;
 use crate::error::{Error, Result};
+use glam::Vec4;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering::Relaxed};
 use std::sync::{Arc, Mutex, MutexGuard, OnceLock, Weak};
@@ -303,11 +305,71 @@ pub(crate) fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
     m.lock().unwrap_or_else(|p| p.into_inner())
 }
 
-/// A decoded tile: `w x h` texels of `channels` straight-alpha linear floats.
+/// A decoded tile: `w x h` texels as premultiplied linear RGBA, the values
+/// the sampler filters (each texel's straight-alpha samples through
+/// [`premultiplied`], as a float level in memory is sampled).
 #[derive(Debug)]
 pub(crate) struct Tile {
     pub(crate) w: u32,
-    pub(crate) samples: Box<[f32]>,
+    pub(crate) texels: Texels,
+}
+
+/// A tile's texels, in the form [`CachedFile::half_texels`] says.
+#[derive(Debug)]
+pub(crate) enum Texels {
+    /// Floats, RGBA.
+    Float(Box<[Vec4]>),
+    /// Halves, RGBA, the bits of red in the low 16 bits of each `u64`
+    /// (exactly the floats, see [`CachedFile::half_texels`]).
+    Half(Box<[u64]>),
+}
+
+impl Tile {
+    /// The first texel's first byte.
+    pub(crate) fn as_ptr(&self) -> *const u8 {
+        match &self.texels {
+            Texels::Float(t) => t.as_ptr() as *const u8,
+            Texels::Half(t) => t.as_ptr() as *const u8,
+        }
+    }
+
+    /// Bytes of memory the tile holds.
+    fn bytes(&self) -> u64 {
+        let texels = match &self.texels {
+            Texels::Float(t) => std::mem::size_of_val(&**t),
+            Texels::Half(t) => std::mem::size_of_val(&**t),
+        };
+        (texels + std::mem::size_of::<Tile>()) as u64
+    }
+}
+
+/// `samples` (texels of `c` straight-alpha samples) as premultiplied RGBA,
+/// as halves if `half` (the samples are halves and `c` is 1 or 3).
+fn texels(samples: &[f32], c: usize, half: bool) -> Texels {
+    fn each<const C: usize>(samples: &[f32]) -> impl Iterator<Item = Vec4> + '_ {
+        samples.chunks_exact(C).map(|t| {
+            let mut s = [0.0; 4];
+            s[..C].copy_from_slice(t);
+            premultiplied::<C>(s)
+        })
+    }
+    let rgba: Box<dyn Iterator<Item = Vec4>> = match c {
+        1 => Box::new(each::<1>(samples)),
+        2 => Box::new(each::<2>(samples)),
+        3 => Box::new(each::<3>(samples)),
+        _ => Box::new(each::<4>(samples)),
+    };
+    if half {
+        let bits = |v: Vec4| {
+            let h = v
+                .to_array()
+                .map(|x| half::f16::from_f32(x).to_bits() as u64);
+            h[0] | h[1] << 16 | h[2] << 32 | h[3] << 48
+        };
+        Texels::Half(rgba.map(bits).collect())
+    } else {
+        Texels::Float(rgba.collect())
+    }
 }
 
 #[derive(Default)]
@@ -342,6 +404,16 @@ impl CachedFile {
         &self.file.path
     }
 
+    /// Whether the tiles' texels are halves: the file's samples are halves
+    /// and it has no alpha, so that its premultiplied RGBA are its samples,
+    /// exactly halves (half the memory of floats, and the same values).
+    /// With alpha, colour is divided by it on reading and multiplied again
+    /// by the sampler, which halves do not hold exactly.
+    pub(crate) fn half_texels(&self) -> bool {
+        let info = &self.file.info;
+        info.format == super::TxFormat::Half && matches!(info.channels, 1 | 3)
+    }
+
     /// Tile `(tx, ty)` of level `l`: resident, or read now. A tile that
     /// cannot be read is a zero tile (and the file's error is kept).
     pub(crate) fn tile(self: &Arc<Self>, l: usize, tx: u32, ty: u32) -> Arc<Tile> {
@@ -363,19 +435,22 @@ impl CachedFile {
             }) => {
                 self.tiles_read.fetch_add(1, Relaxed);
                 self.bytes_read.fetch_add(file_bytes, Relaxed);
-                Tile { w, samples }
+                let c = self.file.info.channels as usize;
+                let texels = texels(&samples, c, self.half_texels());
+                Tile { w, texels }
             }
             Err(e) => {
                 self.keep_error(&e);
                 let (w, h) = self.file.tile_size(l, tx, ty);
-                let n = w as usize * h as usize * self.file.info.channels as usize;
-                Tile {
-                    w,
-                    samples: vec![0.0; n].into_boxed_slice(),
-                }
+                let n = w as usize * h as usize;
+                let texels = match self.half_texels() {
+                    true => Texels::Half(vec![0; n].into_boxed_slice()),
+                    false => Texels::Float(vec![Vec4::ZERO; n].into_boxed_slice()),
+                };
+                Tile { w, texels }
             }
         };
-        let bytes = (tile.samples.len() * 4 + std::mem::size_of::<Tile>()) as u64;
+        let bytes = tile.bytes();
         let tile = Arc::new(tile);
         *held = Some(tile.clone());
         slot.used.store(true, Relaxed);

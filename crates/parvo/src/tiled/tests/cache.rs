@@ -74,14 +74,17 @@ fn cached_lookups_equal_the_whole_file_for_every_filter_wrap_and_cache_size() {
     let d = Dir::new("cached-eq");
     let coords = lookups(400);
     for (c, w, h, tile, format) in [
+        // Half files without alpha are cached as halves, the others as floats.
         (4u8, 200u32, 120u32, 16u32, TxFormat::Half),
         (3, 96, 160, 32, TxFormat::Float),
+        (3, 96, 160, 32, TxFormat::Half),
         (2, 64, 64, 8, TxFormat::Half),
         (1, 50, 30, 16, TxFormat::Float),
+        (1, 50, 30, 16, TxFormat::Half),
     ] {
         let img = noise(w, h, c, SampleFormat::U8, ColorSpace::Srgb);
         let p = MipPyramid::build(img, &MipOptions::default()).unwrap();
-        let path = d.0.join(format!("t{c}.exr"));
+        let path = d.0.join(format!("t{c}-{format:?}.exr"));
         p.write_tx(&path, &tx(tile, format, MipOptions::default()))
             .unwrap();
         let whole = open(&path).unwrap();
@@ -161,6 +164,57 @@ fn cached_lookups_do_not_depend_on_the_thread_count() {
 }
 
 #[test]
+fn lookups_through_shared_cursors_equal_lookups_through_fresh_ones() {
+    // More files than a `Cursors` keeps, each sampled in batches of a few
+    // that share one, in turns (so that cursors are dropped and made again),
+    // through a cache of one byte (every tile evicted at once, kept alive
+    // only by the cursors).
+    let d = Dir::new("cached-cursors");
+    let n = crate::sampler::Cursors::FILES + 2;
+    let cache = TextureCache::new(1);
+    let views: Vec<MipPyramid> = (0..n)
+        .map(|i| {
+            let c = [1u8, 3, 4][i % 3];
+            let img = noise(40 + i as u32, 24, c, SampleFormat::U8, ColorSpace::Srgb);
+            let p = MipPyramid::build(img, &MipOptions::default()).unwrap();
+            let path = d.0.join(format!("t{i}.exr"));
+            p.write_tx(&path, &tx(8, TxFormat::Half, MipOptions::default()))
+                .unwrap();
+            cached(&path, &cache)
+        })
+        .collect();
+    let coords = lookups(300);
+    for s in samplers() {
+        let want: Vec<_> = views.iter().map(|v| sample_all(v, &s, &coords)).collect();
+        let mut cursors = crate::sampler::Cursors::default();
+        let mut got = vec![vec![Vec4::ZERO; coords.len()]; n];
+        for (k, c) in coords.chunks(7).enumerate() {
+            for (i, v) in views.iter().enumerate() {
+                let o = &mut got[i][k * 7..k * 7 + c.len()];
+                s.sample_batch_in(v, c, o, &cursors);
+            }
+            if k % 10 == 9 {
+                cursors.clear();
+            }
+        }
+        for i in 0..n {
+            let bits: Vec<[u32; 4]> = got[i]
+                .iter()
+                .map(|v| v.to_array().map(f32::to_bits))
+                .collect();
+            assert!(
+                bits == want[i],
+                "{:?} {:?}/{:?}, file {i}",
+                s.filter,
+                s.wrap_u,
+                s.wrap_v
+            );
+        }
+    }
+    assert!(views.iter().all(|v| v.take_error().is_none()));
+}
+
+#[test]
 fn the_cache_keeps_within_its_cap_and_counts_its_work() {
     let d = Dir::new("cached-cap");
     let p = MipPyramid::build(
@@ -171,7 +225,8 @@ fn the_cache_keeps_within_its_cap_and_counts_its_work() {
     let path = d.0.join("t.exr");
     p.write_tx(&path, &tx(32, TxFormat::Half, MipOptions::default()))
         .unwrap();
-    let tile_bytes = 32 * 32 * 3 * 4u64;
+    // A tile is resident as premultiplied RGBA floats, 16 bytes a texel.
+    let tile_bytes = 32 * 32 * 16u64;
     let cap = 10 * tile_bytes;
     let cache = TextureCache::new(cap);
     let v = cached(&path, &cache);
