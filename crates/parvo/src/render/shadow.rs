@@ -81,24 +81,26 @@ fn any_up(d: DVec3) -> DVec3 {
 /// The shadow maps of the scene's lights (`None` for lights without
 /// shadows), rendered in parallel, one view a task.
 pub(super) fn build(scene: &Scene) -> Vec<Option<ShadowMap>> {
+    // No light casts shadows: no maps (and no copy of the scene's triangles).
+    if scene.lights.iter().all(|l| l.shadow.is_none()) {
+        return scene.lights.iter().map(|_| None).collect();
+    }
     // The scene's triangles in world space, and their bounds.
     let mut tris: Vec<[DVec3; 3]> = Vec::new();
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
     for o in &scene.objects {
         let m = &o.mesh;
         for t in &m.indices {
-            let Some(v) = t
-                .iter()
-                .map(|&i| m.positions.get(i as usize).map(|p| p.as_dvec3()))
-                .collect::<Option<Vec<_>>>()
-            else {
+            let corner = |k: usize| m.positions.get(t[k] as usize).map(|p| p.as_dvec3());
+            let (Some(a), Some(b), Some(c)) = (corner(0), corner(1), corner(2)) else {
                 continue;
             };
+            let v = [a, b, c];
             for p in &v {
                 lo = lo.min(*p);
                 hi = hi.max(*p);
             }
-            tris.push([v[0], v[1], v[2]]);
+            tris.push(v);
         }
     }
     let centre = if tris.is_empty() {
