@@ -27,6 +27,14 @@ fn plane_distances(p: DVec4) -> [f64; 6] {
     ]
 }
 
+/// Whether `p` is inside every clip plane (as [`clip_triangle`] decides:
+/// a NaN distance counts as inside). A triangle whose three vertices are
+/// inside is not clipped.
+#[inline]
+pub fn inside(p: DVec4) -> bool {
+    !plane_distances(p).iter().any(|&x| x < 0.0)
+}
+
 /// A convex polygon of clip-space points.
 #[derive(Clone, Copy, Debug)]
 pub struct Polygon {
@@ -39,13 +47,7 @@ pub struct Polygon {
 /// Clips triangle `tri` against the near plane, `w > 0` and the guard band.
 /// Returns `None` if nothing is left; the polygon keeps the triangle's winding.
 pub fn clip_triangle(tri: &[DVec4; 3]) -> Option<Polygon> {
-    let mut outside_any = false;
-    for p in tri {
-        let d = plane_distances(*p);
-        if d.iter().any(|&x| x < 0.0) {
-            outside_any = true;
-        }
-    }
+    let outside_any = !tri.iter().all(|p| inside(*p));
     let mut poly = Polygon {
         v: [DVec4::ZERO; MAX_POLY],
         len: 3,

@@ -65,20 +65,48 @@ impl Homogeneous {
     /// `None` if the triangle is degenerate (zero area, or its plane
     /// passes through the eye).
     pub fn new(clip: &[DVec4; 3], width: u32, height: u32) -> Option<Homogeneous> {
+        Homogeneous::from_screen(&clip.map(|p| Homogeneous::screen(p, width, height)))
+    }
+
+    /// The homogeneous screen position `(X w, Y w, w)` of clip-space point
+    /// `p` in a `width x height` image (what [`Homogeneous::from_screen`]
+    /// takes, a vertex at a time).
+    #[inline]
+    pub fn screen(p: DVec4, width: u32, height: u32) -> DVec3 {
         let (hw, hh) = (width as f64 / 2.0, height as f64 / 2.0);
-        let c = clip.map(|p| DVec3::new(hw * (p.x + p.w), hh * (p.w - p.y), p.w));
+        DVec3::new(hw * (p.x + p.w), hh * (p.w - p.y), p.w)
+    }
+
+    /// [`Homogeneous::new`] from the vertices' [`Homogeneous::screen`]
+    /// positions.
+    #[inline]
+    pub fn from_screen(c: &[DVec3; 3]) -> Option<Homogeneous> {
         let r0 = c[1].cross(c[2]);
-        let r1 = c[2].cross(c[0]);
-        let r2 = c[0].cross(c[1]);
-        let det = c[0].dot(r0);
-        let scale = c[0].length() * c[1].length() * c[2].length();
-        if !det.is_finite() || det.abs() <= 1e-14 * scale || scale == 0.0 {
+        if !Homogeneous::solvable(c, r0) {
             return None;
         }
-        let inv = 1.0 / det;
+        let r1 = c[2].cross(c[0]);
+        let r2 = c[0].cross(c[1]);
+        let inv = 1.0 / c[0].dot(r0);
         Some(Homogeneous {
             r: [r0 * inv, r1 * inv, r2 * inv],
         })
+    }
+
+    /// Whether [`Homogeneous::from_screen`] gives a setup (without making it).
+    #[inline]
+    pub fn exists(c: &[DVec3; 3]) -> bool {
+        Homogeneous::solvable(c, c[1].cross(c[2]))
+    }
+
+    /// The test of [`Homogeneous::from_screen`], with `r0 = c1 x c2`: the
+    /// determinant finite and not tiny against the vertices' lengths.
+    #[inline(always)]
+    fn solvable(c: &[DVec3; 3], r0: DVec3) -> bool {
+        let det = c[0].dot(r0);
+        let scale = c[0].length() * c[1].length() * c[2].length();
+        let degenerate = !det.is_finite() || det.abs() <= 1e-14 * scale || scale == 0.0;
+        !degenerate
     }
 
     /// The plane of `f/w` for vertex values `f`.
@@ -137,6 +165,22 @@ impl RasterTri {
         Some(RasterTri { v, bias, tri })
     }
 
+    /// Whether the bounding box holds a sample of a `width x height`
+    /// image (pixel `(i, j)`'s samples at `(i, j) · 256 + offsets[k]`), the
+    /// test [`rasterize_tile`] makes per tile before it walks the rows: a
+    /// triangle for which it is false covers no sample anywhere.
+    pub fn boxes_a_sample(&self, offsets: &[[i64; 2]], width: u32, height: u32) -> bool {
+        let [bx0, by0, bx1, by1] = self.bounds();
+        let ceil_px = |a: i64| -((-a) >> SUBPIXEL_BITS);
+        offsets.iter().any(|o| {
+            let px0 = ceil_px(bx0 - o[0]).max(0);
+            let py0 = ceil_px(by0 - o[1]).max(0);
+            let px1 = ((bx1 - o[0]) >> SUBPIXEL_BITS).min(width as i64 - 1);
+            let py1 = ((by1 - o[1]) >> SUBPIXEL_BITS).min(height as i64 - 1);
+            px0 <= px1 && py0 <= py1
+        })
+    }
+
     /// Fixed-point bounding box `[x0, y0, x1, y1]` (inclusive).
     #[inline]
     pub fn bounds(&self) -> [i64; 4] {
@@ -151,6 +195,41 @@ impl RasterTri {
     }
 }
 
+/// The fixed-point screen position of clip-space point `p` in a
+/// `width x height` image (1/256 pixel, rounded; y down).
+#[inline]
+pub fn snap(p: DVec4, width: u32, height: u32) -> [i64; 2] {
+    let (hw, hh) = (width as f64 / 2.0, height as f64 / 2.0);
+    let x = hw * (p.x / p.w + 1.0);
+    let y = hh * (1.0 - p.y / p.w);
+    [
+        round_to_int(x * SUBPIXEL as f64),
+        round_to_int(y * SUBPIXEL as f64),
+    ]
+}
+
+/// `v.round() as i64` (halves away from zero, saturating, NaN to 0)
+/// without the library call that `f64::round` is without SSE4.1: below
+/// 2^52 the truncation and the fraction `v - trunc(v)` are exact.
+#[inline(always)]
+fn round_to_int(v: f64) -> i64 {
+    const EXACT: f64 = (1u64 << 52) as f64;
+    // Also NaN.
+    let exact = v.abs() < EXACT;
+    if !exact {
+        return v.round() as i64;
+    }
+    let t = v as i64;
+    let f = v - t as f64;
+    if f >= 0.5 {
+        t + 1
+    } else if f <= -0.5 {
+        t - 1
+    } else {
+        t
+    }
+}
+
 /// Snaps a clipped polygon to fixed point and splits it into a fan of
 /// [`RasterTri`]s (the fan's inner edges are shared, so the fill rule
 /// covers every pixel of the polygon exactly once).
@@ -162,15 +241,9 @@ pub fn snap_polygon(
     tri: u32,
     out: &mut Vec<RasterTri>,
 ) {
-    let (hw, hh) = (width as f64 / 2.0, height as f64 / 2.0);
     let mut s = [[0i64; 2]; clip::MAX_POLY];
     for (k, p) in poly.v[..poly.len].iter().enumerate() {
-        let x = hw * (p.x / p.w + 1.0);
-        let y = hh * (1.0 - p.y / p.w);
-        s[k] = [
-            (x * SUBPIXEL as f64).round() as i64,
-            (y * SUBPIXEL as f64).round() as i64,
-        ];
+        s[k] = snap(*p, width, height);
     }
     for k in 1..poly.len - 1 {
         if let Some(t) = RasterTri::new([s[0], s[k], s[k + 1]], cull_back, tri) {
@@ -766,6 +839,46 @@ mod tests {
         }
         // The test covers a good share of the tile's samples many times over.
         assert!(covered > 4 * w * hgt, "{covered} samples covered");
+    }
+
+    #[test]
+    fn round_to_int_is_round() {
+        let mut h = 0x2545_F491_4F6C_DD1Du64;
+        let half = 0.5f64;
+        let mut cases = vec![
+            0.0,
+            -0.0,
+            half,
+            -half,
+            1.5,
+            -1.5,
+            2.5,
+            f64::from_bits(half.to_bits() - 1),
+            f64::from_bits(half.to_bits() + 1),
+            -f64::from_bits(half.to_bits() - 1),
+            (1u64 << 52) as f64 - 0.5,
+            (1u64 << 52) as f64,
+            -((1u64 << 52) as f64) + 0.5,
+            1e300,
+            -1e300,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for _ in 0..100_000 {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            // Any bits (all magnitudes), and values near halves.
+            cases.push(f64::from_bits(h));
+            let k = (h >> 11) as i64 % 1_000_000 - 500_000;
+            cases.push(k as f64 + 0.5);
+            cases.push((k as f64 + 0.5) * (1.0 + f64::EPSILON * ((h & 3) as f64 - 1.5)));
+            cases.push(k as f64 / 256.0 * 255.75);
+        }
+        for v in cases {
+            assert_eq!(round_to_int(v), v.round() as i64, "{v:e}");
+        }
     }
 
     #[test]

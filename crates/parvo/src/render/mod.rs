@@ -107,7 +107,8 @@ pub struct RenderStats {
     pub shade_ms: f64,
     /// From a loaded scene to the finished image.
     pub render_ms: f64,
-    /// Scene triangles after setup (degenerate ones skipped).
+    /// Scene triangles after setup (degenerate, culled and clipped-away
+    /// ones skipped; those too small to hold a sample counted).
     pub triangles: usize,
     /// Tiles.
     pub tiles: usize,
@@ -244,8 +245,10 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         .collect();
 
     // Vertex stage, triangle setup and binning
-    let tris = setup::setup(scene, &plans, &lights, clip_from_world, eye)?;
-    let max_fragments = abuffer_check(&tris.raster_t, &img, &options.limits)?;
+    let offsets = sample_offsets(img.spp);
+    let tris = setup::setup(scene, &plans, &lights, clip_from_world, eye, &offsets)?;
+    let max_fragments = abuffer_check(tris.any_transparent, &img, &options.limits)?;
+    let triangles = tris.snapped;
     let setup_ms = ms(t0);
 
     let materials = tris.setups.iter().map(|t| t.material).collect();
@@ -261,7 +264,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
             y1: crop.y1,
         },
         spp: img.spp,
-        offsets: sample_offsets(img.spp),
+        offsets,
         footprint: 1.0 / (img.spp as f32).sqrt(),
         plans,
         lights,
@@ -312,7 +315,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         raster_ms: tile_ms * raster_ns as f64 / total_ns,
         shade_ms: tile_ms * shade_ns as f64 / total_ns,
         render_ms: ms(t0),
-        triangles: frame.setups.len(),
+        triangles,
         tiles: tiles.count,
         coverage: tiles.covered as f64 / (tiles.pixels as f64 * img.spp as f64),
         fragment_passes: tiles.passes,
@@ -325,15 +328,15 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
 }
 
 /// The A-buffer's fragments per sample and pass, after checking that its
-/// scratch memory (per worker thread, when any triangle is transparent)
+/// scratch memory (per worker thread, when any triangle is `transparent`)
 /// fits in the memory limit with the frame.
 fn abuffer_check(
-    transparent: &[crate::raster::RasterTri],
+    transparent: bool,
     img: &crate::output::ImageSettings,
     limits: &RenderLimits,
 ) -> Result<usize> {
     let cap = limits.max_fragments.max(1) as usize;
-    if transparent.is_empty() {
+    if !transparent {
         return Ok(cap);
     }
     let tile = (crate::raster::TILE_SIZE as u64).pow(2);

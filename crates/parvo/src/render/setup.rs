@@ -1,7 +1,8 @@
 //! The vertex stage and triangle setup: displacement, tangent frames,
-//! clipping and snapping, then per triangle the screen-space planes of `1/w`
-//! and `attr/w` (and of the light sums for flat and Gouraud shading), and
-//! the binning into tiles.
+//! every vertex transformed and snapped once, clipping and snapping, then
+//! per triangle that holds a sample the screen-space planes of `1/w` and
+//! `attr/w` (and of the light sums for flat and Gouraud shading), and the
+//! binning into tiles.
 
 use super::frame::{
     TriSetup, A_N, A_P, A_U, A_V, F_B, F_PU, F_PV, F_T, L_AMB, L_DIFF, L_SPEC, NO_FRAME, N_ATTR,
@@ -18,7 +19,7 @@ use crate::scene::Scene;
 use crate::shading::{light_sums_tinted, LightSums, ShadingMode};
 use crate::tangent::{mikktspace, uv_derivatives};
 use crate::texture::Texture;
-use glam::{DMat4, DVec2, DVec4, Vec3, Vec4};
+use glam::{DMat4, DVec2, DVec3, DVec4, Vec3, Vec4};
 use rayon::prelude::*;
 
 const SETUP_CHUNK: usize = 1024;
@@ -35,18 +36,27 @@ pub(super) struct Triangles {
     /// Transparent and cut-out triangles.
     pub(super) raster_t: Vec<RasterTri>,
     pub(super) bins_t: Bins,
+    /// Scene triangles that snapped to something (degenerate, culled and
+    /// clipped-away ones skipped), set up or not: those whose pieces hold
+    /// no sample of the frame are counted but not kept.
+    pub(super) snapped: usize,
+    /// Whether a transparent or cut-out triangle snapped to something
+    /// (the A-buffer is then needed, whether or not it holds a sample).
+    pub(super) any_transparent: bool,
 }
 
 /// The vertex stage and triangle setup of `scene` seen through
-/// `clip_from_world` from `eye`: displacement, tangent frames, then the
-/// triangles' planes in parallel chunks (concatenated in order), split into
-/// opaque and transparent ones and binned.
+/// `clip_from_world` from `eye`: displacement, tangent frames, every vertex
+/// transformed once, then the planes of the triangles that hold one of the
+/// samples `offsets` (of each pixel) in parallel chunks (concatenated in
+/// order), split into opaque and transparent ones and binned.
 pub(super) fn setup(
     scene: &Scene,
     plans: &[MaterialPlan],
     lights: &[PreparedLight],
     clip_from_world: DMat4,
     eye: Vec3,
+    offsets: &[[i64; 2]],
 ) -> Result<Triangles> {
     let (width, height) = (scene.image.width, scene.image.height);
 
@@ -95,11 +105,24 @@ pub(super) fn setup(
         })
         .collect();
 
+    // The vertex stage: each vertex transformed and snapped once, however
+    // many triangles share it (written in parallel, first touch included).
+    let post: Vec<Vec<PostVertex>> = meshes
+        .iter()
+        .map(|mesh| {
+            mesh.positions
+                .par_iter()
+                .map(|p| PostVertex::new(clip_from_world, *p, width, height))
+                .collect()
+        })
+        .collect();
+
     // Triangle setup, in parallel chunks, concatenated in order
     let ctx = SetupCtx {
         clip_from_world,
         width,
         height,
+        offsets,
         cull: scene.cull_backfaces,
         mode: shading,
         lights,
@@ -121,9 +144,15 @@ pub(super) fn setup(
         .par_iter()
         .map(|&(o, a, b)| {
             let obj = &scene.objects[o];
-            setup_chunk(&ctx, meshes[o], obj.material, &obj_frames[o], a, b)
+            let mesh = (meshes[o], post[o].as_slice());
+            setup_chunk(&ctx, mesh, obj.material, &obj_frames[o], a, b)
         })
         .collect();
+    drop(post);
+    let snapped = chunks.iter().map(|c| c.snapped).sum();
+    let any_transparent = chunks
+        .iter()
+        .any(|c| c.snapped > 0 && plans[c.material].transparent);
     // Each chunk's rasters split into opaque and transparent ones (in
     // order), then every array concatenated in order, written in parallel
     // straight into its exact-size result (growing these by doubling
@@ -173,6 +202,8 @@ pub(super) fn setup(
         bins,
         raster_t,
         bins_t,
+        snapped,
+        any_transparent,
     })
 }
 
@@ -217,10 +248,51 @@ struct ObjectFrames {
     mikk: Option<Vec<[Vec4; 3]>>,
 }
 
+/// A vertex after the vertex stage, 32 bytes: what every triangle that
+/// uses it needs (the clip-space position itself is made again for the few
+/// triangles that are clipped or set up).
+#[derive(Clone, Copy, Debug)]
+struct PostVertex {
+    /// [`Homogeneous::screen`] of the clip-space position.
+    screen: DVec3,
+    /// [`raster::snap`] of the clip-space position if the vertex is inside
+    /// every clip plane and that fits in `i32`, else [`OUTSIDE`].
+    snap: [i32; 2],
+}
+
+/// The [`PostVertex::snap`] of a vertex outside a clip plane (the
+/// triangles that use it are clipped).
+const OUTSIDE: [i32; 2] = [i32::MIN; 2];
+
+/// The clip-space position of world-space point `p`.
+#[inline]
+fn clip_of(clip_from_world: DMat4, p: Vec3) -> DVec4 {
+    clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0)
+}
+
+impl PostVertex {
+    fn new(clip_from_world: DMat4, p: Vec3, width: u32, height: u32) -> PostVertex {
+        let clip = clip_of(clip_from_world, p);
+        let mut snap = OUTSIDE;
+        if raster::clip::inside(clip) {
+            let s = raster::snap(clip, width, height);
+            if let (Ok(x), Ok(y)) = (i32::try_from(s[0]), i32::try_from(s[1])) {
+                snap = [x, y];
+            }
+        }
+        PostVertex {
+            screen: Homogeneous::screen(clip, width, height),
+            snap,
+        }
+    }
+}
+
 struct SetupCtx<'a> {
     clip_from_world: DMat4,
     width: u32,
     height: u32,
+    /// The sample positions of a pixel.
+    offsets: &'a [[i64; 2]],
     cull: bool,
     mode: ShadingMode,
     lights: &'a [PreparedLight],
@@ -261,6 +333,9 @@ fn even_floor(t: [f32; 3]) -> f64 {
 }
 
 struct SetupChunk {
+    material: usize,
+    /// Triangles that snapped to something (see [`Triangles::snapped`]).
+    snapped: usize,
     setups: Vec<TriSetup>,
     lit: Vec<[Plane; N_LIT]>,
     frames: Vec<[Plane; N_FRAME]>,
@@ -268,9 +343,11 @@ struct SetupChunk {
     rasters: Vec<RasterTri>,
 }
 
+/// Sets up triangles `a..b` of `mesh` (with its vertices after the vertex
+/// stage): those that snap to pieces holding a sample of the frame.
 fn setup_chunk(
     ctx: &SetupCtx,
-    mesh: &Mesh,
+    (mesh, post): (&Mesh, &[PostVertex]),
     material: usize,
     obj_frames: &ObjectFrames,
     a: usize,
@@ -278,41 +355,63 @@ fn setup_chunk(
 ) -> SetupChunk {
     let plan = &ctx.plans[material];
     let mut out = SetupChunk {
-        setups: Vec::with_capacity(b - a),
+        material,
+        snapped: 0,
+        setups: Vec::new(),
         lit: Vec::new(),
         frames: Vec::new(),
-        depth: Vec::with_capacity(b - a),
-        rasters: Vec::with_capacity(b - a),
+        depth: Vec::new(),
+        rasters: Vec::new(),
     };
     let per_vertex_light = matches!(
         ctx.mode,
         ShadingMode::Gouraud | ShadingMode::GouraudSeparate
     );
     let double_sided = plan.m.double_sided;
+    let cull = ctx.cull || plan.m.cull_backfaces;
+    let mut pieces = Vec::with_capacity(raster::clip::MAX_POLY);
     for (t, idx) in mesh.indices[a..b].iter().enumerate() {
         let t = a + t;
         let vi = idx.map(|i| i as usize);
+        let pv = vi.map(|i| post[i]);
         let p = vi.map(|i| mesh.positions[i]);
-        let clip =
-            p.map(|p| ctx.clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0));
-        // Degenerate in world space: skip.
+        // Snapped pieces: one for a triangle inside every clip plane (its
+        // snapped vertices from the vertex stage), a fan if it is clipped.
+        pieces.clear();
+        let mut clip = None;
+        if pv.iter().all(|v| v.snap != OUTSIDE) {
+            let s = pv.map(|v| v.snap.map(i64::from));
+            pieces.extend(RasterTri::new(s, cull, 0));
+        } else {
+            let c = p.map(|p| clip_of(ctx.clip_from_world, p));
+            if let Some(poly) = raster::clip::clip_triangle(&c) {
+                raster::snap_polygon(&poly, ctx.width, ctx.height, cull, 0, &mut pieces);
+            }
+            clip = Some(c);
+        }
+        if pieces.is_empty() {
+            continue;
+        }
+        // Degenerate in world space, or no homogeneous setup: skip.
         let face = (p[1] - p[0]).cross(p[2] - p[0]);
-        if face.length_squared() == 0.0 {
+        let screen = pv.map(|v| v.screen);
+        if face.length_squared() == 0.0 || !Homogeneous::exists(&screen) {
             continue;
         }
-        let Some(hom) = Homogeneous::new(&clip, ctx.width, ctx.height) else {
+        out.snapped += 1;
+        // Pieces that hold no sample are never drawn: neither they nor
+        // their triangle are kept (the ids of the others keep their order).
+        pieces.retain(|r| r.boxes_a_sample(ctx.offsets, ctx.width, ctx.height));
+        if pieces.is_empty() {
+            continue;
+        }
+        let Some(hom) = Homogeneous::from_screen(&screen) else {
             continue;
         };
-        let Some(poly) = raster::clip::clip_triangle(&clip) else {
-            continue;
-        };
+        let clip = clip.unwrap_or_else(|| p.map(|p| clip_of(ctx.clip_from_world, p)));
         let id = out.setups.len() as u32;
-        let before = out.rasters.len();
-        let cull = ctx.cull || plan.m.cull_backfaces;
-        raster::snap_polygon(&poly, ctx.width, ctx.height, cull, id, &mut out.rasters);
-        if out.rasters.len() == before {
-            continue;
-        }
+        out.rasters
+            .extend(pieces.iter().map(|r| RasterTri { tri: id, ..*r }));
         let back = face.dot(ctx.eye - p[0]) < 0.0;
         let flip = if back && double_sided { -1.0 } else { 1.0 };
         let n = vi.map(|i| mesh.normals[i] * flip);
