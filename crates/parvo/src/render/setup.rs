@@ -357,11 +357,13 @@ fn setup_chunk(
     let mut out = SetupChunk {
         material,
         snapped: 0,
-        setups: Vec::new(),
+        // Room for every triangle: pages never written are never faulted
+        // in, and growing by doubling would copy the setups.
+        setups: Vec::with_capacity(b - a),
         lit: Vec::new(),
         frames: Vec::new(),
-        depth: Vec::new(),
-        rasters: Vec::new(),
+        depth: Vec::with_capacity(b - a),
+        rasters: Vec::with_capacity(b - a),
     };
     let per_vertex_light = matches!(
         ctx.mode,
