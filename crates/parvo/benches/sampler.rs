@@ -198,6 +198,19 @@ fn bench(c: &mut Criterion) {
         g.bench_function(format!("{}_memory_spans_64", f.name()), |b| {
             b.iter(|| spans(&tex, &mut out))
         });
+        // The renderer's way: the batches of a screen tile (64 of them here)
+        // share one thread's tile cursors.
+        g.bench_function(format!("{}_cached_spans_64_cursors", f.name()), |b| {
+            b.iter(|| {
+                let mut cursors = parvo::Cursors::default();
+                for (k, (c, o)) in coords.chunks(64).zip(out.chunks_mut(64)).enumerate() {
+                    s.sample_batch_in(&cached, c, o, &cursors);
+                    if k % 64 == 63 {
+                        cursors.clear();
+                    }
+                }
+            })
+        });
     }
     g.finish();
     let _ = std::fs::remove_dir_all(&dir);

@@ -55,7 +55,8 @@
 //! - `prefix`: the `area` filter's prefix tables;
 //! - `taps`: one texel after wrapping, nearest and bilinear;
 //! - `trilinear`, `fpa`, `ewa`, `area`: one filter each;
-//! - `simd`: the AVX2 path for 8-bit RGB(A) textures.
+//! - `simd`: the AVX2 path for 8-bit RGB(A) textures and cached tiles
+//!   (`simd_tiles` reads the tiles, `lanes` holds the lane helpers).
 //!
 //! The settings ([`Wrap`], [`Filter`], [`TexCoord2D`], [`Sampler`]) live in
 //! `crate::sampling`, which the pyramid imports too; they are re-exported here.
@@ -64,11 +65,15 @@ mod area;
 mod ewa;
 mod formats;
 mod fpa;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 mod level;
 mod lod;
 mod prefix;
 #[cfg(target_arch = "x86_64")]
 mod simd;
+#[cfg(target_arch = "x86_64")]
+mod simd_tiles;
 mod taps;
 mod tiles;
 mod trace;

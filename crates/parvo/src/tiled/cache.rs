@@ -9,16 +9,17 @@
 //!   threads contend only when they want the same tile at the same moment;
 //!   the first of them reads it, the others wait for it and share it
 //!   (every tile is decoded once while it stays resident).
-//! - **Each lookup batch keeps the tiles it touches** (the sampler's tile
-//!   cursor, a few recent tiles a thread): resident tiles are then read
-//!   with no lock and no atomic operation at all, texel after texel.
+//! - **Each thread keeps the tiles it touches** (the sampler's tile
+//!   cursor, up to 16 recent tiles a file, for one lookup batch or, in the
+//!   renderer, for a screen tile's batches: [`crate::Cursors`]): resident
+//!   tiles are then read with no lock and no atomic operation at all.
 //! - **Eviction by CLOCK** over the resident tiles of all files: a tile
 //!   found resident is marked used; when loading a tile takes the resident
 //!   bytes over the cap, a hand sweeps the tiles, clearing marks and
 //!   evicting the first unmarked tile whose slot is free, until the bytes
 //!   fit. Only loading takes the cache's lock. An evicted tile's memory is
-//!   freed when the last batch using it ends, so the cap can be exceeded by
-//!   at most the tiles those batches hold (a few per thread).
+//!   freed when the last cursor holding it lets it go, so the cap can be
+//!   exceeded by at most the tiles the cursors hold (a few per thread).
 //! - **Results never depend on the cache**: a tile's samples are the same
 //!   whenever it is read, so every cap and thread count gives the same bytes.
 //! - **Errors**: a tile that cannot be read or decoded mid-render becomes a
@@ -68,7 +69,7 @@ struct RingEntry {
 
 /// What a cache has done, in total and per file (like OpenImageIO's
 /// statistics). `hits` counts the lookups of the shared cache that found
-/// their tile resident; reads of the tiles a lookup batch already holds
+/// their tile resident; reads of the tiles a tile cursor already holds
 /// are not counted (they are most texel reads, and counting them would
 /// slow them down).
 #[derive(Clone, Debug, Default, PartialEq)]
