@@ -347,29 +347,29 @@ impl Tile {
 /// `samples` (texels of `c` straight-alpha samples) as premultiplied RGBA,
 /// as halves if `half` (the samples are halves and `c` is 1 or 3).
 fn texels(samples: &[f32], c: usize, half: bool) -> Texels {
-    fn each<const C: usize>(samples: &[f32]) -> impl Iterator<Item = Vec4> + '_ {
-        samples.chunks_exact(C).map(|t| {
+    fn each<const C: usize>(samples: &[f32], half: bool) -> Texels {
+        let rgba = samples.chunks_exact(C).map(|t| {
             let mut s = [0.0; 4];
             s[..C].copy_from_slice(t);
             premultiplied::<C>(s)
-        })
+        });
+        if half {
+            let bits = |v: Vec4| {
+                let h = v
+                    .to_array()
+                    .map(|x| half::f16::from_f32(x).to_bits() as u64);
+                h[0] | h[1] << 16 | h[2] << 32 | h[3] << 48
+            };
+            Texels::Half(rgba.map(bits).collect())
+        } else {
+            Texels::Float(rgba.collect())
+        }
     }
-    let rgba: Box<dyn Iterator<Item = Vec4>> = match c {
-        1 => Box::new(each::<1>(samples)),
-        2 => Box::new(each::<2>(samples)),
-        3 => Box::new(each::<3>(samples)),
-        _ => Box::new(each::<4>(samples)),
-    };
-    if half {
-        let bits = |v: Vec4| {
-            let h = v
-                .to_array()
-                .map(|x| half::f16::from_f32(x).to_bits() as u64);
-            h[0] | h[1] << 16 | h[2] << 32 | h[3] << 48
-        };
-        Texels::Half(rgba.map(bits).collect())
-    } else {
-        Texels::Float(rgba.collect())
+    match c {
+        1 => each::<1>(samples, half),
+        2 => each::<2>(samples, half),
+        3 => each::<3>(samples, half),
+        _ => each::<4>(samples, half),
     }
 }
 

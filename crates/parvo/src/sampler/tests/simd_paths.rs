@@ -1,0 +1,206 @@
+//! The SIMD paths against the portable one: bit for bit on 8-bit RGB(A)
+//! pyramids (their 16-bit copy) and on textures read through the texture
+//! cache, for every SIMD filter, wrap pair and level setting.
+
+use super::*;
+
+/// Checks that `tex` samples the same with the SIMD path as without, for
+/// every SIMD filter, wrap pair and a few level settings; returns the cases.
+fn agree_with_and_without_simd(tex: &MipPyramid, coords: &[TexCoord2D], what: &str) -> usize {
+    let mut checked = 0;
+    for f in [
+        Filter::Nearest,
+        Filter::Bilinear,
+        Filter::Trilinear,
+        Filter::Fpa,
+    ] {
+        for wu in Wrap::ALL {
+            for (j, wv) in Wrap::ALL.into_iter().enumerate() {
+                let mut s = Sampler::new(f);
+                s.wrap_u = wu;
+                s.wrap_v = wv;
+                s.border = Vec4::new(0.25, 0.5, 1.0, 0.75);
+                s.max_aniso = [16.0, 4.5, 64.0, 1.0][j];
+                s.lod_bias = [0.0, 0.0, -0.7, 1.3][j];
+                s.min_lod = [0.0, 0.5, -1.0, 0.0][j];
+                s.max_lod = [1000.0, 3.25, 1000.0, 2.0][j];
+                let mut fast = vec![Vec4::ZERO; coords.len()];
+                let mut slow = vec![Vec4::ZERO; coords.len()];
+                s.sample_batch(tex, coords, &mut fast);
+                s.sample_batch_with(tex, coords, &mut slow, false, None);
+                for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
+                    let (a, b) = (
+                        a.to_array().map(f32::to_bits),
+                        b.to_array().map(f32::to_bits),
+                    );
+                    assert_eq!(a, b, "{what} {f:?} {wu:?}/{wv:?} #{k} {:?}", coords[k]);
+                }
+                // Batches of every length agree too (padding, flushes).
+                for len in [1usize, 7, 9, 64] {
+                    let mut part = vec![Vec4::ZERO; len];
+                    s.sample_batch(tex, &coords[100..100 + len], &mut part);
+                    let bits = |v: &[Vec4]| {
+                        v.iter()
+                            .map(|c| c.to_array().map(f32::to_bits))
+                            .collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(&part), bits(&slow[100..100 + len]));
+                }
+                checked += 1;
+            }
+        }
+    }
+    checked
+}
+
+/// Lookups for the agreement of the SIMD and scalar paths: every size,
+/// anisotropy and angle, texel centres and edges, non-finite values.
+fn simd_coords() -> Vec<TexCoord2D> {
+    let mut x = 0x2545_f491_4f6c_dd1du64;
+    let mut rnd = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let specials = [
+        f32::NAN,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        1e30,
+        -1e30,
+        0.0,
+        1e-40,
+    ];
+    let mut coords = Vec::new();
+    for k in 0..1500 {
+        let size = (rnd() * 16.0 - 12.0).exp2();
+        let aniso = 1.0 + 20.0 * rnd() * rnd();
+        let a = rnd() * std::f32::consts::TAU;
+        let (c, s) = (a.cos(), a.sin());
+        let mut tc = TexCoord2D {
+            u: rnd() * 8.0 - 4.0,
+            v: rnd() * 8.0 - 4.0,
+            dudx: size * aniso * c,
+            dvdx: size * aniso * s * (0.5 + rnd()),
+            dudy: -size * s,
+            dvdy: size * c,
+        };
+        match k % 10 {
+            // Texel centres, edges and exact powers of two.
+            0 => {
+                tc.u = (rnd() * 64.0).floor() / 64.0;
+                tc.dudx = 2f32.powi(-((k % 12) as i32));
+                tc.dvdx = 0.0;
+                tc.dudy = 0.0;
+                tc.dvdy = 0.0;
+            }
+            1 => {
+                tc.u = specials[k / 10 % specials.len()];
+                tc.dvdy = specials[k / 70 % specials.len()];
+            }
+            2 => tc = TexCoord2D::point(tc.u * 1e6, tc.v * 1e-6),
+            _ => {}
+        }
+        coords.push(tc);
+    }
+    coords
+}
+
+#[test]
+fn simd_and_scalar_paths_agree_bit_for_bit() {
+    let coords = simd_coords();
+    let textures = [
+        (64, 64, 3, ColorSpace::Srgb),
+        (64, 64, 4, ColorSpace::Srgb),
+        (37, 23, 3, ColorSpace::Srgb),
+        (23, 37, 4, ColorSpace::Linear),
+        (100, 3, 3, ColorSpace::Linear),
+        (1, 1, 3, ColorSpace::Srgb),
+        (3, 1, 4, ColorSpace::Srgb),
+    ];
+    let mut checked = 0;
+    for (i, &(w, h, ch, cs)) in textures.iter().enumerate() {
+        let tex = random_u8_pyramid(w, h, ch, cs, 11 + i as u64);
+        checked += agree_with_and_without_simd(&tex, &coords, &format!("{w}x{h}x{ch}"));
+    }
+    assert_eq!(checked, textures.len() * 4 * 16);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_simd_path_runs_where_avx2_is_available() {
+    let tex = random_u8_pyramid(64, 32, 3, ColorSpace::Srgb, 5);
+    let s = Sampler::new(Filter::Trilinear).sanitized();
+    let mut out = [Vec4::ZERO; 4];
+    let coords = [TexCoord2D::point(0.3, 0.7); 4];
+    let pyr = Pyramid::from_linear16(tex.linear16().expect("8-bit RGB has a copy"));
+    let ran = pyr.sample_batch_simd(&s, &coords, &mut out);
+    assert_eq!(ran, simd::enabled());
+    assert_eq!(simd::enabled(), is_x86_feature_detected!("avx2"));
+    // Formats it does not handle fall back.
+    let grey = random_u8_pyramid(8, 8, 1, ColorSpace::Srgb, 5);
+    assert!(grey.linear16().is_none());
+    let pyr = Pyramid::new(&grey, U8::<1, true>::new());
+    assert!(!pyr.sample_batch_simd(&s, &coords, &mut out));
+    let mut ewa = s;
+    ewa.filter = Filter::Ewa;
+    let pyr = Pyramid::from_linear16(tex.linear16().expect("8-bit RGB has a copy"));
+    assert!(!pyr.sample_batch_simd(&ewa, &coords, &mut out));
+}
+
+/// A texture read through the texture cache takes the AVX2 path too, with
+/// the scalar path's results bit for bit, for every tile layout (tiles
+/// smaller than a level, levels smaller than a tile, tiles cut at the
+/// right and bottom edges) and with a cache that keeps a single tile.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn simd_and_scalar_paths_agree_through_the_texture_cache() {
+    use crate::mipmap::MipOptions;
+    use crate::tiled::{TextureCache, TxFormat, TxOptions};
+    let dir = std::env::temp_dir().join(format!("parvo-sampler-tiles-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let coords = simd_coords();
+    let mut checked = 0;
+    // Halves without alpha are kept as halves (converted by F16C in the
+    // AVX2 path), the others as floats.
+    for (i, &(w, h, ch, tile, format)) in [
+        (64u32, 64u32, 3u8, 16u32, TxFormat::Half),
+        (64, 64, 3, 16, TxFormat::Float),
+        (37, 23, 4, 8, TxFormat::Half),
+        (100, 3, 1, 32, TxFormat::Half),
+        (23, 37, 2, 64, TxFormat::Float),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let p = random_u8_pyramid(w, h, ch, ColorSpace::Srgb, 40 + i as u64);
+        let path = dir.join(format!("t{i}.exr"));
+        let options = TxOptions {
+            tile,
+            format,
+            mip: MipOptions::default(),
+        };
+        p.write_tx(&path, &options).unwrap();
+        for cache in [TextureCache::new(1), TextureCache::new(1 << 30)] {
+            let load = crate::io::LoadOptions::default();
+            let tex =
+                MipPyramid::open_cached(&path, &load, &MipOptions::default(), &cache).unwrap();
+            assert!(tex.is_cached());
+            checked +=
+                agree_with_and_without_simd(&tex, &coords, &format!("tiled {w}x{h}x{ch}/{tile}"));
+            assert!(tex.take_error().is_none());
+            // The tiled view's AVX2 path runs where the CPU has AVX2.
+            let source = tex.external().unwrap().as_any();
+            let source = source.downcast_ref::<crate::tiled::TiledSource>().unwrap();
+            let cursor = tiles::TileCursor::new(&source.file);
+            let pyr = Pyramid::tiled(formats::Tiles(&cursor));
+            let s = Sampler::new(Filter::Trilinear).sanitized();
+            let mut out = [Vec4::ZERO; 4];
+            let ran = pyr.sample_batch_simd(&s, &[TexCoord2D::point(0.3, 0.7); 4], &mut out);
+            assert_eq!(ran, simd::enabled());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(checked, 5 * 2 * 4 * 16);
+}
