@@ -242,9 +242,15 @@ class Scene:
         shading: Optional[str] = None,
         ambient: Optional[Vec] = None,
         cull_backfaces: Optional[bool] = None,
+        texture_cache_mib: Optional[int] = None,
     ) -> "Scene":
         """``shading`` (``"flat"``, ``"gouraud"``, ``"gouraud-separate"``,
-        ``"phong"``), the global ambient ``a_glob``, back-face culling."""
+        ``"phong"``), the global ambient ``a_glob``, back-face culling, and
+        the texture cache's cap in MiB that the scene asks for
+        (``[texture_cache] max_mib``: set on the process's cache,
+        ``TextureCache.global_cache()``, when the scene is resolved)."""
+        if texture_cache_mib is not None:
+            self._merge("texture_cache", {"max_mib": int(texture_cache_mib)})
         if shading is not None:
             self._doc["shading"] = shading
             self._changed()

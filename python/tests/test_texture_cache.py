@@ -94,3 +94,24 @@ def test_the_global_cache_and_bad_caps():
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="max_mib"):
             parvo.TextureCache(bad)
+
+
+def test_a_scene_sets_the_global_cache_cap(tmp_path):
+    g = parvo.TextureCache.global_cache()
+    before = g.max_mib
+    try:
+        s = parvo.Scene(32, 18)
+        assert s.resolve().texture_cache_mib is None
+        assert g.max_mib == before, "a scene without [texture_cache] leaves the cap"
+        s.set_options(texture_cache_mib=48)
+        assert s.resolve().texture_cache_mib == 48
+        assert g.max_mib == 48
+        path = tmp_path / "s.toml"
+        path.write_text("[texture_cache]\nmax_mib = 96\n")
+        assert parvo.Scene.load(path).resolve().texture_cache_mib == 96
+        assert g.max_mib == 96
+        path.write_text("[texture_cache]\nmax_mib = 0\n")
+        with pytest.raises(ValueError, match=r"s\.toml.*texture_cache\.max_mib"):
+            parvo.Scene.load(path).resolve()
+    finally:
+        g.max_mib = before

@@ -96,9 +96,10 @@ pub struct Args {
     pub max_texture_mib: u64,
     /// Memory cap of the texture cache, in MiB: tiled, mip-mapped texture
     /// files (`parvo maketx`) are read tile by tile through it, whatever
-    /// their size (docs/textures-tiled.md).
-    #[arg(long, value_name = "MIB", default_value_t = TextureCache::DEFAULT_CAPACITY >> 20, value_parser = arg_values::cache_mib)]
-    pub texture_cache_mib: u64,
+    /// their size (docs/textures-tiled.md). Over a scene's `[texture_cache]
+    /// max_mib` [default: the scene's, else 1024].
+    #[arg(long, value_name = "MIB", value_parser = arg_values::cache_mib)]
+    pub texture_cache_mib: Option<u64>,
     /// Convert untiled textures (PNG, JPEG, plain EXR) once into tiled,
     /// mip-mapped files in DIR (named by a hash of the input and the
     /// settings, so later runs reuse them) and read those through the
@@ -158,7 +159,14 @@ pub fn run(args: Args) -> CliResult {
     let input = sniff::classify(&args.scene)?;
     outpath::check_output(&args.output, [args.scene.as_path()])?;
     let pool = thread_pool(args.threads)?;
-    TextureCache::global().set_capacity(args.texture_cache_mib.saturating_mul(1 << 20));
+    // The cap: the flag's, else the scene's (set once it is loaded), else
+    // the default.
+    TextureCache::global().set_capacity(
+        args.texture_cache_mib
+            .map_or(TextureCache::DEFAULT_CAPACITY, |m| {
+                m.saturating_mul(1 << 20)
+            }),
+    );
     if let Some(dir) = &args.auto_tx {
         let dir = if dir.as_os_str().is_empty() {
             default_tx_dir()
@@ -190,6 +198,9 @@ pub fn run(args: Args) -> CliResult {
     }
     pool.install(|| {
         let mut scene = Scene::load_with_limits(&args.scene, &args.scene_limits())?;
+        if args.texture_cache_mib.is_none() {
+            scene.apply_texture_cache();
+        }
         check_warnings(&scene.warnings, args.strict)?;
         refuse_overwriting_inputs(&args.output, &scene)?;
         RenderSettings {

@@ -171,19 +171,9 @@ fn renders_from_the_tiled_file_match_renders_from_the_png() {
     }
 }
 
-#[test]
-fn the_texture_cache_cap_does_not_change_the_render_and_stats_report_it() {
-    let dir = temp_dir("maketx-cache");
-    let input = dir.join("in.png");
-    write_texture(&input, 1024, 1024);
-    let tx = dir.join("in.exr");
-    assert!(parvo(&["maketx", s(&input), "-o", s(&tx), "--tile", "16"])
-        .status
-        .success());
-    let scene_path = dir.join("s.toml");
-    // The texture seen from above, filling the frame: levels 1 and 2
-    // (several MiB of tiles) are sampled.
-    let text = r#"
+/// A tiled `in.exr` seen from above, filling the frame: levels 1 and 2
+/// (several MiB of tiles) are sampled.
+const TOP_DOWN: &str = r#"
 [camera]
 eye = [0.0, 1.0, 0.0]
 target = [0.0, 0.0, 0.0]
@@ -202,6 +192,18 @@ layers = [{ texture = "t", mode = "replace" }]
 material = "m"
 plane = { size = [2.0, 2.0] }
 "#;
+
+#[test]
+fn the_texture_cache_cap_does_not_change_the_render_and_stats_report_it() {
+    let dir = temp_dir("maketx-cache");
+    let input = dir.join("in.png");
+    write_texture(&input, 1024, 1024);
+    let tx = dir.join("in.exr");
+    assert!(parvo(&["maketx", s(&input), "-o", s(&tx), "--tile", "16"])
+        .status
+        .success());
+    let scene_path = dir.join("s.toml");
+    let text = TOP_DOWN;
     std::fs::write(&scene_path, text).unwrap();
     let render = |name: &str, mib: &str| {
         let out = dir.join(name);
@@ -242,6 +244,53 @@ plane = { size = [2.0, 2.0] }
         "0",
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
+/// `[texture_cache] max_mib` in a scene sets the cache's cap; the flag, when
+/// given, wins; without either the cap is the default 1024 MiB.
+#[test]
+fn a_scene_sets_the_texture_cache_cap_and_the_flag_overrides_it() {
+    let dir = temp_dir("maketx-scene-cap");
+    let input = dir.join("in.png");
+    write_texture(&input, 1024, 1024);
+    let tx = dir.join("in.exr");
+    assert!(parvo(&["maketx", s(&input), "-o", s(&tx), "--tile", "16"])
+        .status
+        .success());
+    let plain = dir.join("plain.toml");
+    std::fs::write(&plain, TOP_DOWN).unwrap();
+    let capped = dir.join("capped.toml");
+    std::fs::write(&capped, format!("[texture_cache]\nmax_mib = 1\n{TOP_DOWN}")).unwrap();
+    let render = |scene: &Path, out: &str, flag: &[&str]| {
+        let out = dir.join(out);
+        let mut args = vec!["render", s(scene), "-o", s(&out), "--stats"];
+        args.extend_from_slice(flag);
+        let o = parvo(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let line = String::from_utf8_lossy(&o.stdout).into_owned();
+        let v: serde_json::Value = serde_json::from_str(line.trim()).unwrap();
+        (std::fs::read(&out).unwrap(), v["texture_cache"].clone())
+    };
+    let (a, ca) = render(&capped, "a.png", &[]);
+    assert_eq!(ca["capacity_bytes"], 1 << 20, "{ca}");
+    assert!(ca["evictions"].as_u64().unwrap() > 0, "{ca}");
+    let (b, cb) = render(&capped, "b.png", &["--texture-cache-mib", "4096"]);
+    assert_eq!(cb["capacity_bytes"], 4096u64 << 20, "{cb}");
+    assert_eq!(cb["evictions"], 0, "{cb}");
+    let (c, cc) = render(&plain, "c.png", &[]);
+    assert_eq!(cc["capacity_bytes"], 1u64 << 30, "{cc}");
+    assert!(a == b && b == c, "the cache's cap changed the image");
+    // A cap out of range is an error naming the field and its line.
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, format!("[texture_cache]\nmax_mib = 0\n{TOP_DOWN}")).unwrap();
+    let o = parvo(&["render", s(&bad), "-o", s(&dir.join("x.png"))]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("bad.toml") && e.contains("line 1") && e.contains("texture_cache.max_mib"),
+        "{e}"
+    );
+    assert!(!dir.join("x.png").exists());
 }
 
 #[test]

@@ -55,6 +55,13 @@ impl PyScene {
     fn light_count(&self) -> usize {
         self.scene.lights.len()
     }
+    /// The texture cache's cap the scene asks for (`[texture_cache]
+    /// max_mib`), in MiB; None if it asks for none. Loading sets it on the
+    /// process's cache (`TextureCache.global_cache()`).
+    #[getter]
+    fn texture_cache_mib(&self) -> Option<u64> {
+        self.scene.texture_cache_bytes.map(|b| b >> 20)
+    }
     /// Files read while loading.
     #[getter]
     fn input_files(&self) -> Vec<PathBuf> {
@@ -79,6 +86,7 @@ impl PyScene {
 #[pyfunction]
 pub(crate) fn load_scene(py: Python<'_>, path: PathBuf) -> PyResult<PyScene> {
     let scene = py.detach(|| Scene::load(&path)).map_err(py_err)?;
+    scene.apply_texture_cache();
     Ok(PyScene { scene })
 }
 
@@ -97,7 +105,10 @@ pub(crate) fn scene_from_toml(
     Ok(PyScene { scene })
 }
 
-/// Scene text parsed and resolved as scene files are, with the default limits.
+/// Scene text parsed and resolved as scene files are, with the default
+/// limits; its `[texture_cache]` cap, if any, set on the process's cache.
 pub(crate) fn scene_from_text(text: &str, path: &Path, base_dir: &Path) -> parvo::Result<Scene> {
-    Scene::from_toml(text, path, base_dir, &SceneLimits::default())
+    let scene = Scene::from_toml(text, path, base_dir, &SceneLimits::default())?;
+    scene.apply_texture_cache();
+    Ok(scene)
 }

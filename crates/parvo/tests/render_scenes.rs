@@ -245,3 +245,21 @@ fn radii_and_heights_must_be_positive() {
         assert!(msg.contains("positive"), "{shape}: message {msg}");
     }
 }
+
+#[test]
+fn texture_cache_cap_is_read_and_checked() {
+    assert_eq!(parse("").unwrap().texture_cache_bytes, None);
+    let s = parse("[texture_cache]\nmax_mib = 64\n").unwrap();
+    assert_eq!(s.texture_cache_bytes, Some(64 << 20));
+    for bad in ["0", "1048577"] {
+        let (loc, msg) = scene_error(&format!("\n[texture_cache]\nmax_mib = {bad}\n"));
+        assert!(
+            loc.starts_with("line 2") && loc.contains("texture_cache.max_mib"),
+            "{loc}"
+        );
+        assert!(msg.contains("expected 1 to 1048576"), "{msg}");
+    }
+    let (loc, msg) = scene_error("[texture_cache]\nmax_mb = 64\n");
+    assert!(loc.starts_with("line 2"), "{loc}");
+    assert!(msg.contains("max_mb"), "{msg}");
+}

@@ -250,10 +250,11 @@ fn model_scene(
 
 pub(super) fn load(task: &Task) -> Result<Loaded> {
     match task.input {
-        TaskInput::Scene => Ok(Loaded::Scene(Arc::new(Scene::load_with_limits(
-            &task.input_path,
-            &SceneLimits::default(),
-        )?))),
+        TaskInput::Scene => {
+            let scene = Scene::load_with_limits(&task.input_path, &SceneLimits::default())?;
+            scene.apply_texture_cache();
+            Ok(Loaded::Scene(Arc::new(scene)))
+        }
         TaskInput::Model { .. } => {
             let options = AssetOptions {
                 up: task.settings.up,

@@ -123,6 +123,8 @@ pub struct SceneFile {
     #[serde(default)]
     pub cull_backfaces: bool,
     #[serde(default)]
+    pub texture_cache: Option<Spanned<TextureCacheDesc>>,
+    #[serde(default)]
     pub textures: BTreeMap<String, Spanned<TextureDesc>>,
     #[serde(default)]
     pub materials: BTreeMap<String, Spanned<MaterialDesc>>,
@@ -184,6 +186,14 @@ impl Default for ImageDesc {
             spp: 1,
         }
     }
+}
+
+/// `[texture_cache]`: the memory cap of the texture cache the scene's
+/// tiled textures are read through.
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub struct TextureCacheDesc {
+    pub max_mib: u64,
 }
 
 #[derive(Deserialize, Debug)]

@@ -153,6 +153,20 @@ impl Resolver<'_> {
             ShadingName::Phong => ShadingMode::Phong,
         };
         scene.cull_backfaces = file.cull_backfaces;
+        if let Some(c) = &file.texture_cache {
+            let mib = c.get_ref().max_mib;
+            if !(1..=Scene::MAX_TEXTURE_CACHE_MIB).contains(&mib) {
+                return Err(self.err(
+                    Some(c.span().start),
+                    "texture_cache.max_mib",
+                    format!(
+                        "{mib}: expected 1 to {} (MiB)",
+                        Scene::MAX_TEXTURE_CACHE_MIB
+                    ),
+                ));
+            }
+            scene.texture_cache_bytes = Some(mib << 20);
+        }
 
         // Textures
         let mut tex_index = BTreeMap::new();

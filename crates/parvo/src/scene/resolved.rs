@@ -60,9 +60,36 @@ pub struct Scene {
     /// Problems that did not stop loading (a missing texture of an asset),
     /// each naming the file and the place.
     pub warnings: Vec<String>,
+    /// The texture cache's cap the scene asks for (`[texture_cache]
+    /// max_mib`), bytes; None: the process's cache as it is. Applied by
+    /// [`Scene::apply_texture_cache`].
+    pub texture_cache_bytes: Option<u64>,
 }
 
 impl Scene {
+    /// The largest `[texture_cache] max_mib`: 1 TiB, like `parvo render
+    /// --texture-cache-mib`.
+    pub const MAX_TEXTURE_CACHE_MIB: u64 = 1 << 20;
+
+    /// Sets the process's texture cache ([`TextureCache::global`], which
+    /// every scene's tiled textures are read through) to the cap the scene
+    /// asks for, if it asks for one; returns the cap now in force. The
+    /// cache is one a process (as OpenImageIO's texture system is to a
+    /// renderer), so the cap stays for the scenes rendered after: front
+    /// ends call this once a scene is loaded (`parvo render`, unless
+    /// `--texture-cache-mib` is given; batch tasks; Python's
+    /// `load_scene`). Loading reads no tile, so the cap holds for the whole
+    /// render.
+    ///
+    /// [`TextureCache::global`]: crate::TextureCache::global
+    pub fn apply_texture_cache(&self) -> u64 {
+        let cache = crate::TextureCache::global();
+        if let Some(bytes) = self.texture_cache_bytes {
+            cache.set_capacity(bytes);
+        }
+        cache.capacity()
+    }
+
     /// Points every material layer that does not use its texture's alpha
     /// (the colour layers of an opaque material, a bump layer reading a
     /// colour channel, ...) at a copy of the texture without alpha, so that

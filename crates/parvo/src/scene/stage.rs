@@ -87,6 +87,7 @@ impl Asset {
             lights: light_rig(&camera),
             input_files: self.input_files.clone(),
             warnings: self.warnings.clone(),
+            texture_cache_bytes: None,
         }
     }
 }
