@@ -374,10 +374,10 @@ def peers_mask_pixels(peers, width, height):
         return None
 
 
-def run_peer(peers, script, out_dir, args):
+def run_peer(peers, script, out_dir, args, extra=()):
     env = dict(os.environ, LP_NUM_THREADS=str(args.threads), PEERS_OUT=str(out_dir))
     cmd = [sys.executable, peers / script, "--width", args.width, "--height", args.height,
-           "--frames", args.frames, "--out", out_dir]
+           "--frames", args.frames, "--out", out_dir, *extra]
     p = run(cmd, env=env, check=False)
     if p.returncode != 0:
         return {"ok": False, "error": (p.stderr or p.stdout).strip()[-2000:]}

@@ -21,6 +21,11 @@ Parts (--only):
   phong_spheres, parvo and llvmpipe at each size.
 - triangles: one lit, textured UV sphere of 1k .. 1M triangles (slices x
   stacks) with phong_spheres' lights, phong and gouraud shading.
+- finer: phong_spheres with every sphere's slices and stacks multiplied by
+  K = 1, 2, 4, 8 (19,842 to 1,305,602 triangles), parvo and llvmpipe
+  (the peer's `--subdiv K`: the same meshes), at --width x --height.
+  With matrix, the report opens with issue 18's table: every row of it from
+  this one run.
 - texture: plane_grazing with a generated checker of 256 .. 8192 texels
   (PNG files in a temp dir, 8-texel checks, uv repeat scaled so the picture
   stays the same: only the texture's size changes), trilinear and fpa;
@@ -65,7 +70,9 @@ FILTERS = ["nearest", "bilinear", "trilinear", "fpa", "ewa", "area"]
 SHADINGS = ["flat", "gouraud", "gouraud-separate", "phong"]
 PEER_OF = {"nearest": "nearest", "bilinear": "bilinear", "trilinear": "trilinear",
            "fpa": "aniso16", "ewa": "aniso16", "area": "aniso16"}
-PARTS = ["matrix", "resolution", "triangles", "texture", "lights", "aniso"]
+PARTS = ["matrix", "resolution", "triangles", "finer", "texture", "lights", "aniso"]
+# phong_spheres with every sphere's slices and stacks times K (the peer's --subdiv K).
+SUBDIVS = [1, 2, 4, 8]
 RESOLUTIONS = [(854, 480), (1280, 720), (1920, 1080), (2560, 1440), (3840, 2160)]
 # (slices, stacks) of a UV sphere: 2 * slices * (stacks - 1) triangles.
 SPHERES = [(32, 16), (64, 32), (128, 64), (256, 128), (512, 256), (1024, 512)]
@@ -151,6 +158,16 @@ def phong_variant(shading="phong", lights=None):
     return text
 
 
+def finer_spheres(k):
+    """phong_spheres with every sphere's slices and stacks multiplied by k,
+    as the llvmpipe peer's `--subdiv k` makes them."""
+    text = phong_variant("phong")
+    new, n = re.subn(r"slices = 64, stacks = 32", f"slices = {64 * k}, stacks = {32 * k}", text)
+    if n != 5:
+        raise ValueError(f"expected five 64 x 32 spheres in {PHONG}, found {n}")
+    return new
+
+
 def sphere_scene(slices, stacks, shading):
     """One textured UV sphere (radius 2.6, two thirds of the picture's
     height) and phong_spheres' camera, lights and texture."""
@@ -218,18 +235,19 @@ class Runner:
             out["other_ms"] = max(0.0, out["render_ms"] - out["setup_ms"] - out["raster_ms"] - out["shade_ms"])
         return out
 
-    def peer(self, script, width, height, frames):
-        """{mode: finish median ms} of one peer script run ("phong" for phong_spheres)."""
+    def peer(self, script, width, height, frames, extra=(), tag=""):
+        """{mode: finish median ms} of one peer script run ("phong" for phong_spheres);
+        `tag` is what `extra` adds to the name of its JSON file (`_subdiv2`)."""
         if not self.peers_ok:
             return {}
         args = SimpleNamespace(threads=self.a.threads, width=width, height=height, frames=frames)
         out_dir = self.a.out / "llvmpipe"
         out_dir.mkdir(parents=True, exist_ok=True)
-        r = bench.run_peer(self.a.peers, script, out_dir, args)
+        r = bench.run_peer(self.a.peers, script, out_dir, args, list(extra))
         if not r["ok"]:
             log(f"llvmpipe {script} failed: {bench.headline(r['error'])}")
             return {}
-        j = json.load(open(out_dir / f"{script[:-3]}_{width}x{height}.json"))
+        j = json.load(open(out_dir / f"{script[:-3]}_{width}x{height}{tag}.json"))
         if "modes" in j:
             return {m: v["time_finish"]["median_ms"] for m, v in j["modes"].items()}
         return {"phong": j["time_finish"]["median_ms"]}
@@ -353,6 +371,21 @@ def part_triangles(rn, a):
     return {"points": pts, "width": W, "height": H, "frames": a.sweep_frames}
 
 
+def part_finer(rn, a):
+    """phong_spheres with K times finer spheres, parvo and llvmpipe."""
+    pts = []
+    W, H = a.width, a.height
+    for k in a.subdivs:
+        n = 5 * sphere_triangles(64 * k, 32 * k) + 2
+        log(f"finer spheres x{k} ({n:,} triangles)")
+        L = rn.peer("phong_spheres_gl.py", W, H, a.sweep_frames, ["--subdiv", str(k)],
+                    f"_subdiv{k}" if k != 1 else "")
+        scene = rn.scene_file(f"finer_{k}", finer_spheres(k))
+        pts.append({"subdiv": k, "triangles": n, "llvmpipe": L.get("phong"),
+                    "parvo": rn.parvo(scene, f"finer_{k}", W, H, a.sweep_frames)})
+    return {"points": pts, "width": W, "height": H, "frames": a.sweep_frames}
+
+
 def part_texture(rn, a):
     pts = []
     W, H = a.width, a.height
@@ -420,6 +453,51 @@ def split(p):
     return " / ".join(fms(p.get(k)) for k in PHASES)
 
 
+# Issue 18's table: (label, where the parvo figure is, where llvmpipe's is, target ratio).
+ISSUE18_ROWS = [
+    ("plane_grazing trilinear", ("matrix", "plane_grazing", "trilinear"), ("matrix", "trilinear"), 0.5),
+    ("plane_grazing fpa (16x) vs llvmpipe **trilinear**", ("matrix", "plane_grazing", "fpa"),
+     ("matrix", "trilinear"), 1.5),
+    ("phong_spheres (19,842 triangles, 3 lights)", ("matrix", "phong_spheres", "trilinear"),
+     ("matrix", "phong"), 0.5),
+    ("phong_spheres with 8x finer spheres (1.3 M triangles)", ("finer", 8), ("finer", 8), 0.5),
+    ("same, 4x finer (325 k triangles)", ("finer", 4), ("finer", 4), 0.5),
+]
+
+
+def issue18_row(P, where):
+    """(parvo ms, llvmpipe ms) of one row of ISSUE18_ROWS, None where not run."""
+    (pw, lw) = where
+    if pw[0] == "matrix":
+        m = P.get("matrix")
+        if not m:
+            return None, None
+        scene, f = pw[1], pw[2]
+        row = next((r for r in m["rows"] if r["scene"] == scene and r["filter"] == f
+                    and r["shading"] in ("—", "phong")), None)
+        if row is None:
+            return None, None
+        peer = row["llvmpipe_ms"]
+        if lw[1] == "trilinear":
+            peer = next((r["llvmpipe_ms"] for r in m["rows"]
+                         if r["scene"] == "plane_grazing" and r["filter"] == "trilinear"), None)
+        return g(row["parvo"]), peer
+    t = P.get("finer")
+    pt = next((p for p in (t or {}).get("points", []) if p["subdiv"] == pw[1]), None)
+    if pt is None:
+        return None, None
+    return g(pt["parvo"]), pt["llvmpipe"]
+
+
+def issue18_table(P):
+    L = ["## Issue 18: parvo against llvmpipe, every row from this run", "",
+         "| work | parvo ms | llvmpipe ms | parvo / llvmpipe | target |", "|---|---:|---:|---:|---:|"]
+    for label, pw, lw, target in ISSUE18_ROWS:
+        p, lv = issue18_row(P, (pw, lw))
+        L.append(f"| {label} | {fms(p)} | {fms(lv)} | {fratio(p, lv)} | <= {target} |")
+    return L + [""]
+
+
 def report(S):
     L = [f"# parvo benchmark suite ({S['date']})", "",
          f"{S['cpu']} ({S['cpu_count']} CPUs), {S['threads']} threads, parvo {S['git']}, "
@@ -445,6 +523,8 @@ def report(S):
             L.append(f"| {r['scene']} | {r['shading']} | {r['filter']} | {fms(g(p))} | {split(p)} | "
                      f"{r['peer_mode']} | {fms(r['llvmpipe_ms'])} | {fratio(g(p), r['llvmpipe_ms'])} |")
         L.append("")
+    if "matrix" in P or "finer" in P:
+        L += issue18_table(P)
     if "resolution" in P:
         L += ["## Frame time against resolution", "",
               "| size | Mpixel | parvo plane trilinear | llvmpipe | ratio | parvo plane fpa | llvmpipe aniso16 "
@@ -468,6 +548,16 @@ def report(S):
             ph, go = pt["parvo"]["phong"], pt["parvo"]["gouraud"]
             L.append(f"| {pt['slices']} x {pt['stacks']} | {pt['triangles']:,} | {fms(g(ph))} | {split(ph)} | "
                      f"{fms(g(go))} | {split(go)} |")
+        L.append("")
+    if "finer" in P:
+        t = P["finer"]
+        L += [f"## phong_spheres with finer spheres ({t['width']}x{t['height']}, parvo and llvmpipe)", "",
+              "| spheres | triangles | parvo ms | split | llvmpipe ms | parvo / llvmpipe |",
+              "|---|---:|---:|---|---:|---:|"]
+        for pt in t["points"]:
+            p = pt["parvo"]
+            L.append(f"| {64 * pt['subdiv']} x {32 * pt['subdiv']} (x{pt['subdiv']}) | {pt['triangles']:,} | "
+                     f"{fms(g(p))} | {split(p)} | {fms(pt['llvmpipe'])} | {fratio(g(p), pt['llvmpipe'])} |")
         L.append("")
     if "texture" in P:
         t = P["texture"]
@@ -672,12 +762,14 @@ def main():
     if bad:
         sys.exit(f"suite: unknown part(s) {bad}; expected {PARTS}")
     a.resolutions, a.spheres, a.texture_sizes = RESOLUTIONS, SPHERES, TEXTURE_SIZES
+    a.subdivs = SUBDIVS
     a.light_counts, a.aniso = LIGHT_COUNTS, ANISO
     if a.quick:
         a.width, a.height, a.aniso_width, a.aniso_height = 480, 270, 320, 180
         a.frames = a.sweep_frames = 2
         a.resolutions = [(320, 180), (640, 360)]
         a.spheres = SPHERES[:2]
+        a.subdivs = [1, 2]
         a.texture_sizes = [256, 512]
         a.light_counts = [1, 4]
         a.aniso = [1, 4]

@@ -55,6 +55,33 @@ class GeneratedScenes(unittest.TestCase):
         doc = tomllib.loads(suite.phong_variant("flat"))
         self.assertEqual([light["type"] for light in doc["lights"]], ["point", "directional", "spot"])
 
+    def test_finer_spheres_multiply_every_sphere(self):
+        doc = tomllib.loads(suite.finer_spheres(8))
+        spheres = [o["sphere"] for o in doc["objects"] if "sphere" in o]
+        self.assertEqual(len(spheres), 5)
+        self.assertTrue(all((s["slices"], s["stacks"]) == (512, 256) for s in spheres))
+        # The peer's --subdiv 8 scene: about 1.3 M triangles.
+        self.assertEqual(5 * suite.sphere_triangles(512, 256) + 2, 1_305_602)
+
+    def test_issue18_table_takes_each_row_from_its_part(self):
+        ok = lambda ms: {"ok": True, "render_ms": ms}  # noqa: E731
+        P = {"matrix": {"rows": [
+                {"scene": "plane_grazing", "shading": "—", "filter": "trilinear", "parvo": ok(10.0),
+                 "llvmpipe_ms": 20.0},
+                {"scene": "plane_grazing", "shading": "—", "filter": "fpa", "parvo": ok(30.0),
+                 "llvmpipe_ms": 60.0},
+                {"scene": "phong_spheres", "shading": "phong", "filter": "trilinear", "parvo": ok(5.0),
+                 "llvmpipe_ms": 4.0}]},
+             "finer": {"points": [{"subdiv": 4, "parvo": ok(9.0), "llvmpipe": 3.0},
+                                  {"subdiv": 8, "parvo": {"ok": False}, "llvmpipe": 7.0}]}}
+        rows = [ln for ln in suite.issue18_table(P) if ln.startswith("| ") and "work" not in ln]
+        self.assertEqual(len(rows), 5)
+        self.assertIn("| 10.0 | 20.0 | 0.50 |", rows[0])
+        self.assertIn("| 30.0 | 20.0 | 1.50 |", rows[1])  # fpa against llvmpipe's trilinear
+        self.assertIn("| 5.00 | 4.00 | 1.25 |", rows[2])
+        self.assertIn("| — | 7.00 | — |", rows[3])  # 8x: parvo failed
+        self.assertIn("| 9.00 | 3.00 | 3.00 |", rows[4])
+
     def test_sphere_scene(self):
         doc = tomllib.loads(suite.sphere_scene(256, 128, "phong"))
         self.assertEqual(len(doc["objects"]), 1)
