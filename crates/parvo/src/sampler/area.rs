@@ -33,6 +33,10 @@
 //! (rows for a footprint wider than tall, else columns), so the number of
 //! nodes is the footprint's shorter extent, in texels of the level read.
 //!
+//! Exact cells with repeat in both directions (the common case) take
+//! `area_rep`: the same sum, its chords from exact integer differences, in
+//! passes over chunks of nodes (AVX2 in `area_simd`, bit-identical).
+//!
 //! # The level
 //!
 //! Level 0 is exact up to the quadrature across lines. It costs one node
@@ -56,6 +60,7 @@
 //! lookup by about 2 (2 max_aniso + 1) AREA_TEXELS (a node per line and
 //! two per span).
 
+use super::area_rep::{self, MAX_SPANS};
 use super::formats::Format;
 use super::level::Level;
 use super::lod::{fast_log2, Footprint, LookupInfo};
@@ -117,9 +122,6 @@ pub(super) fn area_extent(fp: &Footprint) -> Option<(f32, f32)> {
     let cross = (fp.ax * fp.by - fp.ay * fp.bx).abs();
     (cross > 0.0 && longest.is_finite()).then_some((longest, cross))
 }
-
-/// Most spans between breaks of one lookup's Simpson sum (see `chords`).
-const MAX_SPANS: f32 = 1024.0;
 
 /// A level's lines in one direction.
 struct Lines<'t, S, C> {
@@ -199,17 +201,19 @@ impl<'a, F: Format + Sync> Pyramid<'a, F> {
 
 impl<'a, F: Format> Pyramid<'a, F> {
     /// The `area` filter; footprint assembly when the pyramid has no tables
-    /// or the footprint no area.
+    /// or the footprint no area. `scratch`: working memory, and whether the
+    /// AVX2 passes may run (their results are the same bit for bit).
     pub(super) fn area<const REP: bool>(
         &self,
         fp: &Footprint,
         s: &Sampler,
         border: Vec4,
         tc: &TexCoord2D,
+        scratch: &mut area_rep::Scratch,
     ) -> (Vec4, LookupInfo) {
         match self.area {
-            Some(AreaTables::Exact(t)) => self.area_with::<REP, _>(t, fp, s, border, tc),
-            Some(AreaTables::Float(t)) => self.area_with::<REP, _>(t, fp, s, border, tc),
+            Some(AreaTables::Exact(t)) => self.area_with::<REP, _>(t, fp, s, border, tc, scratch),
+            Some(AreaTables::Float(t)) => self.area_with::<REP, _>(t, fp, s, border, tc, scratch),
             None => self.fpa::<REP>(fp, s, border, tc),
         }
     }
@@ -221,6 +225,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         s: &Sampler,
         border: Vec4,
         tc: &TexCoord2D,
+        scratch: &mut area_rep::Scratch,
     ) -> (Vec4, LookupInfo) {
         let Some((longest, cross)) = area_extent(fp) else {
             // A point or a line: no area to integrate over.
@@ -237,7 +242,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         } else {
             (lod as usize).min(top)
         };
-        let (c, nodes) = self.area_level::<REP, C>(t, d, fp, s, border, tc);
+        let (c, nodes) = self.area_level::<REP, C>(t, d, fp, s, border, tc, scratch);
         let info = LookupInfo {
             lod: d as f32,
             probes: nodes as f32,
@@ -246,6 +251,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
     }
 
     /// The integral on level `d`, and the number of nodes it took.
+    #[allow(clippy::too_many_arguments)]
     fn area_level<const REP: bool, C: Cell>(
         &self,
         t: &Tables<C>,
@@ -254,6 +260,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         s: &Sampler,
         border: Vec4,
         tc: &TexCoord2D,
+        scratch: &mut area_rep::Scratch,
     ) -> (Vec4, usize) {
         let l = &self.levels[d];
         let base = &self.levels[0];
@@ -276,7 +283,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
                 wrap_along: s.wrap_u,
                 wrap_across: s.wrap_v,
             };
-            self.chords::<REP, C>(&rows, c, a, b, border)
+            self.chords::<REP, C>(&rows, c, a, b, border, scratch)
         } else {
             let cols = Lines {
                 level: *l,
@@ -289,7 +296,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
                 wrap_across: s.wrap_u,
             };
             let swap = |p: [f32; 2]| [p[1], p[0]];
-            self.chords::<REP, C>(&cols, swap(c), swap(a), swap(b), border)
+            self.chords::<REP, C>(&cols, swap(c), swap(a), swap(b), border, scratch)
         }
     }
 
@@ -302,6 +309,7 @@ impl<'a, F: Format> Pyramid<'a, F> {
         a: [f32; 2],
         b: [f32; 2],
         border: Vec4,
+        scratch: &mut area_rep::Scratch,
     ) -> (Vec4, usize) {
         // The lowest vertex, and the two chains of edges from it to the
         // highest: a then b on one side, b then a on the other.
@@ -330,6 +338,28 @@ impl<'a, F: Format> Pyramid<'a, F> {
             };
             (lo_x + x1.min(x2), lo_x + x1.max(x2))
         };
+        // Exact cells with repeat, chords shorter than area_rep::LONG: the
+        // same sum in `area_rep`.
+        if let (true, Some(cells)) = (REP, C::exact(ln.cells)) {
+            if xa.abs() + xb.abs() < area_rep::LONG {
+                let g = area_rep::Geometry {
+                    lo_x,
+                    lo_y,
+                    ha,
+                    hb,
+                    ra,
+                    rb,
+                    xa,
+                    xb,
+                    n: ln.n,
+                    count: ln.count,
+                };
+                return match area_rep::chords(cells, &g, scratch) {
+                    Some(r) => r,
+                    None => (self.line_point::<REP, C>(ln, c, border), 1),
+                };
+            }
+        }
         // ∫ over the chord at yr of the blend of lines j and j + 1 by f.
         let blend = |yr: f32, j: i32, f: f32| {
             let (x0, x1) = chord(yr);

@@ -54,7 +54,9 @@
 //! - `lod`: footprints, levels of detail, [`LookupInfo`];
 //! - `prefix`: the `area` filter's prefix tables;
 //! - `taps`: one texel after wrapping, nearest and bilinear;
-//! - `trilinear`, `fpa`, `ewa`, `area`: one filter each;
+//! - `trilinear`, `fpa`, `ewa`, `area`: one filter each (`area_rep`: the
+//!   `area` filter's chords on exact cells with repeat, `area_simd` their
+//!   positions in AVX2, `area_nodes` the nodes both read);
 //! - `simd`: the AVX2 path for 8-bit RGB(A) textures and cached tiles
 //!   (`simd_tiles` reads the tiles, `lanes` holds the lane helpers).
 //!
@@ -62,6 +64,10 @@
 //! `crate::sampling`, which the pyramid imports too; they are re-exported here.
 
 mod area;
+mod area_nodes;
+mod area_rep;
+#[cfg(target_arch = "x86_64")]
+mod area_simd;
 mod ewa;
 mod formats;
 mod fpa;
@@ -290,12 +296,10 @@ impl<F: Format> Pyramid<'_, F> {
         if simd && self.sample_batch_simd(s, coords, out) {
             return;
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = simd;
         if s.wrap_u == Wrap::Repeat && s.wrap_v == Wrap::Repeat {
-            self.batch::<true>(s, coords, out)
+            self.batch::<true>(s, coords, out, simd)
         } else {
-            self.batch::<false>(s, coords, out)
+            self.batch::<false>(s, coords, out, simd)
         }
     }
 
@@ -313,7 +317,13 @@ impl<F: Format> Pyramid<'_, F> {
     }
 
     /// The portable batch path.
-    fn batch<const REP: bool>(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) {
+    fn batch<const REP: bool>(
+        &self,
+        s: &Sampler,
+        coords: &[TexCoord2D],
+        out: &mut [Vec4],
+        simd: bool,
+    ) {
         // One loop per filter, so that each inlines its own path.
         let border = Self::border(s);
         let pairs = out.iter_mut().zip(coords.iter().map(sanitize));
@@ -330,8 +340,15 @@ impl<F: Format> Pyramid<'_, F> {
                 .for_each(|(o, tc)| *o = self.fpa::<REP>(&self.footprint(&tc), s, border, &tc).0),
             Filter::Ewa => pairs
                 .for_each(|(o, tc)| *o = self.ewa::<REP>(&self.footprint(&tc), s, border, &tc).0),
-            Filter::Area => pairs
-                .for_each(|(o, tc)| *o = self.area::<REP>(&self.footprint(&tc), s, border, &tc).0),
+            Filter::Area => {
+                // The area filter's AVX2 path is within its lookups.
+                let mut scratch = area_rep::Scratch::new(simd && crate::cpu::avx2());
+                pairs.for_each(|(o, tc)| {
+                    *o = self
+                        .area::<REP>(&self.footprint(&tc), s, border, &tc, &mut scratch)
+                        .0
+                })
+            }
         }
     }
 
@@ -350,7 +367,10 @@ impl<F: Format> Pyramid<'_, F> {
             Filter::Trilinear => self.trilinear::<REP>(s, border, &tc),
             Filter::Fpa => self.fpa::<REP>(&self.footprint(&tc), s, border, &tc),
             Filter::Ewa => self.ewa::<REP>(&self.footprint(&tc), s, border, &tc),
-            Filter::Area => self.area::<REP>(&self.footprint(&tc), s, border, &tc),
+            Filter::Area => {
+                let mut scratch = area_rep::Scratch::new(crate::cpu::avx2());
+                self.area::<REP>(&self.footprint(&tc), s, border, &tc, &mut scratch)
+            }
         }
     }
 }

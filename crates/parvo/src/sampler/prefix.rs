@@ -24,6 +24,8 @@ pub(super) trait Cell: Copy + Send + Sync + 'static {
     /// (a0, a1 = P at the first centre and the one after; b0, b1 at the
     /// last) across k whole periods of a repeated line of sum `total`.
     fn span(a0: Self, a1: Self, b0: Self, b1: Self, total: Self, k: i32) -> Vec4;
+    /// The cells as exact integers, if they are (see `area_rep`).
+    fn exact(cells: &[Self]) -> Option<&[[u32; 4]]>;
 }
 
 /// Exact cells for integer texels (the 16-bit copy, at most 2^15 each):
@@ -92,6 +94,10 @@ impl Cell for [u32; 4] {
         };
         Vec4::new(d(0), d(1), d(2), d(3))
     }
+    #[inline(always)]
+    fn exact(cells: &[Self]) -> Option<&[[u32; 4]]> {
+        Some(cells)
+    }
 }
 
 /// Cells for every other format, in f64.
@@ -114,6 +120,10 @@ impl Cell for [f64; 4] {
     fn span(a0: Self, a1: Self, b0: Self, b1: Self, total: Self, k: i32) -> Vec4 {
         let g = DVec4::from_array;
         ((g(b0) - g(a0)) + (g(b1) - g(a1)) + g(total) * (2.0 * k as f64)).as_vec4()
+    }
+    #[inline(always)]
+    fn exact(_: &[Self]) -> Option<&[[u32; 4]]> {
+        None
     }
 }
 

@@ -204,3 +204,133 @@ fn simd_and_scalar_paths_agree_through_the_texture_cache() {
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(checked, 5 * 2 * 4 * 16);
 }
+
+#[test]
+fn area_simd_and_scalar_paths_agree_bit_for_bit() {
+    // The area filter's AVX2 passes (positions eight nodes at a time, two
+    // lines or two ends a register, prefetches) against the portable ones,
+    // on exact cells with repeat (the sides powers of two or not) and in
+    // the other wrap modes (which share none of it), and on the same
+    // coordinates scaled up so that footprints are long and sheared.
+    let mut coords = simd_coords();
+    let long: Vec<TexCoord2D> = coords
+        .iter()
+        .map(|tc| TexCoord2D {
+            dudx: tc.dudx * 40.0,
+            dvdx: tc.dvdx * 40.0 + tc.dudx * 7.0,
+            ..*tc
+        })
+        .collect();
+    coords.extend(long);
+    let mut checked = 0;
+    for (i, &(w, h, ch)) in [(64, 64, 3), (256, 32, 4), (37, 23, 3), (1, 1, 4)]
+        .iter()
+        .enumerate()
+    {
+        let tex = random_u8_pyramid(w, h, ch, ColorSpace::Srgb, 31 + i as u64);
+        for (wu, wv) in [
+            (Wrap::Repeat, Wrap::Repeat),
+            (Wrap::Repeat, Wrap::ClampToEdge),
+        ] {
+            for max_aniso in [16.0, 64.0] {
+                let mut s = Sampler::new(Filter::Area);
+                s.wrap_u = wu;
+                s.wrap_v = wv;
+                s.max_aniso = max_aniso;
+                let mut fast = vec![Vec4::ZERO; coords.len()];
+                let mut slow = vec![Vec4::ZERO; coords.len()];
+                s.sample_batch(&tex, &coords, &mut fast);
+                s.sample_batch_with(&tex, &coords, &mut slow, false, None);
+                for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
+                    let (a, b) = (
+                        a.to_array().map(f32::to_bits),
+                        b.to_array().map(f32::to_bits),
+                    );
+                    assert_eq!(a, b, "{w}x{h} {wu:?}/{wv:?} #{k} {:?}", coords[k]);
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 16);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn area_simd_positions_agree_bit_for_bit() {
+    use super::area_rep::{ends_scalar, Geometry, Nodes, Scratch, CHUNK};
+    if !simd::enabled() {
+        return;
+    }
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    let mut rnd = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 40) as f32 / (1u64 << 24) as f32
+    };
+    let specials = [f32::NAN, f32::INFINITY, -0.0, 0.0, 1e30, -3e9, 1e-40];
+    let cells = vec![[0u32; 4]; 1 << 12];
+    for k in 0..400 {
+        let n = 1 << (k % 6);
+        let count = 1 << (k / 6 % 6);
+        let mut g = Geometry {
+            lo_x: rnd() * 200.0 - 100.0,
+            lo_y: rnd() * 200.0 - 100.0,
+            ha: rnd() * 9.0,
+            hb: rnd() * 3.0,
+            ra: rnd() * 40.0 - 20.0,
+            rb: rnd() * 4.0 - 2.0,
+            xa: rnd() * 50.0 - 25.0,
+            xb: rnd() * 6.0 - 3.0,
+            n,
+            count,
+        };
+        if k % 7 == 0 {
+            g.ra = specials[k / 7 % specials.len()];
+            g.lo_x = specials[k / 11 % specials.len()];
+        }
+        let mut nodes = Nodes {
+            yr: [0.0; CHUNK],
+            line: [0; CHUNK],
+            on: [0; CHUNK],
+            len: 1 + k % CHUNK,
+        };
+        for i in 0..CHUNK {
+            nodes.yr[i] = if i % 13 == 5 {
+                specials[(i + k) % specials.len()]
+            } else {
+                rnd() * (g.ha + g.hb)
+            };
+            nodes.line[i] = (rnd() * 100.0) as i32 - 50;
+            nodes.on[i] = (rnd() < 0.5) as i32;
+        }
+        let (mut a, mut b) = (Scratch::new(true), Scratch::new(false));
+        let done = super::area_simd::ends_avx2(&g, &nodes, a.ends_mut(), &cells);
+        assert_eq!(done, nodes.len);
+        ends_scalar(&g, &nodes, 0, b.ends_mut());
+        let (a, b) = (a.ends_mut(), b.ends_mut());
+        // Bits, but one NaN for all (Rust leaves a NaN's sign and payload
+        // to the compiler: the bits of a NaN of either path may vary).
+        let f = |v: &[f32]| {
+            v[..nodes.len]
+                .iter()
+                .map(|x| if x.is_nan() { u32::MAX } else { x.to_bits() })
+                .collect::<Vec<_>>()
+        };
+        let u = |v: &[u32]| v[..nodes.len].to_vec();
+        assert_eq!(u(&a.la), u(&b.la), "{k}");
+        assert_eq!(u(&a.lb), u(&b.lb), "{k}");
+        assert_eq!(f(&a.bf), f(&b.bf), "{k}");
+        assert_eq!(f(&a.len), f(&b.len), "{k}");
+        assert_eq!(u(&a.a0), u(&b.a0), "{k}");
+        assert_eq!(u(&a.b0), u(&b.b0), "{k}");
+        assert_eq!(f(&a.f0), f(&b.f0), "{k}");
+        assert_eq!(f(&a.g0), f(&b.g0), "{k}");
+        assert_eq!(u(&a.a1), u(&b.a1), "{k}");
+        assert_eq!(u(&a.b1), u(&b.b1), "{k}");
+        assert_eq!(f(&a.f1), f(&b.f1), "{k}");
+        assert_eq!(f(&a.g1), f(&b.g1), "{k}");
+        assert_eq!(a.periods2[..nodes.len], b.periods2[..nodes.len], "{k}");
+    }
+}
