@@ -2,8 +2,9 @@
 //! footprint's ellipse, on the level nearest the one where its minor
 //! standard deviation is 0.6 texel, truncated at two standard deviations
 //! (widened so that the truncated weights keep the target's second
-//! moment), weights from a table, Q by forward differences along the
-//! ellipse's longer image axis.
+//! moment), weights from a table, the walk along the ellipse's longer
+//! image axis, texel t into partial sum t mod 8 (the order of the AVX2
+//! path, `ewa_simd`).
 
 use super::formats::Format;
 use super::level::Level;
@@ -13,7 +14,7 @@ use crate::sampling::{Sampler, TexCoord2D};
 use glam::Vec4;
 
 impl<F: Format> Pyramid<'_, F> {
-    /// EWA of the lookup `tc` with footprint `fp`.
+    /// EWA of the lookup `tc` with footprint `fp` (the portable path).
     pub(super) fn ewa<const REP: bool>(
         &self,
         fp: &Footprint,
@@ -21,18 +22,37 @@ impl<F: Format> Pyramid<'_, F> {
         border: Vec4,
         tc: &TexCoord2D,
     ) -> (Vec4, LookupInfo) {
+        self.ewa_in::<REP>(fp, s, border, tc, None)
+    }
+
+    /// EWA of the lookup `tc` with footprint `fp`; with `fast` (the AVX2
+    /// sums of `ewa_simd`, bit-identical), the texel sums of a 16-bit
+    /// copy's power-of-two levels take it.
+    #[inline(always)]
+    pub(super) fn ewa_in<const REP: bool>(
+        &self,
+        fp: &Footprint,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+        fast: Option<FastSums<F::S>>,
+    ) -> (Vec4, LookupInfo) {
         let plan = EwaPlan::new(fp, s, self.n);
         let info = plan.info;
         match plan.level {
             // The whole footprint is smaller than a texel (sigma < 1/2):
             // magnification, where GL's bilinear is the reference.
             None => (self.bilinear::<REP>(0, s, border, tc.u, tc.v), info),
-            Some(d) => (self.ewa_level::<REP>(d, plan.cov, s, border, tc), info),
+            Some(d) => (
+                self.ewa_level::<REP>(d, plan.cov, s, border, tc, fast),
+                info,
+            ),
         }
     }
 
     /// Gaussian-weighted sum over the texels of level `d`; `cov` holds the
     /// footprint's eigenvalues (level-0 texels^2) and major direction.
+    #[inline(always)]
     fn ewa_level<const REP: bool>(
         &self,
         d: usize,
@@ -40,29 +60,42 @@ impl<F: Format> Pyramid<'_, F> {
         s: &Sampler,
         border: Vec4,
         tc: &TexCoord2D,
+        fast: Option<FastSums<F::S>>,
     ) -> Vec4 {
         let l = &self.levels[d];
         let base = &self.levels[0];
         let Some(f) = EwaForm::new(cov, [base.fw, base.fh], [l.fw, l.fh], tc) else {
             return self.bilinear::<REP>(d, s, border, tc.u, tc.v);
         };
-        let EwaForm {
-            qa,
-            qb,
-            qc,
-            r2,
-            s00,
-            s11,
-            cx,
-            cy,
-        } = f;
+        self.ewa_form::<REP>(d, &f, s, border, tc, fast)
+    }
+
+    /// EWA's Gaussian `f` on level `d` (see [`EwaForm`]).
+    #[inline(always)]
+    pub(super) fn ewa_form<const REP: bool>(
+        &self,
+        d: usize,
+        f: &EwaForm,
+        s: &Sampler,
+        border: Vec4,
+        tc: &TexCoord2D,
+        fast: Option<FastSums<F::S>>,
+    ) -> Vec4 {
+        let l = &self.levels[d];
         // Walk the ellipse along its longer image axis (rows if it is
         // wider than tall, else columns), so that the spans are long and
         // the per-span set-up is paid rarely.
-        let (sum, wsum) = if s11 > s00 {
-            self.ewa_spans::<REP, true>(l, s, border, [qc, qb, qa, r2, s00], cy, cx)
+        let tr = f.s11 > f.s00;
+        let sp = if tr {
+            Spans::new([f.qc, f.qb, f.qa, f.r2, f.s00], f.cy, f.cx)
         } else {
-            self.ewa_spans::<REP, false>(l, s, border, [qa, qb, qc, r2, s11], cx, cy)
+            Spans::new([f.qa, f.qb, f.qc, f.r2, f.s11], f.cx, f.cy)
+        };
+        let sums = self.ewa_sums_fast::<REP>(l, &sp, tr, fast);
+        let (sum, wsum) = match sums {
+            Some(sums) => sums,
+            None if tr => self.ewa_spans::<REP, true>(l, s, border, &sp),
+            None => self.ewa_spans::<REP, false>(l, s, border, &sp),
         };
         if wsum > 0.0 {
             sum / wsum
@@ -71,54 +104,44 @@ impl<F: Format> Pyramid<'_, F> {
         }
     }
 
+    /// The sums of `fast` (the AVX2 ones), where they apply: repeat on
+    /// both axes, a 16-bit copy, a level of power-of-two sides.
+    #[inline(always)]
+    fn ewa_sums_fast<const REP: bool>(
+        &self,
+        l: &Level<'_, F::S>,
+        sp: &Spans,
+        tr: bool,
+        fast: Option<FastSums<F::S>>,
+    ) -> Option<(Vec4, f32)> {
+        let fast = fast?;
+        if !(REP && l.mask_w >= 0 && l.mask_h >= 0) {
+            return None;
+        }
+        let l16 = self.fmt.linear16()?;
+        Some(fast(l16.level(l.d as usize), l, sp, tr))
+    }
+
     /// The weighted sum and the sum of weights over the texels of `l`
-    /// where Q = qa x^2 + qb x y + qc y^2 <= r2 (x, y from the centre
-    /// (cx, cy)); `hspan` is the variance along y. x runs along each span;
-    /// it is the texel column when `TR` is false, the row when true.
+    /// inside the ellipse of `sp`. x runs along each span; it is the texel
+    /// column when `TR` is false, the row when true. Texel t (in the order
+    /// of the walk) goes to partial sum t mod 8, as in the AVX2 path.
     #[inline(always)]
     fn ewa_spans<const REP: bool, const TR: bool>(
         &self,
         l: &Level<'_, F::S>,
         s: &Sampler,
         border: Vec4,
-        [qa, qb, qc, r2, hspan]: [f32; 5],
-        cx: f32,
-        cy: f32,
+        sp: &Spans,
     ) -> (Vec4, f32) {
-        let hy = (r2 * hspan).sqrt();
-        let y0 = ceil_i32(cy - hy);
-        let y1 = floor_i32(cy + hy);
-        // Weights fall smoothly to zero at the cut-off: a table of
-        // exp(-Q/2) - exp(-R2/2) over [0, R2], linearly interpolated.
         let table = &*WEIGHTS;
-        let qscale = WEIGHT_STEPS as f32 / r2;
-        let inv2a = 0.5 / qa;
-        let ddq = 2.0 * qa * qscale;
         let lw = l.w as usize;
-        let mut sum = Vec4::ZERO;
-        let mut wsum = 0.0f32;
-        for j in y0..=y1 {
-            let dy = j as f32 - cy;
-            // Solve qa dx^2 + qb dy dx + qc dy^2 <= r2 for dx.
-            let bq = qb * dy;
-            let cq = qc * dy * dy - r2;
-            let disc = bq * bq - 4.0 * qa * cq;
-            if disc.is_nan() || disc < 0.0 {
+        let mut acc = Partials::default();
+        let mut t = 0usize;
+        for j in sp.y0..=sp.y1 {
+            let Some(r) = sp.row(j) else {
                 continue;
-            }
-            let sq = disc.sqrt();
-            let i0 = ceil_i32(cx + (-bq - sq) * inv2a);
-            let i1 = floor_i32(cx + (-bq + sq) * inv2a);
-            if i1 < i0 {
-                continue;
-            }
-            // Q along the span by forward differences, in table steps:
-            // Q(dx + 1) - Q(dx) = qa (2 dx + 1) + qb dy, whose step is 2 qa.
-            let dx = i0 as f32 - cx;
-            let mut q = (qa * dx * dx + bq * dx + qc * dy * dy) * qscale;
-            let mut dq = (qa * (2.0 * dx + 1.0) + bq) * qscale;
-            let mut row = Vec4::ZERO;
-            let mut rw = 0.0f32;
+            };
             if REP {
                 // Every texel wraps without a border: index the level directly.
                 let (ow, on, om, iw, inn, im) = if TR {
@@ -127,55 +150,145 @@ impl<F: Format> Pyramid<'_, F> {
                     (lw, l.h, l.mask_h, 1, l.w, l.mask_w)
                 };
                 let base = repeat_idx(j, on, om) * ow;
-                let at = |i: i32| self.fmt.fetch(l, base + repeat_idx(i, inn, im) * iw);
-                // Two texels a step, each with its own Q and sums, so that the
-                // two dependency chains overlap: Q(dx + 2) - Q(dx) =
-                // 2 (Q(dx + 1) - Q(dx)) + 2 qa, whose step is 8 qa.
-                let n = (i1 as i64 - i0 as i64 + 1) as u64;
-                let mut q1 = q + dq;
-                let mut d2 = 2.0 * dq + ddq;
-                let mut d2b = d2 + 2.0 * ddq;
-                let dd2 = 4.0 * ddq;
-                let (mut row1, mut rw1) = (Vec4::ZERO, 0.0f32);
-                let mut i = i0;
-                for _ in 0..n / 2 {
-                    let w0 = weight(table, q);
-                    let w1 = weight(table, q1);
-                    row += at(i) * w0;
-                    row1 += at(i.wrapping_add(1)) * w1;
-                    rw += w0;
-                    rw1 += w1;
-                    q += d2;
-                    d2 += dd2;
-                    q1 += d2b;
-                    d2b += dd2;
-                    i = i.wrapping_add(2);
+                for i in r.i0..=r.i1 {
+                    let w = weight(table, sp.q(i, &r));
+                    let texel = self.fmt.fetch(l, base + repeat_idx(i, inn, im) * iw);
+                    acc.add(t & 7, texel, w);
+                    t += 1;
                 }
-                if n % 2 == 1 {
-                    let w = weight(table, q);
-                    row += at(i) * w;
-                    rw += w;
-                }
-                row += row1;
-                rw += rw1;
             } else {
-                for i in i0..=i1 {
-                    let w = weight(table, q);
-                    let t = if TR {
+                for i in r.i0..=r.i1 {
+                    let w = weight(table, sp.q(i, &r));
+                    let texel = if TR {
                         self.texel(l, s, border, j, i)
                     } else {
                         self.texel(l, s, border, i, j)
                     };
-                    row += t * w;
-                    rw += w;
-                    q += dq;
-                    dq += ddq;
+                    acc.add(t & 7, texel, w);
+                    t += 1;
                 }
             }
-            sum += row;
-            wsum += rw;
         }
-        (sum, wsum)
+        acc.total()
+    }
+}
+
+/// EWA's texel sums by another path (the AVX2 one, `ewa_simd::sums`): the
+/// 16-bit copy's texels of level `l`, the walk, whether its spans are
+/// columns; the same results as `Pyramid::ewa_spans`.
+pub(super) type FastSums<S> = fn(&[u64], &Level<'_, S>, &Spans, bool) -> (Vec4, f32);
+
+/// EWA's walk over one level: the rows (spans) of the ellipse Q = qa x^2 +
+/// qb x y + qc y^2 <= r2 around (cx, cy), x along the spans, and Q in
+/// weight-table steps, (ka x + kb y) x + kc y y.
+pub(super) struct Spans {
+    pub(super) qa: f32,
+    pub(super) qb: f32,
+    pub(super) qc: f32,
+    pub(super) r2: f32,
+    pub(super) inv2a: f32,
+    pub(super) ka: f32,
+    pub(super) kb: f32,
+    pub(super) kc: f32,
+    pub(super) cx: f32,
+    pub(super) cy: f32,
+    /// The first and last row.
+    pub(super) y0: i32,
+    pub(super) y1: i32,
+}
+
+/// One row of [`Spans`]: texels i0..=i1, and the row's terms of Q in table
+/// steps (kb y, kc y y).
+pub(super) struct Row {
+    pub(super) i0: i32,
+    pub(super) i1: i32,
+    pub(super) bq: f32,
+    pub(super) cq: f32,
+}
+
+impl Spans {
+    /// The walk over Q = qa x^2 + qb x y + qc y^2 <= r2 around (cx, cy);
+    /// `hspan` is the variance along y.
+    #[inline(always)]
+    pub(super) fn new([qa, qb, qc, r2, hspan]: [f32; 5], cx: f32, cy: f32) -> Spans {
+        let hy = (r2 * hspan).sqrt();
+        // Q in table steps: the weights fall smoothly to zero at the
+        // cut-off, a table of exp(-Q/2) - exp(-R2/2) over [0, R2].
+        let qscale = WEIGHT_STEPS as f32 / r2;
+        Spans {
+            qa,
+            qb,
+            qc,
+            r2,
+            inv2a: 0.5 / qa,
+            ka: qa * qscale,
+            kb: qb * qscale,
+            kc: qc * qscale,
+            cx,
+            cy,
+            y0: ceil_i32(cy - hy),
+            y1: floor_i32(cy + hy),
+        }
+    }
+
+    /// Row `j`'s span, if it holds a texel.
+    #[inline(always)]
+    pub(super) fn row(&self, j: i32) -> Option<Row> {
+        let (qa, qb, qc, r2) = (self.qa, self.qb, self.qc, self.r2);
+        let dy = j as f32 - self.cy;
+        // Solve qa dx^2 + qb dy dx + qc dy^2 <= r2 for dx.
+        let bq = qb * dy;
+        let cq = qc * dy * dy - r2;
+        let disc = bq * bq - 4.0 * qa * cq;
+        if disc.is_nan() || disc < 0.0 {
+            return None;
+        }
+        let sq = disc.sqrt();
+        let i0 = ceil_i32(self.cx + (-bq - sq) * self.inv2a);
+        let i1 = floor_i32(self.cx + (-bq + sq) * self.inv2a);
+        if i1 < i0 {
+            return None;
+        }
+        Some(Row {
+            i0,
+            i1,
+            bq: self.kb * dy,
+            cq: self.kc * dy * dy,
+        })
+    }
+
+    /// Q in table steps at texel `i` of row `r`.
+    #[inline(always)]
+    pub(super) fn q(&self, i: i32, r: &Row) -> f32 {
+        let dx = i as f32 - self.cx;
+        (self.ka * dx + r.bq) * dx + r.cq
+    }
+}
+
+/// EWA's eight partial sums (texel t of a lookup into sum t mod 8) and
+/// their fixed reduction, shared by the portable and the AVX2 path.
+#[derive(Default)]
+pub(super) struct Partials {
+    pub(super) sum: [Vec4; 8],
+    pub(super) w: [f32; 8],
+}
+
+impl Partials {
+    #[inline(always)]
+    fn add(&mut self, k: usize, texel: Vec4, w: f32) {
+        self.sum[k] += texel * w;
+        self.w[k] += w;
+    }
+
+    /// The weighted sum and the sum of weights: ((0 + 1) + (2 + 3)) + ((4
+    /// + 5) + (6 + 7)).
+    #[inline(always)]
+    pub(super) fn total(&self) -> (Vec4, f32) {
+        let (p, w) = (&self.sum, &self.w);
+        (
+            ((p[0] + p[1]) + (p[2] + p[3])) + ((p[4] + p[5]) + (p[6] + p[7])),
+            ((w[0] + w[1]) + (w[2] + w[3])) + ((w[4] + w[5]) + (w[6] + w[7])),
+        )
     }
 }
 
@@ -195,7 +308,6 @@ impl EwaPlan {
     pub(super) fn new(fp: &Footprint, s: &Sampler, levels: usize) -> EwaPlan {
         // Covariance of the pixel's box filter mapped to level-0 texels:
         // Sigma = J diag(1/12, 1/12) J^T.
-        const PIXEL_VAR: f32 = 1.0 / 12.0;
         let sxx = PIXEL_VAR * (fp.ax * fp.ax + fp.bx * fp.bx);
         let sxy = PIXEL_VAR * (fp.ax * fp.ay + fp.bx * fp.by);
         let syy = PIXEL_VAR * (fp.ay * fp.ay + fp.by * fp.by);
@@ -323,47 +435,72 @@ impl EwaForm {
     /// The weight EWA gives the texel at (x, y) (level-d texel indices),
     /// relative (not normalised): the table at Q, 0 outside the ellipse.
     pub(super) fn weight_at(&self, x: i32, y: i32) -> f32 {
-        let (dx, dy) = (x as f32 - self.cx, y as f32 - self.cy);
-        let q = self.qa * dx * dx + self.qb * dx * dy + self.qc * dy * dy;
-        if q > self.r2 {
+        // The filter's own Q (`Spans::q`), along the axis it walks.
+        let (sp, i, j) = if self.s11 > self.s00 {
+            let sp = Spans::new(
+                [self.qc, self.qb, self.qa, self.r2, self.s00],
+                self.cy,
+                self.cx,
+            );
+            (sp, y, x)
+        } else {
+            let sp = Spans::new(
+                [self.qa, self.qb, self.qc, self.r2, self.s11],
+                self.cx,
+                self.cy,
+            );
+            (sp, x, y)
+        };
+        let dy = j as f32 - sp.cy;
+        let r = Row {
+            i0: i,
+            i1: i,
+            bq: sp.kb * dy,
+            cq: sp.kc * dy * dy,
+        };
+        let q = sp.q(i, &r);
+        if q > WEIGHT_STEPS as f32 {
             return 0.0;
         }
-        weight(&WEIGHTS, q * (WEIGHT_STEPS as f32 / self.r2))
+        weight(&WEIGHTS, q)
     }
 }
 
+/// Variance of the pixel's box filter, pixel^2 per axis.
+pub(super) const PIXEL_VAR: f32 = 1.0 / 12.0;
 /// Variance of GL's bilinear reconstruction filter (a tent), texel^2 per axis.
-const RECON_VAR: f32 = 1.0 / 6.0;
+pub(super) const RECON_VAR: f32 = 1.0 / 6.0;
 /// Variance of a box over many texels, in units of its width^2.
-const MIP_VAR: f32 = 1.0 / 12.0;
+pub(super) const MIP_VAR: f32 = 1.0 / 12.0;
 /// Below this major variance (level-0 texel^2), EWA is magnification: bilinear.
-const EWA_MAGNIFY_VAR: f32 = 0.25;
+pub(super) const EWA_MAGNIFY_VAR: f32 = 0.25;
 /// EWA picks the level nearest the one where the footprint's minor
 /// standard deviation is this many texels.
-const EWA_MINOR_SIGMA: f32 = 0.6;
+pub(super) const EWA_MINOR_SIGMA: f32 = 0.6;
 /// EWA truncates its Gaussian at Q = r^2 = this (2 standard deviations).
-const EWA_R2: f32 = 4.0;
+pub(super) const EWA_R2: f32 = 4.0;
 /// Second moment of exp(-r^2/2) - exp(-R2/2) on r^2 <= R2 over that of
 /// exp(-r^2/2), per axis (R2 = 4; numerically integrated).
-const EWA_MOMENT: f32 = 0.544_321_2;
+pub(super) const EWA_MOMENT: f32 = 0.544_321_2;
 /// Smallest Gaussian variance EWA applies on a level (texel^2).
-const EWA_MIN_VAR: f32 = 0.25;
+pub(super) const EWA_MIN_VAR: f32 = 0.25;
 
 /// Most texels one EWA level may visit (see `ewa_level`).
-const EWA_MAX_TEXELS: f32 = 4096.0;
+pub(super) const EWA_MAX_TEXELS: f32 = 4096.0;
 
 /// Steps of the weight table over [0, R2].
-const WEIGHT_STEPS: usize = 1024;
+pub(super) const WEIGHT_STEPS: usize = 1024;
 
 /// exp(-Q/2) - exp(-R2/2) at Q = k R2 / WEIGHT_STEPS, k = 0..=WEIGHT_STEPS,
 /// and one more 0 so that interpolation at the end needs no test.
-static WEIGHTS: std::sync::LazyLock<[f32; WEIGHT_STEPS + 2]> = std::sync::LazyLock::new(|| {
-    let mut table = [0.0; WEIGHT_STEPS + 2];
-    for (k, t) in table.iter_mut().enumerate().take(WEIGHT_STEPS + 1) {
-        *t = exact_weight(k as f64 * EWA_R2 as f64 / WEIGHT_STEPS as f64) as f32;
-    }
-    table
-});
+pub(super) static WEIGHTS: std::sync::LazyLock<[f32; WEIGHT_STEPS + 2]> =
+    std::sync::LazyLock::new(|| {
+        let mut table = [0.0; WEIGHT_STEPS + 2];
+        for (k, t) in table.iter_mut().enumerate().take(WEIGHT_STEPS + 1) {
+            *t = exact_weight(k as f64 * EWA_R2 as f64 / WEIGHT_STEPS as f64) as f32;
+        }
+        table
+    });
 
 /// The weight at Q, exp(-Q/2) - exp(-R2/2) (0 beyond R2), in f64.
 fn exact_weight(q: f64) -> f64 {

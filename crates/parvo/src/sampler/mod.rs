@@ -56,13 +56,16 @@
 //! - `taps`: one texel after wrapping, nearest and bilinear;
 //! - `trilinear`, `fpa`, `ewa`, `area`: one filter each;
 //! - `simd`: the AVX2 path for 8-bit RGB(A) textures and cached tiles
-//!   (`simd_tiles` reads the tiles, `lanes` holds the lane helpers).
+//!   (`simd_tiles` reads the tiles, `lanes` holds the lane helpers);
+//!   `ewa_simd`: EWA's, on 8-bit RGB(A) textures.
 //!
 //! The settings ([`Wrap`], [`Filter`], [`TexCoord2D`], [`Sampler`]) live in
 //! `crate::sampling`, which the pyramid imports too; they are re-exported here.
 
 mod area;
 mod ewa;
+#[cfg(target_arch = "x86_64")]
+mod ewa_simd;
 mod formats;
 mod fpa;
 #[cfg(target_arch = "x86_64")]
@@ -104,8 +107,8 @@ impl Sampler {
     /// once per call, so batches are much faster than single samples.
     ///
     /// On x86-64 CPUs with AVX2, 8-bit RGB and RGBA textures are filtered
-    /// (trilinear, fpa) eight taps at a time; the results are
-    /// bit-identical to the portable path's.
+    /// (trilinear, fpa) eight taps at a time, and EWA's texels eight at a
+    /// time; the results are bit-identical to the portable path's.
     pub fn sample_batch(&self, texture: &MipPyramid, coords: &[TexCoord2D], out: &mut [Vec4]) {
         self.sample_batch_with(texture, coords, out, true, None);
     }
@@ -302,6 +305,9 @@ impl<F: Format> Pyramid<'_, F> {
     /// The AVX2 path, if it handles this format and filter (see `simd`).
     #[cfg(target_arch = "x86_64")]
     fn sample_batch_simd(&self, s: &Sampler, coords: &[TexCoord2D], out: &mut [Vec4]) -> bool {
+        if s.filter == Filter::Ewa {
+            return self.ewa_batch_simd(s, coords, out);
+        }
         if let Some(cursor) = self.fmt.tiles() {
             return simd::sample_tiles(cursor, s, Self::border(s), coords, out);
         }

@@ -911,7 +911,7 @@ fn finite_or_zero(x: __m256) -> __m256 {
 /// take the scalar function).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn fast_log2_8(x: __m256) -> __m256 {
+pub(super) fn fast_log2_8(x: __m256) -> __m256 {
     let bits = _mm256_castps_si256(x);
     let e = _mm256_sub_epi32(
         _mm256_and_si256(_mm256_srli_epi32::<23>(bits), _mm256_set1_epi32(0xff)),

@@ -143,10 +143,88 @@ fn the_simd_path_runs_where_avx2_is_available() {
     assert!(grey.linear16().is_none());
     let pyr = Pyramid::new(&grey, U8::<1, true>::new());
     assert!(!pyr.sample_batch_simd(&s, &coords, &mut out));
+    // EWA takes it with repeat on both axes only.
     let mut ewa = s;
     ewa.filter = Filter::Ewa;
     let pyr = Pyramid::from_linear16(tex.linear16().expect("8-bit RGB has a copy"));
+    assert_eq!(
+        pyr.sample_batch_simd(&ewa, &coords, &mut out),
+        simd::enabled()
+    );
+    ewa.wrap_v = Wrap::ClampToEdge;
     assert!(!pyr.sample_batch_simd(&ewa, &coords, &mut out));
+}
+
+/// EWA's AVX2 sums (ewa_simd.rs) against the portable ones, bit for bit:
+/// power-of-two levels (the AVX2 sums) and others (the portable sums
+/// inside the AVX2 batch), every size, anisotropy and angle, a pyramid cut
+/// short (ellipses of thousands of texels: the buffer's flushes), lookups
+/// far from the origin (the scalar span bounds), every wrap pair.
+#[test]
+fn ewa_simd_and_scalar_paths_agree_bit_for_bit() {
+    let mut coords = simd_coords();
+    // Long footprints in every direction, some far from the origin.
+    for k in 0..400 {
+        let a = k as f32 * 0.0157;
+        let (c, s) = (a.cos(), a.sin());
+        let size = [0.002f32, 0.01, 0.05][k % 3];
+        let far = [0.0f32, 3.0e3, -7.5e5, 2.0e7][k % 4];
+        coords.push(TexCoord2D {
+            u: far + 0.37 + 0.001 * k as f32,
+            v: 0.61 - 0.002 * k as f32,
+            dudx: size * 12.0 * c,
+            dvdx: size * 12.0 * s,
+            dudy: -size * s,
+            dvdy: size * c,
+        });
+    }
+    let mut checked = 0;
+    for (i, &(w, h, ch)) in [(128, 64, 4), (64, 256, 3), (37, 23, 3), (1, 1, 4)]
+        .iter()
+        .enumerate()
+    {
+        let tex = random_u8_pyramid(w, h, ch, ColorSpace::Srgb, 31 + i as u64);
+        for wu in Wrap::ALL {
+            for wv in Wrap::ALL {
+                for (aniso, bias, max_lod) in [
+                    (16.0, 0.0, 1000.0),
+                    (64.0, -0.7, 1000.0),
+                    (1.0, 0.0, 1000.0),
+                    (16.0, 0.0, 0.0),
+                    (64.0, 1.3, 1.5),
+                ] {
+                    let mut s = Sampler::new(Filter::Ewa);
+                    s.wrap_u = wu;
+                    s.wrap_v = wv;
+                    s.border = Vec4::new(0.25, 0.5, 1.0, 0.75);
+                    s.max_aniso = aniso;
+                    s.lod_bias = bias;
+                    s.max_lod = max_lod;
+                    let mut fast = vec![Vec4::ZERO; coords.len()];
+                    let mut slow = vec![Vec4::ZERO; coords.len()];
+                    s.sample_batch(&tex, &coords, &mut fast);
+                    s.sample_batch_with(&tex, &coords, &mut slow, false, None);
+                    for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
+                        let (a, b) = (
+                            a.to_array().map(f32::to_bits),
+                            b.to_array().map(f32::to_bits),
+                        );
+                        assert_eq!(
+                            a, b,
+                            "{w}x{h} {wu:?}/{wv:?} {aniso} {bias} {max_lod} #{k} {:?}",
+                            coords[k]
+                        );
+                    }
+                    // Single lookups (the portable path) agree too.
+                    for k in (0..coords.len()).step_by(97) {
+                        assert_eq!(s.sample(&tex, coords[k]), slow[k]);
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 4 * 16 * 5);
 }
 
 /// A texture read through the texture cache takes the AVX2 path too, with
