@@ -335,6 +335,8 @@ unsafe fn tile_rows8(
         unsafe { _mm256_cvtph_ps(_mm_loadu_si128(p[i] as *const __m128i)) }
     };
     let mut c = [[_mm256_setzero_ps(); 4]; 4];
+    // k picks lanes 2k and 2k + 1 and column k of all four corners.
+    #[allow(clippy::needless_range_loop)]
     for k in 0..4 {
         let (a0, a1) = (load(&pa, 2 * k), load(&pa, 2 * k + 1));
         let (b0, b1) = (load(&pb, 2 * k), load(&pb, 2 * k + 1));
