@@ -2,9 +2,10 @@
 //! differences of the height over the footprint) and tangent-space normal
 //! maps, on the interpolated tangent frames of [`super::frame`].
 
-use super::frame::{plane_vec, Frame, F_B, F_PU, F_PV, F_T, NO_FRAME};
+use super::frame::{plane_vec, Frame, F_B, F_PU, F_PV, F_T};
 use super::layers::lookup_layer;
 use super::plan::MaterialPlan;
+use super::planes::TriCache;
 use super::scratch::Batch;
 use crate::material::{GreenAxis, TextureMode};
 use crate::sampler::Cursors;
@@ -32,6 +33,7 @@ use glam::{DVec2, Vec3, Vec4};
 #[allow(clippy::too_many_arguments)]
 pub(super) fn perturb_normals(
     frame: &Frame,
+    tris: &TriCache,
     plan: &MaterialPlan,
     b: &Batch,
     len: usize,
@@ -48,10 +50,7 @@ pub(super) fn perturb_normals(
     for k in 0..len {
         n[k] = Vec3::new(sl.n[0][k], sl.n[1][k], sl.n[2][k]).normalize_or_zero();
     }
-    let frame_of = |k: usize| {
-        let tri = &frame.setups[b.ids[k] as usize];
-        (tri.frame != NO_FRAME).then(|| &frame.frames[tri.frame as usize])
-    };
+    let frame_of = |k: usize| tris.frame_of(tris.get(b.ids[k]));
     for &li in &plan.perturb {
         let layer = &plan.m.layers[li];
         let texture = &textures[layer.texture];

@@ -6,10 +6,11 @@
 use super::debug::DebugView;
 use super::plan::MaterialPlan;
 use super::shadow::ShadowMap;
+use crate::geometry::Mesh;
 use crate::light::PreparedLight;
 use crate::raster::{Bins, Plane, RasterTri, Rect};
 use crate::scene::Scene;
-use glam::{DVec2, Vec3};
+use glam::{DMat4, DVec2, Vec3, Vec4};
 
 /// Attribute slots of the interpolation planes.
 pub(super) const A_U: usize = 0;
@@ -20,7 +21,7 @@ pub(super) const N_ATTR: usize = 8;
 
 /// The light sums ([`crate::LightSums`]: ambient, diffuse and specular
 /// coefficients) per vertex (Gouraud) or per face (flat), in
-/// [`Frame::lit`] (not kept for Phong shading).
+/// the tile's light-sum planes (not made for Phong shading).
 pub(super) const L_AMB: usize = 0;
 pub(super) const L_DIFF: usize = 3;
 pub(super) const L_SPEC: usize = 6;
@@ -35,12 +36,26 @@ pub(super) const F_B: usize = 9;
 pub(super) const N_FRAME: usize = 12;
 pub(super) const NO_FRAME: u32 = u32::MAX;
 
-/// One set-up scene triangle: its material and the planes of `1/w` and
-/// `attr/w` for every attribute slot.
+/// Where a set-up triangle came from: its object and its triangle in the
+/// object's mesh (displaced, if the material displaces).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct TriRef {
+    pub(super) object: u32,
+    pub(super) tri: u32,
+}
+
+/// Per-corner tangent frames of one object (only what its material needs).
+pub(super) struct ObjectFrames {
+    pub(super) bump: Option<Vec<[[Vec3; 2]; 3]>>,
+    pub(super) mikk: Option<Vec<[Vec4; 3]>>,
+}
+
+/// One set-up scene triangle's shading planes (made per tile,
+/// [`super::planes`]): the planes of `1/w` and `attr/w` for every
+/// attribute slot.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct TriSetup {
-    pub(super) material: u32,
-    /// Index into [`Frame::frames`], or [`NO_FRAME`].
+    /// Index into the tile's tangent frames, or [`NO_FRAME`].
     pub(super) frame: u32,
     pub(super) q: Plane,
     pub(super) attr: [Plane; N_ATTR],
@@ -68,10 +83,13 @@ pub(super) struct Frame<'a> {
     /// (see [`super::RenderOptions::unclamped_light`]).
     pub(super) clamp_light: bool,
     pub(super) debug: DebugView,
-    pub(super) setups: Vec<TriSetup>,
-    /// Per set-up triangle, its light-sum planes (flat and Gouraud only).
-    pub(super) lit: Vec<[Plane; N_LIT]>,
-    pub(super) frames: Vec<[Plane; N_FRAME]>,
+    pub(super) clip_from_world: DMat4,
+    /// Per object, its displaced mesh if its material displaces.
+    pub(super) displaced: Vec<Option<Mesh>>,
+    /// Per object, the tangent frames its material needs.
+    pub(super) obj_frames: Vec<ObjectFrames>,
+    /// Per set-up triangle (by id), where it came from.
+    pub(super) refs: Vec<TriRef>,
     /// Material of each set-up triangle (compact, for finding runs).
     pub(super) materials: Vec<u32>,
     pub(super) depth_planes: Vec<Plane>,
@@ -85,6 +103,16 @@ pub(super) struct Frame<'a> {
     pub(super) max_fragments: usize,
     /// Per light, its shadow maps (`None`: no shadows).
     pub(super) shadows: Vec<Option<ShadowMap>>,
+}
+
+impl Frame<'_> {
+    /// The mesh object `o` is drawn with (displaced, if it is).
+    #[inline]
+    pub(super) fn mesh(&self, o: usize) -> &Mesh {
+        self.displaced[o]
+            .as_ref()
+            .unwrap_or(&self.scene.objects[o].mesh)
+    }
 }
 
 /// A 3-vector attribute of planes `planes[i..i + 3]` at (x, y), times `w`.

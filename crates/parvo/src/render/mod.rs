@@ -41,6 +41,7 @@ mod frame;
 mod interp;
 mod layers;
 mod plan;
+mod planes;
 mod projector;
 mod samples;
 mod scratch;
@@ -246,15 +247,14 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
 
     // Vertex stage, triangle setup and binning
     let offsets = sample_offsets(img.spp);
-    let tris = setup::setup(scene, &plans, &lights, clip_from_world, eye, &offsets)?;
+    let tris = setup::setup(scene, &plans, clip_from_world, &offsets)?;
     let max_fragments = abuffer_check(tris.any_transparent, &img, &options.limits)?;
     let triangles = tris.snapped;
     let setup_ms = ms(t0);
 
-    let materials = tris.setups.iter().map(|t| t.material).collect();
     let frame = Frame {
         scene,
-        materials,
+        materials: tris.materials,
         width,
         height,
         crop: crate::raster::Rect {
@@ -272,9 +272,10 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         a_glob: scene.a_glob,
         clamp_light: !options.unclamped_light,
         debug: options.debug,
-        setups: tris.setups,
-        lit: tris.lit,
-        frames: tris.frames,
+        clip_from_world,
+        displaced: tris.displaced,
+        obj_frames: tris.obj_frames,
+        refs: tris.refs,
         depth_planes: tris.depth_planes,
         raster: tris.raster,
         bins: tris.bins,

@@ -2,6 +2,7 @@
 //! samples being shaded, the visibility and fragment buffers, the texel and
 //! lighting lanes; and the runs of equal triangle ids in them.
 
+use super::planes::TriCache;
 use crate::raster::{Fragment, NO_TRIANGLE, TILE_SIZE};
 use crate::sampler::{Cursors, TexCoord2D};
 use crate::shading::{SpanLighting, SPAN};
@@ -65,6 +66,8 @@ pub(super) struct Scratch {
     pub(super) tex: Vec<Vec<Vec4>>,
     pub(super) w: Vec<f32>,
     pub(super) light: Box<SpanLighting>,
+    /// The shading planes of the triangles this tile shows.
+    pub(super) tris: TriCache,
 }
 
 /// The end of the run of `v` in `ids` from `from`: the first index at or

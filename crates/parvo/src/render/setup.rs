@@ -1,34 +1,30 @@
 //! The vertex stage and triangle setup: displacement, tangent frames,
 //! every vertex transformed and snapped once, clipping and snapping, then
-//! per triangle that holds a sample the screen-space planes of `1/w` and
-//! `attr/w` (and of the light sums for flat and Gouraud shading), and the
-//! binning into tiles.
+//! per triangle that holds a sample its pieces, its depth plane and where
+//! it came from (its shading planes are made per tile, [`super::planes`]),
+//! and the binning into tiles.
 
-use super::frame::{
-    TriSetup, A_N, A_P, A_U, A_V, F_B, F_PU, F_PV, F_T, L_AMB, L_DIFF, L_SPEC, NO_FRAME, N_ATTR,
-    N_FRAME, N_LIT,
-};
+use super::frame::{ObjectFrames, TriRef};
 use super::plan::MaterialPlan;
-use super::projector::projector_tint;
+use super::planes::clip_of;
 use crate::displace::{displace, View};
 use crate::error::{Error, Result};
 use crate::geometry::Mesh;
-use crate::light::PreparedLight;
 use crate::raster::{self, Bins, Homogeneous, Plane, RasterTri};
 use crate::scene::Scene;
-use crate::shading::{light_sums_tinted, LightSums, ShadingMode};
+use crate::shading::ShadingMode;
 use crate::tangent::{mikktspace, uv_derivatives};
-use crate::texture::Texture;
-use glam::{DMat4, DVec2, DVec3, DVec4, Vec3, Vec4};
+use glam::{DMat4, DVec3, Vec3};
 use rayon::prelude::*;
 
 const SETUP_CHUNK: usize = 1024;
 
 /// The set-up triangles of a frame, binned into tiles.
 pub(super) struct Triangles {
-    pub(super) setups: Vec<TriSetup>,
-    pub(super) lit: Vec<[Plane; N_LIT]>,
-    pub(super) frames: Vec<[Plane; N_FRAME]>,
+    /// Per set-up triangle (by id): where it came from, its material, its
+    /// window depth plane.
+    pub(super) refs: Vec<TriRef>,
+    pub(super) materials: Vec<u32>,
     pub(super) depth_planes: Vec<Plane>,
     /// Opaque triangles.
     pub(super) raster: Vec<RasterTri>,
@@ -43,19 +39,22 @@ pub(super) struct Triangles {
     /// Whether a transparent or cut-out triangle snapped to something
     /// (the A-buffer is then needed, whether or not it holds a sample).
     pub(super) any_transparent: bool,
+    /// Per object, its displaced mesh if its material displaces.
+    pub(super) displaced: Vec<Option<Mesh>>,
+    /// Per object, the tangent frames its material needs.
+    pub(super) obj_frames: Vec<ObjectFrames>,
 }
 
 /// The vertex stage and triangle setup of `scene` seen through
-/// `clip_from_world` from `eye`: displacement, tangent frames, every vertex
-/// transformed once, then the planes of the triangles that hold one of the
-/// samples `offsets` (of each pixel) in parallel chunks (concatenated in
-/// order), split into opaque and transparent ones and binned.
+/// `clip_from_world`: displacement, tangent frames, every vertex
+/// transformed once, then the pieces and depth planes of the triangles that
+/// hold one of the samples `offsets` (of each pixel) in parallel chunks
+/// (concatenated in order), split into opaque and transparent ones and
+/// binned.
 pub(super) fn setup(
     scene: &Scene,
     plans: &[MaterialPlan],
-    lights: &[PreparedLight],
     clip_from_world: DMat4,
-    eye: Vec3,
     offsets: &[[i64; 2]],
 ) -> Result<Triangles> {
     let (width, height) = (scene.image.width, scene.image.height);
@@ -124,12 +123,7 @@ pub(super) fn setup(
         height,
         offsets,
         cull: scene.cull_backfaces,
-        mode: shading,
-        lights,
-        textures: &scene.textures,
         plans,
-        eye,
-        a_glob: scene.a_glob,
     };
     let work: Vec<(usize, usize, usize)> = meshes
         .iter()
@@ -145,58 +139,58 @@ pub(super) fn setup(
         .map(|&(o, a, b)| {
             let obj = &scene.objects[o];
             let mesh = (meshes[o], post[o].as_slice());
-            setup_chunk(&ctx, mesh, obj.material, &obj_frames[o], a, b)
+            setup_chunk(&ctx, mesh, o, obj.material, a, b)
         })
         .collect();
     drop(post);
+    drop(meshes);
     let snapped = chunks.iter().map(|c| c.snapped).sum();
     let any_transparent = chunks
         .iter()
         .any(|c| c.snapped > 0 && plans[c.material].transparent);
-    // Each chunk's rasters split into opaque and transparent ones (in
-    // order), then every array concatenated in order, written in parallel
-    // straight into its exact-size result (growing these by doubling
-    // copied every triangle's setup several times into fresh pages, and a
-    // serial copy left one core faulting them in alone).
-    let split: Vec<(Vec<RasterTri>, Vec<RasterTri>)> = chunks
-        .par_iter()
-        .map(|c| {
-            let transparent =
-                |t: &RasterTri| plans[c.setups[t.tri as usize].material as usize].transparent;
-            c.rasters.iter().partition(|t| !transparent(t))
-        })
-        .collect();
-    let base = starts(&chunks, |c| c.setups.len());
-    let fbase = starts(&chunks, |c| c.frames.len());
-    let setups = concat_par(
+    // Every array concatenated in order, written in parallel straight
+    // into its exact-size result (growing these by doubling copied every
+    // triangle's setup several times into fresh pages, and a serial copy
+    // left one core faulting them in alone). A chunk is one object's, of
+    // one material: its pieces are all opaque or all transparent.
+    let base = starts(&chunks, |c| c.tris.len());
+    let refs = concat_par(
         &chunks,
-        |c| &c.setups,
-        |k, s| {
-            let mut s = *s;
-            if s.frame != NO_FRAME {
-                s.frame += fbase[k] as u32;
-            }
-            s
+        |c| &c.tris[..],
+        |k, &t| TriRef {
+            object: chunks[k].object as u32,
+            tri: t,
         },
     );
-    let lit = concat_par(&chunks, |c| &c.lit, |_, l| *l);
-    let frames = concat_par(&chunks, |c| &c.frames, |_, f| *f);
-    let depth_planes = concat_par(&chunks, |c| &c.depth, |_, d| *d);
+    let materials = concat_par(&chunks, |c| &c.tris[..], |k, _| chunks[k].material as u32);
+    let depth_planes = concat_par(&chunks, |c| &c.depth[..], |_, d| *d);
     let rebase = |k: usize, t: &RasterTri| {
         let mut t = *t;
         t.tri += base[k] as u32;
         t
     };
-    let raster = concat_par(&split, |s| &s.0, rebase);
-    let raster_t = concat_par(&split, |s| &s.1, rebase);
-    drop(split);
+    let raster = concat_par(
+        &chunks,
+        |c| match plans[c.material].transparent {
+            false => &c.rasters[..],
+            true => &[],
+        },
+        rebase,
+    );
+    let raster_t = concat_par(
+        &chunks,
+        |c| match plans[c.material].transparent {
+            true => &c.rasters[..],
+            false => &[],
+        },
+        rebase,
+    );
     drop(chunks);
     let bins = Bins::new(&raster, width, height);
     let bins_t = Bins::new(&raster_t, width, height);
     Ok(Triangles {
-        setups,
-        lit,
-        frames,
+        refs,
+        materials,
         depth_planes,
         raster,
         bins,
@@ -204,11 +198,13 @@ pub(super) fn setup(
         bins_t,
         snapped,
         any_transparent,
+        displaced,
+        obj_frames,
     })
 }
 
 /// Where each of `parts` starts in their concatenation, `len` long each.
-fn starts<P>(parts: &[P], len: impl Fn(&P) -> usize) -> Vec<usize> {
+fn starts<'a, P>(parts: &'a [P], len: impl Fn(&'a P) -> usize) -> Vec<usize> {
     parts
         .iter()
         .scan(0, |n, p| {
@@ -222,9 +218,9 @@ fn starts<P>(parts: &[P], len: impl Fn(&P) -> usize) -> Vec<usize> {
 /// The `part(p)` of every element of `parts` concatenated in order, each
 /// element through `f(its part's index, element)`, written in parallel
 /// straight into the result (rayon's indexed collect: no second copy).
-fn concat_par<P: Sync, T: Sync, U: Send>(
-    parts: &[P],
-    part: impl Fn(&P) -> &Vec<T> + Sync,
+fn concat_par<'a, P: Sync, T: Sync + 'a, U: Send>(
+    parts: &'a [P],
+    part: impl Fn(&'a P) -> &'a [T] + Sync,
     f: impl Fn(usize, &T) -> U + Sync,
 ) -> Vec<U> {
     let starts = starts(parts, |p| part(p).len());
@@ -242,12 +238,6 @@ fn concat_par<P: Sync, T: Sync, U: Send>(
         .collect()
 }
 
-/// Per-corner tangent frames of one object (only what its material needs).
-struct ObjectFrames {
-    bump: Option<Vec<[[Vec3; 2]; 3]>>,
-    mikk: Option<Vec<[Vec4; 3]>>,
-}
-
 /// A vertex after the vertex stage, 32 bytes: what every triangle that
 /// uses it needs (the clip-space position itself is made again for the few
 /// triangles that are clipped or set up).
@@ -263,12 +253,6 @@ struct PostVertex {
 /// The [`PostVertex::snap`] of a vertex outside a clip plane (the
 /// triangles that use it are clipped).
 const OUTSIDE: [i32; 2] = [i32::MIN; 2];
-
-/// The clip-space position of world-space point `p`.
-#[inline]
-fn clip_of(clip_from_world: DMat4, p: Vec3) -> DVec4 {
-    clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0)
-}
 
 impl PostVertex {
     fn new(clip_from_world: DMat4, p: Vec3, width: u32, height: u32) -> PostVertex {
@@ -294,82 +278,42 @@ struct SetupCtx<'a> {
     /// The sample positions of a pixel.
     offsets: &'a [[i64; 2]],
     cull: bool,
-    mode: ShadingMode,
-    lights: &'a [PreparedLight],
-    textures: &'a [Texture],
     plans: &'a [MaterialPlan],
-    eye: Vec3,
-    a_glob: Vec3,
-}
-
-impl SetupCtx<'_> {
-    /// Per-vertex (or per-face) light sums, projector lights looked up at
-    /// the finest level (no footprint is known per vertex).
-    fn lit(&self, plan: &MaterialPlan, p: Vec3, n: Vec3) -> LightSums {
-        light_sums_tinted(
-            self.lights,
-            self.a_glob,
-            p,
-            n,
-            self.eye,
-            plan.shininess,
-            |li| match &self.lights[li].projector {
-                Some(pr) => projector_tint(self.textures, pr, p, Vec3::ZERO, Vec3::ZERO),
-                None => Vec3::ONE,
-            },
-        )
-    }
-}
-
-/// The even integer at or below the smallest of `t` (0 if any is not
-/// finite): the part of a triangle's uvs that its planes leave out.
-fn even_floor(t: [f32; 3]) -> f64 {
-    let m = t[0].min(t[1]).min(t[2]) as f64;
-    if t.iter().all(|t| t.is_finite()) {
-        2.0 * (m * 0.5).floor()
-    } else {
-        0.0
-    }
 }
 
 struct SetupChunk {
+    object: usize,
     material: usize,
     /// Triangles that snapped to something (see [`Triangles::snapped`]).
     snapped: usize,
-    setups: Vec<TriSetup>,
-    lit: Vec<[Plane; N_LIT]>,
-    frames: Vec<[Plane; N_FRAME]>,
+    /// Per set-up triangle, its index in the mesh and its depth plane.
+    tris: Vec<u32>,
     depth: Vec<Plane>,
     rasters: Vec<RasterTri>,
 }
 
 /// Sets up triangles `a..b` of `mesh` (with its vertices after the vertex
-/// stage): those that snap to pieces holding a sample of the frame.
+/// stage), object `object`'s: those that snap to pieces holding a sample
+/// of the frame.
 fn setup_chunk(
     ctx: &SetupCtx,
     (mesh, post): (&Mesh, &[PostVertex]),
+    object: usize,
     material: usize,
-    obj_frames: &ObjectFrames,
     a: usize,
     b: usize,
 ) -> SetupChunk {
     let plan = &ctx.plans[material];
     let mut out = SetupChunk {
+        object,
         material,
         snapped: 0,
         // Room for every triangle: pages never written are never faulted
-        // in, and growing by doubling would copy the setups.
-        setups: Vec::with_capacity(b - a),
-        lit: Vec::new(),
-        frames: Vec::new(),
+        // in, and growing by doubling would copy them.
+        tris: Vec::with_capacity(b - a),
         depth: Vec::with_capacity(b - a),
         rasters: Vec::with_capacity(b - a),
     };
-    let per_vertex_light = matches!(
-        ctx.mode,
-        ShadingMode::Gouraud | ShadingMode::GouraudSeparate
-    );
-    let double_sided = plan.m.double_sided;
     let cull = ctx.cull || plan.m.cull_backfaces;
     let mut pieces = Vec::with_capacity(raster::clip::MAX_POLY);
     for (t, idx) in mesh.indices[a..b].iter().enumerate() {
@@ -411,74 +355,9 @@ fn setup_chunk(
             continue;
         };
         let clip = clip.unwrap_or_else(|| p.map(|p| clip_of(ctx.clip_from_world, p)));
-        let id = out.setups.len() as u32;
+        let id = out.tris.len() as u32;
         out.rasters
             .extend(pieces.iter().map(|r| RasterTri { tri: id, ..*r }));
-        let back = face.dot(ctx.eye - p[0]) < 0.0;
-        let flip = if back && double_sided { -1.0 } else { 1.0 };
-        let n = vi.map(|i| mesh.normals[i] * flip);
-        let uv = vi.map(|i| mesh.uvs[i]);
-        let f = |g: &dyn Fn(usize) -> f32| hom.plane([g(0) as f64, g(1) as f64, g(2) as f64]);
-        let mut attr = [Plane::default(); N_ATTR];
-        // The uv planes hold uv minus an even integer of the triangle
-        // (interp.rs: texture coordinates in two parts).
-        let uv_base = DVec2::new(even_floor(uv.map(|t| t.x)), even_floor(uv.map(|t| t.y)));
-        attr[A_U] = hom.plane(uv.map(|t| t.x as f64 - uv_base.x));
-        attr[A_V] = hom.plane(uv.map(|t| t.y as f64 - uv_base.y));
-        for c in 0..3 {
-            attr[A_P + c] = f(&|k| p[k][c]);
-            attr[A_N + c] = f(&|k| n[k][c]);
-        }
-        let q = hom.q();
-        let mut lp = [Plane::default(); N_LIT];
-        match ctx.mode {
-            ShadingMode::Phong => {}
-            _ if per_vertex_light => {
-                let lit = [0, 1, 2].map(|k| ctx.lit(plan, p[k], n[k].normalize_or_zero()));
-                for c in 0..3 {
-                    lp[L_AMB + c] = f(&|k| lit[k].amb[c]);
-                    lp[L_DIFF + c] = f(&|k| lit[k].diff[c]);
-                    lp[L_SPEC + c] = f(&|k| lit[k].spec[c]);
-                }
-            }
-            _ => {
-                // Flat: the face normal, lit at the centroid.
-                let face_n = face.normalize_or_zero() * flip;
-                let centroid = (p[0] + p[1] + p[2]) / 3.0;
-                let lit = ctx.lit(plan, centroid, face_n);
-                for c in 0..3 {
-                    lp[L_AMB + c] = q.scaled(lit.amb[c] as f64);
-                    lp[L_DIFF + c] = q.scaled(lit.diff[c] as f64);
-                    lp[L_SPEC + c] = q.scaled(lit.spec[c] as f64);
-                    attr[A_N + c] = q.scaled(face_n[c] as f64);
-                }
-            }
-        }
-        // Tangent frames
-        let mut frame = NO_FRAME;
-        if obj_frames.bump.is_some() || obj_frames.mikk.is_some() {
-            let mut fr = [Plane::default(); N_FRAME];
-            if let Some(d) = &obj_frames.bump {
-                let d = &d[t];
-                for c in 0..3 {
-                    fr[F_PU + c] = f(&|k| d[k][0][c]);
-                    fr[F_PV + c] = f(&|k| d[k][1][c]);
-                }
-            }
-            if let Some(m) = &obj_frames.mikk {
-                let m = &m[t];
-                let tb = [0, 1, 2].map(|k| {
-                    let tv = m[k].truncate();
-                    (tv, m[k].w * n[k].cross(tv))
-                });
-                for c in 0..3 {
-                    fr[F_T + c] = f(&|k| tb[k].0[c]);
-                    fr[F_B + c] = f(&|k| tb[k].1[c]);
-                }
-            }
-            frame = out.frames.len() as u32;
-            out.frames.push(fr);
-        }
         // Window depth z_ndc/2 + 1/2 is linear in screen space.
         let zn = hom.plane([clip[0].z, clip[1].z, clip[2].z]);
         out.depth.push(Plane {
@@ -486,16 +365,7 @@ fn setup_chunk(
             b: 0.5 * zn.b,
             c: 0.5 * zn.c + 0.5,
         });
-        if ctx.mode != ShadingMode::Phong {
-            out.lit.push(lp);
-        }
-        out.setups.push(TriSetup {
-            material: material as u32,
-            frame,
-            q,
-            attr,
-            uv_base,
-        });
+        out.tris.push(t as u32);
     }
     out
 }

@@ -12,6 +12,7 @@ use super::interp;
 use super::layers::{
     color_product, layer_color, layer_scalar, lookup_layer, modulated, total, whole_uv,
 };
+use super::planes::TriCache;
 use super::projector::projector_tint;
 use super::scratch::{run_end, Batch, Scratch};
 use crate::sampler::TexCoord2D;
@@ -102,6 +103,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         w: ws,
         light: sl,
         cursors,
+        tris,
         ..
     } = s;
     let b = &mut **batch;
@@ -113,7 +115,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
     while k0 < len {
         let id = b.ids[k0];
         let k1 = run_end(&b.ids[..len], k0 + 1, id);
-        let tri = &frame.setups[id as usize];
+        let tri = tris.get(id);
         let planes = interp::UvPlanes {
             q: &tri.q,
             uv: needs_uv.then_some((&tri.attr[A_U], &tri.attr[A_V])),
@@ -132,7 +134,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         k0 = k1;
     }
     if plan.needs_context {
-        fill_contexts(frame, b, len, fp, ws, coords, uv_base, ctxs);
+        fill_contexts(tris, b, len, fp, ws, coords, uv_base, ctxs);
     }
 
     // Texture lookups, one batch per layer
@@ -164,7 +166,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             {
                 k1 += 1;
             }
-            let tri = &frame.setups[id as usize];
+            let tri = tris.get(id);
             let (xk, y) = (b.x[k0], b.y[k0]);
             for c in 0..3 {
                 let (pp, pn) = (&tri.attr[A_P + c], &tri.attr[A_N + c]);
@@ -181,7 +183,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         }
         if !plan.perturb.is_empty() {
             perturb_normals(
-                frame, plan, b, len, ws, coords, uv_base, ctxs, tex, sl, cursors,
+                frame, tris, plan, b, len, ws, coords, uv_base, ctxs, tex, sl, cursors,
             );
         }
     }
@@ -285,7 +287,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         // Flat and Gouraud: the light sums interpolated from the vertices.
         let separate = frame.scene.shading != ShadingMode::Gouraud;
         for k in 0..len {
-            let lp = &frame.lit[b.ids[k] as usize];
+            let lp = tris.lit(b.ids[k]);
             let (x, y, w) = (b.x[k], b.y[k], ws[k]);
             let amb = plane_vec(lp, L_AMB, x, y, w);
             let diff = plane_vec(lp, L_DIFF, x, y, w);
@@ -308,7 +310,7 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
                 DebugView::Normals => normal_color(if phong {
                     Vec3::new(sl.n[0][k], sl.n[1][k], sl.n[2][k])
                 } else {
-                    let tri = &frame.setups[b.ids[k] as usize];
+                    let tri = tris.get(b.ids[k]);
                     plane_vec(&tri.attr, A_N, b.x[k], b.y[k], ws[k])
                 }),
                 DebugView::MipLevel | DebugView::Anisotropy => {
@@ -338,7 +340,7 @@ fn clamp_lit(c: Vec3, clamp: bool) -> Vec3 {
 /// equations.
 #[allow(clippy::too_many_arguments)]
 fn fill_contexts(
-    frame: &Frame,
+    tris: &TriCache,
     b: &Batch,
     len: usize,
     fp: f32,
@@ -348,7 +350,7 @@ fn fill_contexts(
     ctxs: &mut [TextureEvalContext],
 ) {
     for k in 0..len {
-        let tri = &frame.setups[b.ids[k] as usize];
+        let tri = tris.get(b.ids[k]);
         let (x, y) = (b.x[k], b.y[k]);
         let (qa, qb) = (tri.q.a as f32, tri.q.b as f32);
         let w = ws[k];

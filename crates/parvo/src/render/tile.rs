@@ -218,6 +218,10 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
             more = peel(frame, rect, bin_t, *off, s);
         }
         let tb = Instant::now();
+        // The shading planes of the triangles found (kept for the tile's
+        // other sample positions).
+        s.tris.hold_ids(frame, &s.ids[..n]);
+        s.tris.hold_fragments(frame, &s.frags);
         // Without fragments, colours go straight into the accumulator.
         let direct = s.frags.is_empty();
         let (sx, sy) = (
@@ -289,6 +293,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
                     if s.frags.is_empty() {
                         break;
                     }
+                    s.tris.hold_fragments(frame, &s.frags);
                     pass += 1;
                 }
                 passes = passes.max(pass);
@@ -342,6 +347,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
     };
     // The tiles this tile's lookups held are freed (if evicted).
     s.cursors.clear();
+    s.tris.clear();
     TileStats {
         raster_ns: raster_ns as u64,
         shade_ns: (shade_ns + ta.elapsed().as_nanos()) as u64,

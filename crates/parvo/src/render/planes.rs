@@ -1,0 +1,256 @@
+//! The shading planes of set-up triangles, made per tile for the triangles
+//! its visibility pass finds.
+//!
+//! The setup keeps, per triangle that holds a sample, only what the
+//! visibility pass needs (its pieces and depth plane) and where it came
+//! from ([`TriRef`]). The planes of `1/w` and `attr/w`, the light sums and
+//! the tangent frames (some 240 bytes a triangle, with the light sums
+//! 460) are made here from the mesh, by the same arithmetic the setup would
+//! have used, for the triangles a tile shows: at 1.3 M triangles a frame,
+//! writing every triangle's planes into fresh pages cost more than the
+//! planes themselves, and half of them (back faces, hidden ones) were never
+//! read.
+
+use super::frame::{
+    Frame, TriRef, TriSetup, A_N, A_P, A_U, A_V, F_B, F_PU, F_PV, F_T, L_AMB, L_DIFF, L_SPEC,
+    NO_FRAME, N_ATTR, N_FRAME, N_LIT,
+};
+use super::plan::MaterialPlan;
+use super::projector::projector_tint;
+use crate::raster::{Fragment, Homogeneous, Plane, NO_TRIANGLE};
+use crate::shading::{light_sums_tinted, LightSums, ShadingMode};
+use glam::{DMat4, DVec2, DVec4, Vec3};
+
+/// The clip-space position of world-space point `p` (the setup's, too).
+#[inline]
+pub(super) fn clip_of(clip_from_world: DMat4, p: Vec3) -> DVec4 {
+    clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0)
+}
+
+/// The shading planes of the triangles one tile shows, by set-up triangle
+/// id (per thread, emptied after each tile).
+#[derive(Default)]
+pub(super) struct TriCache {
+    /// Per set-up triangle id: its index in `setups` plus one (0: not held).
+    slot: Vec<u32>,
+    /// The ids held, to clear their slots.
+    held: Vec<u32>,
+    setups: Vec<TriSetup>,
+    /// Parallel to `setups` when the shading is flat or Gouraud.
+    lit: Vec<[Plane; N_LIT]>,
+    /// Indexed by [`TriSetup::frame`].
+    frames: Vec<[Plane; N_FRAME]>,
+}
+
+impl TriCache {
+    /// The planes of set-up triangle `id` (held).
+    #[inline(always)]
+    pub(super) fn get(&self, id: u32) -> &TriSetup {
+        &self.setups[self.slot[id as usize] as usize - 1]
+    }
+
+    /// The light-sum planes of set-up triangle `id` (held; flat and Gouraud
+    /// shading only).
+    #[inline(always)]
+    pub(super) fn lit(&self, id: u32) -> &[Plane; N_LIT] {
+        &self.lit[self.slot[id as usize] as usize - 1]
+    }
+
+    /// The tangent-frame planes of a held triangle, if its material has them.
+    #[inline(always)]
+    pub(super) fn frame_of(&self, tri: &TriSetup) -> Option<&[Plane; N_FRAME]> {
+        (tri.frame != NO_FRAME).then(|| &self.frames[tri.frame as usize])
+    }
+
+    /// Holds the planes of every triangle of the visibility buffer `ids`.
+    pub(super) fn hold_ids(&mut self, frame: &Frame, ids: &[u32]) {
+        let mut prev = NO_TRIANGLE;
+        for &id in ids {
+            // Runs of one id are common: one look at the slot a run.
+            if id != prev && id != NO_TRIANGLE {
+                self.hold(frame, id);
+            }
+            prev = id;
+        }
+    }
+
+    /// Holds the planes of the triangles of `frags`.
+    pub(super) fn hold_fragments(&mut self, frame: &Frame, frags: &[Fragment]) {
+        let mut prev = NO_TRIANGLE;
+        for f in frags {
+            if f.tri != prev {
+                self.hold(frame, f.tri);
+            }
+            prev = f.tri;
+        }
+    }
+
+    /// Empties the cache (after a tile).
+    pub(super) fn clear(&mut self) {
+        for &id in &self.held {
+            self.slot[id as usize] = 0;
+        }
+        self.held.clear();
+        self.setups.clear();
+        self.lit.clear();
+        self.frames.clear();
+    }
+
+    fn hold(&mut self, frame: &Frame, id: u32) {
+        if self.slot.len() < frame.refs.len() {
+            // Zeroed: its pages are faulted in only where ids land.
+            self.slot = vec![0; frame.refs.len()];
+            self.held.clear();
+            self.setups.clear();
+            self.lit.clear();
+            self.frames.clear();
+        }
+        let i = id as usize;
+        if self.slot[i] != 0 {
+            return;
+        }
+        self.make(frame, frame.refs[i]);
+        self.slot[i] = self.setups.len() as u32;
+        self.held.push(id);
+    }
+
+    /// Pushes the planes of triangle `r` onto `setups` (and `lit`, `frames`):
+    /// the setup's arithmetic as it was when the setup stored them.
+    fn make(&mut self, frame: &Frame, r: TriRef) {
+        let o = r.object as usize;
+        let t = r.tri as usize;
+        let material = frame.scene.objects[o].material;
+        let plan = &frame.plans[material];
+        let mesh = frame.mesh(o);
+        let obj_frames = &frame.obj_frames[o];
+        let mode = frame.scene.shading;
+        let vi = mesh.indices[t].map(|i| i as usize);
+        let p = vi.map(|i| mesh.positions[i]);
+        let screen = p.map(|p| {
+            Homogeneous::screen(clip_of(frame.clip_from_world, p), frame.width, frame.height)
+        });
+        // The setup kept the triangle only if this exists; a stand-in
+        // otherwise (never drawn differently, as it never happens).
+        let Some(hom) = Homogeneous::from_screen(&screen) else {
+            self.setups.push(TriSetup {
+                frame: NO_FRAME,
+                q: Plane::default(),
+                attr: [Plane::default(); N_ATTR],
+                uv_base: DVec2::ZERO,
+            });
+            if mode != ShadingMode::Phong {
+                self.lit.push([Plane::default(); N_LIT]);
+            }
+            return;
+        };
+        let face = (p[1] - p[0]).cross(p[2] - p[0]);
+        let back = face.dot(frame.eye - p[0]) < 0.0;
+        let flip = if back && plan.m.double_sided {
+            -1.0
+        } else {
+            1.0
+        };
+        let n = vi.map(|i| mesh.normals[i] * flip);
+        let uv = vi.map(|i| mesh.uvs[i]);
+        let f = |g: &dyn Fn(usize) -> f32| hom.plane([g(0) as f64, g(1) as f64, g(2) as f64]);
+        let mut attr = [Plane::default(); N_ATTR];
+        // The uv planes hold uv minus an even integer of the triangle
+        // (interp.rs: texture coordinates in two parts).
+        let uv_base = DVec2::new(even_floor(uv.map(|t| t.x)), even_floor(uv.map(|t| t.y)));
+        attr[A_U] = hom.plane(uv.map(|t| t.x as f64 - uv_base.x));
+        attr[A_V] = hom.plane(uv.map(|t| t.y as f64 - uv_base.y));
+        for c in 0..3 {
+            attr[A_P + c] = f(&|k| p[k][c]);
+            attr[A_N + c] = f(&|k| n[k][c]);
+        }
+        let q = hom.q();
+        let mut lp = [Plane::default(); N_LIT];
+        match mode {
+            ShadingMode::Phong => {}
+            ShadingMode::Gouraud | ShadingMode::GouraudSeparate => {
+                let lit =
+                    [0, 1, 2].map(|k| light_sums(frame, plan, p[k], n[k].normalize_or_zero()));
+                for c in 0..3 {
+                    lp[L_AMB + c] = f(&|k| lit[k].amb[c]);
+                    lp[L_DIFF + c] = f(&|k| lit[k].diff[c]);
+                    lp[L_SPEC + c] = f(&|k| lit[k].spec[c]);
+                }
+            }
+            _ => {
+                // Flat: the face normal, lit at the centroid.
+                let face_n = face.normalize_or_zero() * flip;
+                let centroid = (p[0] + p[1] + p[2]) / 3.0;
+                let lit = light_sums(frame, plan, centroid, face_n);
+                for c in 0..3 {
+                    lp[L_AMB + c] = q.scaled(lit.amb[c] as f64);
+                    lp[L_DIFF + c] = q.scaled(lit.diff[c] as f64);
+                    lp[L_SPEC + c] = q.scaled(lit.spec[c] as f64);
+                    attr[A_N + c] = q.scaled(face_n[c] as f64);
+                }
+            }
+        }
+        // Tangent frames
+        let mut fi = NO_FRAME;
+        if obj_frames.bump.is_some() || obj_frames.mikk.is_some() {
+            let mut fr = [Plane::default(); N_FRAME];
+            if let Some(d) = &obj_frames.bump {
+                let d = &d[t];
+                for c in 0..3 {
+                    fr[F_PU + c] = f(&|k| d[k][0][c]);
+                    fr[F_PV + c] = f(&|k| d[k][1][c]);
+                }
+            }
+            if let Some(m) = &obj_frames.mikk {
+                let m = &m[t];
+                let tb = [0, 1, 2].map(|k| {
+                    let tv = m[k].truncate();
+                    (tv, m[k].w * n[k].cross(tv))
+                });
+                for c in 0..3 {
+                    fr[F_T + c] = f(&|k| tb[k].0[c]);
+                    fr[F_B + c] = f(&|k| tb[k].1[c]);
+                }
+            }
+            fi = self.frames.len() as u32;
+            self.frames.push(fr);
+        }
+        if mode != ShadingMode::Phong {
+            self.lit.push(lp);
+        }
+        self.setups.push(TriSetup {
+            frame: fi,
+            q,
+            attr,
+            uv_base,
+        });
+    }
+}
+
+/// Per-vertex (or per-face) light sums, projector lights looked up at the
+/// finest level (no footprint is known per vertex).
+fn light_sums(frame: &Frame, plan: &MaterialPlan, p: Vec3, n: Vec3) -> LightSums {
+    let textures = &frame.scene.textures;
+    light_sums_tinted(
+        &frame.lights,
+        frame.a_glob,
+        p,
+        n,
+        frame.eye,
+        plan.shininess,
+        |li| match &frame.lights[li].projector {
+            Some(pr) => projector_tint(textures, pr, p, Vec3::ZERO, Vec3::ZERO),
+            None => Vec3::ONE,
+        },
+    )
+}
+
+/// The even integer at or below the smallest of `t` (0 if any is not
+/// finite): the part of a triangle's uvs that its planes leave out.
+fn even_floor(t: [f32; 3]) -> f64 {
+    let m = t[0].min(t[1]).min(t[2]) as f64;
+    if t.iter().all(|t| t.is_finite()) {
+        2.0 * (m * 0.5).floor()
+    } else {
+        0.0
+    }
+}
