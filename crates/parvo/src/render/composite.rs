@@ -48,11 +48,10 @@ pub(super) fn peel(
         },
     );
     s.counts.resize(n, 0);
-    raster::rasterize_fragments_peel(
+    raster::rasterize_fragments_peel_in(
         rect,
-        &frame.raster_t,
+        &frame.store,
         bin,
-        &frame.depth_planes,
         offset,
         &s.depth[..n],
         &s.after[..n],
@@ -90,16 +89,16 @@ pub(super) fn shade_fragments(frame: &Frame, rect: Rect, sx: f64, sy: f64, s: &m
     let tw = rect.width();
     // Shade in (material, triangle, sample) order, a batch at a time.
     s.frags
-        .sort_unstable_by_key(|f| (frame.materials[f.tri as usize], f.tri, f.at));
+        .sort_unstable_by_key(|f| (frame.store.material(f.tri), f.tri, f.at));
     let nf = s.frags.len();
     s.frag_rgba.resize(nf, Vec4::ZERO);
     let mut i = 0;
     while i < nf {
-        let mat = frame.materials[s.frags[i].tri as usize];
+        let mat = frame.store.material(s.frags[i].tri);
         let mut j = i;
         {
             let b = &mut *s.batch;
-            while j < nf && j - i < SPAN && frame.materials[s.frags[j].tri as usize] == mat {
+            while j < nf && j - i < SPAN && frame.store.material(s.frags[j].tri) == mat {
                 let f = s.frags[j];
                 let k = j - i;
                 b.ids[k] = f.tri;

@@ -6,9 +6,10 @@
 use super::debug::DebugView;
 use super::plan::MaterialPlan;
 use super::shadow::ShadowMap;
+use super::store::TriStore;
 use crate::geometry::Mesh;
 use crate::light::PreparedLight;
-use crate::raster::{Bins, Plane, RasterTri, Rect};
+use crate::raster::{Bins, Plane, Rect};
 use crate::scene::Scene;
 use glam::{DMat4, DVec2, Vec3, Vec4};
 
@@ -35,14 +36,6 @@ pub(super) const F_T: usize = 6;
 pub(super) const F_B: usize = 9;
 pub(super) const N_FRAME: usize = 12;
 pub(super) const NO_FRAME: u32 = u32::MAX;
-
-/// Where a set-up triangle came from: its object and its triangle in the
-/// object's mesh (displaced, if the material displaces).
-#[derive(Clone, Copy, Debug)]
-pub(super) struct TriRef {
-    pub(super) object: u32,
-    pub(super) tri: u32,
-}
 
 /// Per-corner tangent frames of one object (only what its material needs).
 pub(super) struct ObjectFrames {
@@ -88,16 +81,13 @@ pub(super) struct Frame<'a> {
     pub(super) displaced: Vec<Option<Mesh>>,
     /// Per object, the tangent frames its material needs.
     pub(super) obj_frames: Vec<ObjectFrames>,
-    /// Per set-up triangle (by id), where it came from.
-    pub(super) refs: Vec<TriRef>,
-    /// Material of each set-up triangle (compact, for finding runs).
-    pub(super) materials: Vec<u32>,
-    pub(super) depth_planes: Vec<Plane>,
-    /// Opaque triangles, rasterized into the depth buffer.
-    pub(super) raster: Vec<RasterTri>,
+    /// The set-up triangles (by id): where each came from, its material,
+    /// its pieces and depth plane.
+    pub(super) store: TriStore,
+    /// Opaque triangles' pieces, rasterized into the depth buffer.
     pub(super) bins: Bins,
-    /// Transparent and cut-out triangles, rasterized into fragment lists.
-    pub(super) raster_t: Vec<RasterTri>,
+    /// Transparent and cut-out triangles' pieces, rasterized into fragment
+    /// lists.
     pub(super) bins_t: Bins,
     /// Fragments per sample of one A-buffer pass (at least 1).
     pub(super) max_fragments: usize,

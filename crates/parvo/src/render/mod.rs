@@ -48,6 +48,7 @@ mod scratch;
 mod setup;
 mod shade;
 mod shadow;
+mod store;
 mod target;
 mod tile;
 
@@ -254,7 +255,6 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
 
     let frame = Frame {
         scene,
-        materials: tris.materials,
         width,
         height,
         crop: crate::raster::Rect {
@@ -275,11 +275,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         clip_from_world,
         displaced: tris.displaced,
         obj_frames: tris.obj_frames,
-        refs: tris.refs,
-        depth_planes: tris.depth_planes,
-        raster: tris.raster,
+        store: tris.store,
         bins: tris.bins,
-        raster_t: tris.raster_t,
         bins_t: tris.bins_t,
         max_fragments,
         shadows,

@@ -12,11 +12,12 @@
 //! read.
 
 use super::frame::{
-    Frame, TriRef, TriSetup, A_N, A_P, A_U, A_V, F_B, F_PU, F_PV, F_T, L_AMB, L_DIFF, L_SPEC,
-    NO_FRAME, N_ATTR, N_FRAME, N_LIT,
+    Frame, TriSetup, A_N, A_P, A_U, A_V, F_B, F_PU, F_PV, F_T, L_AMB, L_DIFF, L_SPEC, NO_FRAME,
+    N_ATTR, N_FRAME, N_LIT,
 };
 use super::plan::MaterialPlan;
 use super::projector::projector_tint;
+use super::store::TriRef;
 use crate::raster::{Fragment, Homogeneous, Plane, NO_TRIANGLE};
 use crate::shading::{light_sums_tinted, LightSums, ShadingMode};
 use glam::{DMat4, DVec2, DVec4, Vec3};
@@ -97,9 +98,10 @@ impl TriCache {
     }
 
     fn hold(&mut self, frame: &Frame, id: u32) {
-        if self.slot.len() < frame.refs.len() {
+        let ids = frame.store.id_space();
+        if self.slot.len() < ids {
             // Zeroed: its pages are faulted in only where ids land.
-            self.slot = vec![0; frame.refs.len()];
+            self.slot = vec![0; ids];
             self.held.clear();
             self.setups.clear();
             self.lit.clear();
@@ -109,7 +111,7 @@ impl TriCache {
         if self.slot[i] != 0 {
             return;
         }
-        self.make(frame, frame.refs[i]);
+        self.make(frame, frame.store.tri_ref(id));
         self.slot[i] = self.setups.len() as u32;
         self.held.push(id);
     }

@@ -2,35 +2,31 @@
 //! every vertex transformed and snapped once, clipping and snapping, then
 //! per triangle that holds a sample its pieces, its depth plane and where
 //! it came from (its shading planes are made per tile, [`super::planes`]),
-//! and the binning into tiles.
+//! and the binning into tiles, kept in the chunks that set them up
+//! ([`super::store`]).
 
-use super::frame::{ObjectFrames, TriRef};
+use super::frame::ObjectFrames;
 use super::plan::MaterialPlan;
 use super::planes::clip_of;
+use super::store::{Chunk, TriStore, MAX_CHUNKS, SETUP_CHUNK};
 use crate::displace::{displace, View};
 use crate::error::{Error, Result};
 use crate::geometry::Mesh;
-use crate::raster::{self, Bins, Homogeneous, Plane, RasterTri};
+use crate::raster::{self, Bins, Homogeneous, Plane, RasterTri, TILE_SIZE};
 use crate::scene::Scene;
 use crate::shading::ShadingMode;
 use crate::tangent::{mikktspace, uv_derivatives};
 use glam::{DMat4, DVec3, Vec3};
 use rayon::prelude::*;
 
-const SETUP_CHUNK: usize = 1024;
-
 /// The set-up triangles of a frame, binned into tiles.
 pub(super) struct Triangles {
-    /// Per set-up triangle (by id): where it came from, its material, its
-    /// window depth plane.
-    pub(super) refs: Vec<TriRef>,
-    pub(super) materials: Vec<u32>,
-    pub(super) depth_planes: Vec<Plane>,
-    /// Opaque triangles.
-    pub(super) raster: Vec<RasterTri>,
+    /// The set-up triangles: where each came from, its material, its
+    /// pieces and window depth plane.
+    pub(super) store: TriStore,
+    /// Opaque triangles' pieces.
     pub(super) bins: Bins,
-    /// Transparent and cut-out triangles.
-    pub(super) raster_t: Vec<RasterTri>,
+    /// Transparent and cut-out triangles' pieces.
     pub(super) bins_t: Bins,
     /// Scene triangles that snapped to something (degenerate, culled and
     /// clipped-away ones skipped), set up or not: those whose pieces hold
@@ -48,9 +44,9 @@ pub(super) struct Triangles {
 /// The vertex stage and triangle setup of `scene` seen through
 /// `clip_from_world`: displacement, tangent frames, every vertex
 /// transformed once, then the pieces and depth planes of the triangles that
-/// hold one of the samples `offsets` (of each pixel) in parallel chunks
-/// (concatenated in order), split into opaque and transparent ones and
-/// binned.
+/// hold one of the samples `offsets` (of each pixel) in parallel chunks,
+/// each binned; the frame's bins, opaque and transparent, gathered from
+/// them.
 pub(super) fn setup(
     scene: &Scene,
     plans: &[MaterialPlan],
@@ -116,7 +112,7 @@ pub(super) fn setup(
         })
         .collect();
 
-    // Triangle setup, in parallel chunks, concatenated in order
+    // Triangle setup, in parallel chunks
     let ctx = SetupCtx {
         clip_from_world,
         width,
@@ -134,108 +130,44 @@ pub(super) fn setup(
                 .map(move |c| (o, c * SETUP_CHUNK, ((c + 1) * SETUP_CHUNK).min(n)))
         })
         .collect();
-    let chunks: Vec<SetupChunk> = work
+    if work.len() > MAX_CHUNKS {
+        return Err(Error::Limits(format!(
+            "the scene has {} triangles in {} setup chunks: the renderer takes at most {MAX_CHUNKS} \
+             chunks of {SETUP_CHUNK}",
+            meshes.iter().map(|m| m.indices.len()).sum::<usize>(),
+            work.len()
+        )));
+    }
+    let (tiles_x, tiles_y) = (width.div_ceil(TILE_SIZE), height.div_ceil(TILE_SIZE));
+    let chunks: Vec<Chunk> = work
         .par_iter()
-        .map(|&(o, a, b)| {
+        .enumerate()
+        .map(|(index, &(o, a, b))| {
             let obj = &scene.objects[o];
             let mesh = (meshes[o], post[o].as_slice());
-            setup_chunk(&ctx, mesh, o, obj.material, a, b)
+            let mut chunk = setup_chunk(&ctx, mesh, index, o, obj.material, a, b);
+            chunk.bin(index, tiles_x, tiles_y);
+            chunk
         })
         .collect();
     drop(post);
     drop(meshes);
     let snapped = chunks.iter().map(|c| c.snapped).sum();
-    let any_transparent = chunks
-        .iter()
-        .any(|c| c.snapped > 0 && plans[c.material].transparent);
-    // Every array concatenated in order, written in parallel straight
-    // into its exact-size result (growing these by doubling copied every
-    // triangle's setup several times into fresh pages, and a serial copy
-    // left one core faulting them in alone). A chunk is one object's, of
-    // one material: its pieces are all opaque or all transparent.
-    let base = starts(&chunks, |c| c.tris.len());
-    let refs = concat_par(
-        &chunks,
-        |c| &c.tris[..],
-        |k, &t| TriRef {
-            object: chunks[k].object as u32,
-            tri: t,
-        },
+    let any_transparent = chunks.iter().any(|c| c.snapped > 0 && c.transparent);
+    let store = TriStore::new(chunks);
+    let (bins, bins_t) = rayon::join(
+        || store.bins(false, width, height),
+        || store.bins(true, width, height),
     );
-    let materials = concat_par(&chunks, |c| &c.tris[..], |k, _| chunks[k].material as u32);
-    let depth_planes = concat_par(&chunks, |c| &c.depth[..], |_, d| *d);
-    let rebase = |k: usize, t: &RasterTri| {
-        let mut t = *t;
-        t.tri += base[k] as u32;
-        t
-    };
-    let raster = concat_par(
-        &chunks,
-        |c| match plans[c.material].transparent {
-            false => &c.rasters[..],
-            true => &[],
-        },
-        rebase,
-    );
-    let raster_t = concat_par(
-        &chunks,
-        |c| match plans[c.material].transparent {
-            true => &c.rasters[..],
-            false => &[],
-        },
-        rebase,
-    );
-    drop(chunks);
-    let bins = Bins::new(&raster, width, height);
-    let bins_t = Bins::new(&raster_t, width, height);
     Ok(Triangles {
-        refs,
-        materials,
-        depth_planes,
-        raster,
+        store,
         bins,
-        raster_t,
         bins_t,
         snapped,
         any_transparent,
         displaced,
         obj_frames,
     })
-}
-
-/// Where each of `parts` starts in their concatenation, `len` long each.
-fn starts<'a, P>(parts: &'a [P], len: impl Fn(&'a P) -> usize) -> Vec<usize> {
-    parts
-        .iter()
-        .scan(0, |n, p| {
-            let s = *n;
-            *n += len(p);
-            Some(s)
-        })
-        .collect()
-}
-
-/// The `part(p)` of every element of `parts` concatenated in order, each
-/// element through `f(its part's index, element)`, written in parallel
-/// straight into the result (rayon's indexed collect: no second copy).
-fn concat_par<'a, P: Sync, T: Sync + 'a, U: Send>(
-    parts: &'a [P],
-    part: impl Fn(&'a P) -> &'a [T] + Sync,
-    f: impl Fn(usize, &T) -> U + Sync,
-) -> Vec<U> {
-    let starts = starts(parts, |p| part(p).len());
-    let n = parts
-        .last()
-        .map_or(0, |p| starts[parts.len() - 1] + part(p).len());
-    (0..n)
-        .into_par_iter()
-        .map(|i| {
-            // The last part starting at or before i (empty parts share
-            // their start with the next one, which comes after them).
-            let k = starts.partition_point(|&s| s <= i) - 1;
-            f(k, &part(&parts[k])[i - starts[k]])
-        })
-        .collect()
 }
 
 /// A vertex after the vertex stage, 32 bytes: what every triangle that
@@ -281,39 +213,20 @@ struct SetupCtx<'a> {
     plans: &'a [MaterialPlan],
 }
 
-struct SetupChunk {
-    object: usize,
-    material: usize,
-    /// Triangles that snapped to something (see [`Triangles::snapped`]).
-    snapped: usize,
-    /// Per set-up triangle, its index in the mesh and its depth plane.
-    tris: Vec<u32>,
-    depth: Vec<Plane>,
-    rasters: Vec<RasterTri>,
-}
-
 /// Sets up triangles `a..b` of `mesh` (with its vertices after the vertex
-/// stage), object `object`'s: those that snap to pieces holding a sample
-/// of the frame.
+/// stage), object `object`'s, as chunk `index` of the frame: those that
+/// snap to pieces holding a sample of the frame.
 fn setup_chunk(
     ctx: &SetupCtx,
     (mesh, post): (&Mesh, &[PostVertex]),
+    index: usize,
     object: usize,
     material: usize,
     a: usize,
     b: usize,
-) -> SetupChunk {
+) -> Chunk {
     let plan = &ctx.plans[material];
-    let mut out = SetupChunk {
-        object,
-        material,
-        snapped: 0,
-        // Room for every triangle: pages never written are never faulted
-        // in, and growing by doubling would copy them.
-        tris: Vec::with_capacity(b - a),
-        depth: Vec::with_capacity(b - a),
-        rasters: Vec::with_capacity(b - a),
-    };
+    let mut out = Chunk::new(object, material, plan.transparent, b - a);
     let cull = ctx.cull || plan.m.cull_backfaces;
     let mut pieces = Vec::with_capacity(raster::clip::MAX_POLY);
     for (t, idx) in mesh.indices[a..b].iter().enumerate() {
@@ -355,7 +268,7 @@ fn setup_chunk(
             continue;
         };
         let clip = clip.unwrap_or_else(|| p.map(|p| clip_of(ctx.clip_from_world, p)));
-        let id = out.tris.len() as u32;
+        let id = out.next_id(index);
         out.rasters
             .extend(pieces.iter().map(|r| RasterTri { tri: id, ..*r }));
         // Window depth z_ndc/2 + 1/2 is linear in screen space.

@@ -200,11 +200,10 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
         s.depth[..n].fill(1.0);
         s.ids[..n].fill(NO_TRIANGLE);
         if !bin.is_empty() {
-            raster::rasterize_tile(
+            raster::rasterize_tile_in(
                 rect,
-                &frame.raster,
+                &frame.store,
                 bin,
-                &frame.depth_planes,
                 *off,
                 &mut s.depth[..n],
                 &mut s.ids[..n],
@@ -252,12 +251,12 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
                     }
                 } else {
                     // A run of samples with one material (any triangles).
-                    let mat = frame.materials[id as usize];
+                    let mat = frame.store.material(id);
                     // The material is looked up only where the triangle changes.
                     end = run_end(ids, x + 1, id);
                     while end < tw {
                         let next = ids[end];
-                        if next == NO_TRIANGLE || frame.materials[next as usize] != mat {
+                        if next == NO_TRIANGLE || frame.store.material(next) != mat {
                             break;
                         }
                         end = run_end(ids, end + 1, next);
