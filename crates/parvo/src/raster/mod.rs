@@ -93,6 +93,19 @@ impl Homogeneous {
         })
     }
 
+    /// [`Homogeneous::from_screen`] of a triangle for which
+    /// [`Homogeneous::exists`] is true (its test not made again).
+    #[inline]
+    pub fn from_screen_existing(c: &[DVec3; 3]) -> Homogeneous {
+        let r0 = c[1].cross(c[2]);
+        let r1 = c[2].cross(c[0]);
+        let r2 = c[0].cross(c[1]);
+        let inv = 1.0 / c[0].dot(r0);
+        Homogeneous {
+            r: [r0 * inv, r1 * inv, r2 * inv],
+        }
+    }
+
     /// Whether [`Homogeneous::from_screen`] gives a setup (without making it).
     #[inline]
     pub fn exists(c: &[DVec3; 3]) -> bool {

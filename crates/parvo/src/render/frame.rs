@@ -11,7 +11,7 @@ use crate::geometry::Mesh;
 use crate::light::PreparedLight;
 use crate::raster::{Bins, Plane, Rect};
 use crate::scene::Scene;
-use glam::{DMat4, DVec2, Vec3, Vec4};
+use glam::{DVec2, Vec3, Vec4};
 
 /// Attribute slots of the interpolation planes.
 pub(super) const A_U: usize = 0;
@@ -76,7 +76,6 @@ pub(super) struct Frame<'a> {
     /// (see [`super::RenderOptions::unclamped_light`]).
     pub(super) clamp_light: bool,
     pub(super) debug: DebugView,
-    pub(super) clip_from_world: DMat4,
     /// Per object, its displaced mesh if its material displaces.
     pub(super) displaced: Vec<Option<Mesh>>,
     /// Per object, the tangent frames its material needs.

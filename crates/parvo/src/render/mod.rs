@@ -272,7 +272,6 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<Rendered> {
         a_glob: scene.a_glob,
         clamp_light: !options.unclamped_light,
         debug: options.debug,
-        clip_from_world,
         displaced: tris.displaced,
         obj_frames: tris.obj_frames,
         store: tris.store,

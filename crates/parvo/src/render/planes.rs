@@ -17,25 +17,26 @@ use super::frame::{
 };
 use super::plan::MaterialPlan;
 use super::projector::projector_tint;
-use super::store::TriRef;
+use super::store::{TriRef, CHUNK_BITS, SETUP_CHUNK};
 use crate::raster::{Fragment, Homogeneous, Plane, NO_TRIANGLE};
 use crate::shading::{light_sums_tinted, LightSums, ShadingMode};
-use glam::{DMat4, DVec2, DVec4, Vec3};
-
-/// The clip-space position of world-space point `p` (the setup's, too).
-#[inline]
-pub(super) fn clip_of(clip_from_world: DMat4, p: Vec3) -> DVec4 {
-    clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0)
-}
+use glam::{DVec2, Vec3};
 
 /// The shading planes of the triangles one tile shows, by set-up triangle
 /// id (per thread, emptied after each tile).
 #[derive(Default)]
 pub(super) struct TriCache {
-    /// Per set-up triangle id: its index in `setups` plus one (0: not held).
-    slot: Vec<u32>,
-    /// The ids held, to clear their slots.
+    /// Per chunk of ids (`id >> CHUNK_BITS`), its block of `slots` plus one
+    /// (0: none). A slot per id of the frame would be megabytes per
+    /// thread, zeroed.
+    blocks: Vec<u32>,
+    /// Blocks of [`SETUP_CHUNK`] slots, per id its index in `setups` plus
+    /// one (0: not held); the first `used` blocks are given out.
+    slots: Vec<u32>,
+    used: usize,
+    /// The ids held and the chunks given blocks, to clear them.
     held: Vec<u32>,
+    held_chunks: Vec<u32>,
     setups: Vec<TriSetup>,
     /// Parallel to `setups` when the shading is flat or Gouraud.
     lit: Vec<[Plane; N_LIT]>,
@@ -47,14 +48,21 @@ impl TriCache {
     /// The planes of set-up triangle `id` (held).
     #[inline(always)]
     pub(super) fn get(&self, id: u32) -> &TriSetup {
-        &self.setups[self.slot[id as usize] as usize - 1]
+        &self.setups[self.slot(id) as usize - 1]
+    }
+
+    /// The slot of held id `id`.
+    #[inline(always)]
+    fn slot(&self, id: u32) -> u32 {
+        let b = self.blocks[(id >> CHUNK_BITS) as usize] as usize - 1;
+        self.slots[b * SETUP_CHUNK + (id as usize & (SETUP_CHUNK - 1))]
     }
 
     /// The light-sum planes of set-up triangle `id` (held; flat and Gouraud
     /// shading only).
     #[inline(always)]
     pub(super) fn lit(&self, id: u32) -> &[Plane; N_LIT] {
-        &self.lit[self.slot[id as usize] as usize - 1]
+        &self.lit[self.slot(id) as usize - 1]
     }
 
     /// The tangent-frame planes of a held triangle, if its material has them.
@@ -89,30 +97,40 @@ impl TriCache {
     /// Empties the cache (after a tile).
     pub(super) fn clear(&mut self) {
         for &id in &self.held {
-            self.slot[id as usize] = 0;
+            let b = self.blocks[(id >> CHUNK_BITS) as usize] as usize - 1;
+            self.slots[b * SETUP_CHUNK + (id as usize & (SETUP_CHUNK - 1))] = 0;
         }
+        for &c in &self.held_chunks {
+            self.blocks[c as usize] = 0;
+        }
+        self.used = 0;
         self.held.clear();
+        self.held_chunks.clear();
         self.setups.clear();
         self.lit.clear();
         self.frames.clear();
     }
 
     fn hold(&mut self, frame: &Frame, id: u32) {
-        let ids = frame.store.id_space();
-        if self.slot.len() < ids {
-            // Zeroed: its pages are faulted in only where ids land.
-            self.slot = vec![0; ids];
-            self.held.clear();
-            self.setups.clear();
-            self.lit.clear();
-            self.frames.clear();
+        let chunks = frame.store.id_space() >> CHUNK_BITS;
+        if self.blocks.len() < chunks {
+            self.blocks.resize(chunks, 0);
         }
-        let i = id as usize;
-        if self.slot[i] != 0 {
+        let c = (id >> CHUNK_BITS) as usize;
+        if self.blocks[c] == 0 {
+            if self.used * SETUP_CHUNK == self.slots.len() {
+                self.slots.resize(self.slots.len() + SETUP_CHUNK, 0);
+            }
+            self.used += 1;
+            self.blocks[c] = self.used as u32;
+            self.held_chunks.push(c as u32);
+        }
+        let at = (self.blocks[c] as usize - 1) * SETUP_CHUNK + (id as usize & (SETUP_CHUNK - 1));
+        if self.slots[at] != 0 {
             return;
         }
         self.make(frame, frame.store.tri_ref(id));
-        self.slot[i] = self.setups.len() as u32;
+        self.slots[at] = self.setups.len() as u32;
         self.held.push(id);
     }
 
@@ -128,9 +146,7 @@ impl TriCache {
         let mode = frame.scene.shading;
         let vi = mesh.indices[t].map(|i| i as usize);
         let p = vi.map(|i| mesh.positions[i]);
-        let screen = p.map(|p| {
-            Homogeneous::screen(clip_of(frame.clip_from_world, p), frame.width, frame.height)
-        });
+        let screen = vi.map(|v| frame.store.screen(o, v));
         // The setup kept the triangle only if this exists; a stand-in
         // otherwise (never drawn differently, as it never happens).
         let Some(hom) = Homogeneous::from_screen(&screen) else {

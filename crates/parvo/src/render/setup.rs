@@ -7,8 +7,9 @@
 
 use super::frame::ObjectFrames;
 use super::plan::MaterialPlan;
-use super::planes::clip_of;
-use super::store::{Chunk, TriStore, MAX_CHUNKS, SETUP_CHUNK};
+use super::store::{
+    clip_of, clip_z, Chunk, PostVertex, TriStore, MAX_CHUNKS, OUTSIDE, SETUP_CHUNK,
+};
 use crate::displace::{displace, View};
 use crate::error::{Error, Result};
 use crate::geometry::Mesh;
@@ -16,7 +17,7 @@ use crate::raster::{self, Bins, Homogeneous, Plane, RasterTri, TILE_SIZE};
 use crate::scene::Scene;
 use crate::shading::ShadingMode;
 use crate::tangent::{mikktspace, uv_derivatives};
-use glam::{DMat4, DVec3, Vec3};
+use glam::DMat4;
 use rayon::prelude::*;
 
 /// The set-up triangles of a frame, binned into tiles.
@@ -150,11 +151,10 @@ pub(super) fn setup(
             chunk
         })
         .collect();
-    drop(post);
     drop(meshes);
     let snapped = chunks.iter().map(|c| c.snapped).sum();
     let any_transparent = chunks.iter().any(|c| c.snapped > 0 && c.transparent);
-    let store = TriStore::new(chunks);
+    let store = TriStore::new(chunks, post);
     let (bins, bins_t) = rayon::join(
         || store.bins(false, width, height),
         || store.bins(true, width, height),
@@ -168,39 +168,6 @@ pub(super) fn setup(
         displaced,
         obj_frames,
     })
-}
-
-/// A vertex after the vertex stage, 32 bytes: what every triangle that
-/// uses it needs (the clip-space position itself is made again for the few
-/// triangles that are clipped or set up).
-#[derive(Clone, Copy, Debug)]
-struct PostVertex {
-    /// [`Homogeneous::screen`] of the clip-space position.
-    screen: DVec3,
-    /// [`raster::snap`] of the clip-space position if the vertex is inside
-    /// every clip plane and that fits in `i32`, else [`OUTSIDE`].
-    snap: [i32; 2],
-}
-
-/// The [`PostVertex::snap`] of a vertex outside a clip plane (the
-/// triangles that use it are clipped).
-const OUTSIDE: [i32; 2] = [i32::MIN; 2];
-
-impl PostVertex {
-    fn new(clip_from_world: DMat4, p: Vec3, width: u32, height: u32) -> PostVertex {
-        let clip = clip_of(clip_from_world, p);
-        let mut snap = OUTSIDE;
-        if raster::clip::inside(clip) {
-            let s = raster::snap(clip, width, height);
-            if let (Ok(x), Ok(y)) = (i32::try_from(s[0]), i32::try_from(s[1])) {
-                snap = [x, y];
-            }
-        }
-        PostVertex {
-            screen: Homogeneous::screen(clip, width, height),
-            snap,
-        }
-    }
 }
 
 struct SetupCtx<'a> {
@@ -264,15 +231,16 @@ fn setup_chunk(
         if pieces.is_empty() {
             continue;
         }
-        let Some(hom) = Homogeneous::from_screen(&screen) else {
-            continue;
+        let hom = Homogeneous::from_screen_existing(&screen);
+        let z = match clip {
+            Some(c) => c.map(|c| c.z),
+            None => p.map(|p| clip_z(ctx.clip_from_world, p)),
         };
-        let clip = clip.unwrap_or_else(|| p.map(|p| clip_of(ctx.clip_from_world, p)));
         let id = out.next_id(index);
         out.rasters
             .extend(pieces.iter().map(|r| RasterTri { tri: id, ..*r }));
         // Window depth z_ndc/2 + 1/2 is linear in screen space.
-        let zn = hom.plane([clip[0].z, clip[1].z, clip[2].z]);
+        let zn = hom.plane(z);
         out.depth.push(Plane {
             a: 0.5 * zn.a,
             b: 0.5 * zn.b,

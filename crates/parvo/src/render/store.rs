@@ -10,7 +10,8 @@
 //! and at 1.3 M triangles a frame the kernel's page faults were a large
 //! part of the setup.
 
-use crate::raster::{Bins, Plane, RasterTri, TileTris, SUBPIXEL, TILE_SIZE};
+use crate::raster::{self, Bins, Homogeneous, Plane, RasterTri, TileTris, SUBPIXEL, TILE_SIZE};
+use glam::{DMat4, DVec3, DVec4, Vec3};
 use rayon::prelude::*;
 
 /// Triangles of a mesh set up by one task: ids are `chunk << CHUNK_BITS |
@@ -24,6 +25,54 @@ const _: () = assert!(SETUP_CHUNK * (crate::raster::clip::MAX_POLY - 2) <= 1 << 
 /// The most chunks a frame can have (536 M triangles): bin entries are
 /// 32 bits.
 pub(super) const MAX_CHUNKS: usize = 1 << (32 - PIECE_BITS);
+
+/// A vertex after the vertex stage, 32 bytes: what every triangle that
+/// uses it needs (the clip-space position itself is made again for the few
+/// triangles that are clipped); kept for the tiles, which make the
+/// shading planes from its screen position.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct PostVertex {
+    /// [`Homogeneous::screen`] of the clip-space position.
+    pub(super) screen: DVec3,
+    /// [`raster::snap`] of the clip-space position if the vertex is inside
+    /// every clip plane and that fits in `i32`, else [`OUTSIDE`].
+    pub(super) snap: [i32; 2],
+}
+
+/// The [`PostVertex::snap`] of a vertex outside a clip plane (the
+/// triangles that use it are clipped).
+pub(super) const OUTSIDE: [i32; 2] = [i32::MIN; 2];
+
+impl PostVertex {
+    pub(super) fn new(clip_from_world: DMat4, p: Vec3, width: u32, height: u32) -> PostVertex {
+        let clip = clip_of(clip_from_world, p);
+        let mut snap = OUTSIDE;
+        if raster::clip::inside(clip) {
+            let s = raster::snap(clip, width, height);
+            if let (Ok(x), Ok(y)) = (i32::try_from(s[0]), i32::try_from(s[1])) {
+                snap = [x, y];
+            }
+        }
+        PostVertex {
+            screen: Homogeneous::screen(clip, width, height),
+            snap,
+        }
+    }
+}
+
+/// The clip-space position of world-space point `p`.
+#[inline]
+pub(super) fn clip_of(clip_from_world: DMat4, p: Vec3) -> DVec4 {
+    clip_from_world * DVec4::new(p.x as f64, p.y as f64, p.z as f64, 1.0)
+}
+
+/// `clip_of(clip_from_world, p).z`, alone: the same products and sums in
+/// the same order (glam's `DMat4 * DVec4`, column by column).
+#[inline]
+pub(super) fn clip_z(clip_from_world: DMat4, p: Vec3) -> f64 {
+    let m = clip_from_world;
+    m.x_axis.z * p.x as f64 + m.y_axis.z * p.y as f64 + m.z_axis.z * p.z as f64 + m.w_axis.z * 1.0
+}
 
 /// Where a set-up triangle came from: its object and its triangle in the
 /// object's mesh (displaced, if the material displaces).
@@ -164,14 +213,26 @@ fn tile_span(t: &RasterTri, tiles_x: u32, tiles_y: u32) -> [u32; 4] {
 /// The frame's set-up triangles, chunk by chunk.
 pub(super) struct TriStore {
     chunks: Vec<Chunk>,
+    /// Per object, its vertices after the vertex stage.
+    post: Vec<Vec<PostVertex>>,
     /// Per chunk, its material (compact: looked up per run of ids).
     materials: Vec<u32>,
 }
 
 impl TriStore {
-    pub(super) fn new(chunks: Vec<Chunk>) -> TriStore {
+    pub(super) fn new(chunks: Vec<Chunk>, post: Vec<Vec<PostVertex>>) -> TriStore {
         let materials = chunks.iter().map(|c| c.material).collect();
-        TriStore { chunks, materials }
+        TriStore {
+            chunks,
+            post,
+            materials,
+        }
+    }
+
+    /// The [`Homogeneous::screen`] position of object `o`'s vertex `v`.
+    #[inline]
+    pub(super) fn screen(&self, o: usize, v: usize) -> DVec3 {
+        self.post[o][v].screen
     }
 
     /// One more than the largest id a triangle can have.
