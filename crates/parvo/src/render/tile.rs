@@ -200,11 +200,10 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
         s.depth[..n].fill(1.0);
         s.ids[..n].fill(NO_TRIANGLE);
         if !bin.is_empty() {
-            raster::rasterize_tile(
+            raster::rasterize_tile_in(
                 rect,
-                &frame.raster,
+                &frame.store,
                 bin,
-                &frame.depth_planes,
                 *off,
                 &mut s.depth[..n],
                 &mut s.ids[..n],
@@ -218,6 +217,10 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
             more = peel(frame, rect, bin_t, *off, s);
         }
         let tb = Instant::now();
+        // The shading planes of the triangles found (kept for the tile's
+        // other sample positions).
+        s.tris.hold_ids(frame, &s.ids[..n]);
+        s.tris.hold_fragments(frame, &s.frags);
         // Without fragments, colours go straight into the accumulator.
         let direct = s.frags.is_empty();
         let (sx, sy) = (
@@ -248,12 +251,12 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
                     }
                 } else {
                     // A run of samples with one material (any triangles).
-                    let mat = frame.materials[id as usize];
+                    let mat = frame.store.material(id);
                     // The material is looked up only where the triangle changes.
                     end = run_end(ids, x + 1, id);
                     while end < tw {
                         let next = ids[end];
-                        if next == NO_TRIANGLE || frame.materials[next as usize] != mat {
+                        if next == NO_TRIANGLE || frame.store.material(next) != mat {
                             break;
                         }
                         end = run_end(ids, end + 1, next);
@@ -289,6 +292,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
                     if s.frags.is_empty() {
                         break;
                     }
+                    s.tris.hold_fragments(frame, &s.frags);
                     pass += 1;
                 }
                 passes = passes.max(pass);
@@ -342,6 +346,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
     };
     // The tiles this tile's lookups held are freed (if evicted).
     s.cursors.clear();
+    s.tris.clear();
     TileStats {
         raster_ns: raster_ns as u64,
         shade_ns: (shade_ns + ta.elapsed().as_nanos()) as u64,
