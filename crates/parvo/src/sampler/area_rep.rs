@@ -311,81 +311,89 @@ pub(super) fn chords(
         simd,
     } = scratch;
     let simd = *simd;
-    // The first node, at the lowest vertex.
+    // The first node, at the lowest vertex; n: the chunk's nodes so far.
     nodes.yr[0] = 0.0;
     nodes.on[0] = 0;
-    nodes.len = 1;
+    let mut n = 1usize;
     let mut weights = [0.0f32; CHUNK / 2];
-    let mut sum = Vec4::ZERO;
-    let mut len = 0.0f32;
-    let mut chords = 1;
-    // The running Simpson sum's last node (value, chord length), once the
-    // first chunk has computed it.
-    let mut last = (Vec4::ZERO, 0.0f32);
-    let mut first = true;
-    let mut flush = |nodes: &mut Nodes, weights: &[f32], first: &mut bool| {
-        positions(g, nodes, ends, simd, cells);
-        values(cells, row, ends, nodes.len, vals, simd);
-        let mut k = 0;
-        if *first {
-            last = (vals[0], ends.len[0]);
-            k = 1;
-            *first = false;
-        }
-        for &w in weights {
-            let mid = (vals[k], ends.len[k]);
-            let end = (vals[k + 1], ends.len[k + 1]);
-            sum += (last.0 + mid.0 * 4.0 + end.0) * w;
-            len += (last.1 + mid.1 * 4.0 + end.1) * w;
-            last = end;
-            k += 2;
-        }
-        nodes.len = 0;
+    let mut acc = Acc {
+        sum: Vec4::ZERO,
+        len: 0.0,
+        last: (Vec4::ZERO, 0.0),
+        first: true,
     };
+    let mut chords = 1;
     // As `area`'s `chords`: a break at every line (every `step` lines
     // beyond MAX_SPANS of them) and at the two middle vertices.
     let mut y = 0.0f32;
-    let step = (ext * (1.0 / MAX_SPANS)).ceil().max(1.0);
-    let mut line = (lo_y.floor() + 1.0) - lo_y;
-    let mut line_j = (lo_y.floor() as i32).wrapping_add(1);
+    let q = ext * (1.0 / MAX_SPANS);
+    let step = if q <= 1.0 { 1.0 } else { q.ceil().max(1.0) };
+    let step_j = step as i32;
+    let fl = floor(lo_y);
+    let mut line = (fl + 1.0) - lo_y;
+    let mut line_j = (fl as i32).wrapping_add(1);
     let mut spans = 0usize;
     while y < ext {
         let mut next = ext.min(line);
-        if y < m0 && m0 < next {
-            next = m0;
-        }
-        if y < m1 && m1 < next {
-            next = m1;
-        }
+        next = pick(y < m0 && m0 < next, m0, next);
+        next = pick(y < m1 && m1 < next, m1, next);
         let on_line = next == line;
         let j = line_j;
         if on_line {
             line += step;
-            line_j = line_j.wrapping_add(step as i32);
+            line_j = line_j.wrapping_add(step_j);
         }
         let h = next - y;
         if h > 0.0 {
-            let at = nodes.len;
-            nodes.yr[at] = y + 0.5 * h;
-            nodes.on[at] = 0;
-            nodes.yr[at + 1] = next;
-            nodes.line[at + 1] = j;
-            nodes.on[at + 1] = on_line as i32;
-            nodes.len += 2;
-            weights[spans] = h * (1.0 / 6.0);
+            debug_assert!(n + 2 <= CHUNK && spans < CHUNK / 2);
+            // SAFETY: a chunk is flushed before it holds more than
+            // CHUNK - 2 nodes (CHUNK / 2 - 1 spans).
+            unsafe {
+                *nodes.yr.get_unchecked_mut(n) = y + 0.5 * h;
+                *nodes.on.get_unchecked_mut(n) = 0;
+                *nodes.yr.get_unchecked_mut(n + 1) = next;
+                *nodes.line.get_unchecked_mut(n + 1) = j;
+                *nodes.on.get_unchecked_mut(n + 1) = on_line as i32;
+                *weights.get_unchecked_mut(spans) = h * (1.0 / 6.0);
+            }
+            n += 2;
             spans += 1;
             chords += 2;
-            if nodes.len + 2 > CHUNK {
-                flush(nodes, &weights[..spans], &mut first);
+            if n + 2 > CHUNK {
+                nodes.len = n;
+                flush(
+                    g,
+                    cells,
+                    row,
+                    nodes,
+                    ends,
+                    vals,
+                    simd,
+                    &weights[..spans],
+                    &mut acc,
+                );
+                n = 0;
                 spans = 0;
             }
         }
         y = next;
     }
-    if nodes.len > 0 || first {
-        flush(nodes, &weights[..spans], &mut first);
+    if n > 0 || acc.first {
+        nodes.len = n;
+        flush(
+            g,
+            cells,
+            row,
+            nodes,
+            ends,
+            vals,
+            simd,
+            &weights[..spans],
+            &mut acc,
+        );
     }
-    (len > 0.0).then(|| (sum / len, chords))
+    nodes.len = 0;
+    (acc.len > 0.0).then(|| (acc.sum / acc.len, chords))
 }
 
 /// The values of a chunk's first `len` nodes.
@@ -420,4 +428,68 @@ fn positions(g: &Geometry, nodes: &Nodes, out: &mut Ends, simd: bool, cells: &[[
     }
     let _ = (simd, cells);
     ends_scalar(g, nodes, 0, out)
+}
+
+/// The running Simpson sum: the sums of values and chord lengths, the last
+/// node (value, length), and whether no chunk has been summed yet.
+struct Acc {
+    sum: Vec4,
+    len: f32,
+    last: (Vec4, f32),
+    first: bool,
+}
+
+/// floor(x), as `f32::floor` (bit for bit but the sign of a zero result,
+/// which the callers add 1 to), without the library call.
+#[inline(always)]
+fn floor(x: f32) -> f32 {
+    if x.abs() < 8388608.0 {
+        floor_frac(x).0 as f32
+    } else {
+        x
+    }
+}
+
+/// `c ? a : b` by masks, not a branch (the breaks' tests are taken at two
+/// irregular places a lookup).
+#[inline(always)]
+fn pick(c: bool, a: f32, b: f32) -> f32 {
+    let m = (c as u32).wrapping_neg();
+    f32::from_bits((a.to_bits() & m) | (b.to_bits() & !m))
+}
+
+/// The positions, values and Simpson sum of a chunk's nodes.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn flush(
+    g: &Geometry,
+    cells: &[[u32; 4]],
+    row: usize,
+    nodes: &Nodes,
+    ends: &mut Ends,
+    vals: &mut [Vec4; CHUNK],
+    simd: bool,
+    weights: &[f32],
+    acc: &mut Acc,
+) {
+    positions(g, nodes, ends, simd, cells);
+    values(cells, row, ends, nodes.len, vals, simd);
+    let mut k = 0;
+    if acc.first {
+        acc.last = (vals[0], ends.len[0]);
+        k = 1;
+        acc.first = false;
+    }
+    let (v, l) = (&vals[k..nodes.len], &ends.len[k..nodes.len]);
+    let mut last = acc.last;
+    let (mut sum, mut len) = (acc.sum, acc.len);
+    for ((&w, v), l) in weights.iter().zip(v.chunks_exact(2)).zip(l.chunks_exact(2)) {
+        let (mid, end) = ((v[0], l[0]), (v[1], l[1]));
+        sum += (last.0 + mid.0 * 4.0 + end.0) * w;
+        len += (last.1 + mid.1 * 4.0 + end.1) * w;
+        last = end;
+    }
+    acc.last = last;
+    acc.sum = sum;
+    acc.len = len;
 }

@@ -154,7 +154,10 @@ pub(super) unsafe fn values_avx2(
         };
         let end = |a: u32, b: u32, f: f32, g: f32| {
             let (a, b) = (a as usize, b as usize);
-            let (pa, pa1, pb, pb1) = (load(a), load(a + 1), load(b), load(b + 1));
+            // Three distinct cells but at the line's last texel (b = 0).
+            let (pa, pa1) = (load(a), load(a + 1));
+            let pb = if b == a + 1 { pa1 } else { load(b) };
+            let pb1 = load(b + 1);
             let ta = _mm256_cvtepi32_ps(_mm256_sub_epi32(pa1, pa));
             let tb = _mm256_cvtepi32_ps(_mm256_sub_epi32(pb1, pb));
             let r = _mm256_add_ps(
@@ -165,16 +168,17 @@ pub(super) unsafe fn values_avx2(
         };
         let (i0, r0) = end(e.a0[i], e.b0[i], e.f0[i], e.g0[i]);
         let (i1, r1) = end(e.a1[i], e.b1[i], e.f1[i], e.g1[i]);
-        // The total where the chord spans periods (as `value`).
-        let total = load(if e.periods2[i] == 0 {
-            e.a0[i] as usize
+        // The line's total where the chord spans periods (as `value`,
+        // where it counts 0 times elsewhere: left out).
+        let p2 = e.periods2[i];
+        let whole = if p2 == 0 {
+            _mm256_sub_epi32(i1, i0)
         } else {
-            row - 1
-        });
-        let whole = _mm256_add_epi32(
-            _mm256_sub_epi32(i1, i0),
-            _mm256_mullo_epi32(total, _mm256_set1_epi32(e.periods2[i])),
-        );
+            _mm256_add_epi32(
+                _mm256_sub_epi32(i1, i0),
+                _mm256_mullo_epi32(load(row - 1), _mm256_set1_epi32(p2)),
+            )
+        };
         let v = _mm256_add_ps(
             _mm256_mul_ps(_mm256_cvtepi32_ps(whole), half),
             _mm256_sub_ps(r1, r0),
@@ -197,7 +201,13 @@ unsafe fn one_line(base: *const [u32; 4], row: usize, e: &Ends, i: usize) -> Vec
         )
     };
     let (pa, pa1) = (load(e.a0[i], e.a1[i]), load(e.a0[i] + 1, e.a1[i] + 1));
-    let (pb, pb1) = (load(e.b0[i], e.b1[i]), load(e.b0[i] + 1, e.b1[i] + 1));
+    // (P_b is P_a+1 but at the line's last texel.)
+    let pb = if e.b0[i] == e.a0[i] + 1 && e.b1[i] == e.a1[i] + 1 {
+        pa1
+    } else {
+        load(e.b0[i], e.b1[i])
+    };
+    let pb1 = load(e.b0[i] + 1, e.b1[i] + 1);
     let ta = _mm256_cvtepi32_ps(_mm256_sub_epi32(pa1, pa));
     let tb = _mm256_cvtepi32_ps(_mm256_sub_epi32(pb1, pb));
     let pair = |lo: f32, hi: f32| _mm256_setr_m128(_mm_set1_ps(lo), _mm_set1_ps(hi));
@@ -211,16 +221,16 @@ unsafe fn one_line(base: *const [u32; 4], row: usize, e: &Ends, i: usize) -> Vec
         _mm256_extracti128_si256::<1>(ends),
     );
     let (r0, r1) = (_mm256_castps256_ps128(r), _mm256_extractf128_ps::<1>(r));
-    let k = if e.periods2[i] == 0 {
-        e.a0[i] as usize
+    let p2 = e.periods2[i];
+    let whole = if p2 == 0 {
+        _mm_sub_epi32(i1, i0)
     } else {
-        row - 1
+        let total = _mm_loadu_si128(line.add(row - 1) as *const __m128i);
+        _mm_add_epi32(
+            _mm_sub_epi32(i1, i0),
+            _mm_mullo_epi32(total, _mm_set1_epi32(p2)),
+        )
     };
-    let total = _mm_loadu_si128(line.add(k) as *const __m128i);
-    let whole = _mm_add_epi32(
-        _mm_sub_epi32(i1, i0),
-        _mm_mullo_epi32(total, _mm_set1_epi32(e.periods2[i])),
-    );
     let v = _mm_add_ps(
         _mm_mul_ps(_mm_cvtepi32_ps(whole), _mm_set1_ps(0.5)),
         _mm_sub_ps(r1, r0),
