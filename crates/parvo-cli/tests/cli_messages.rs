@@ -523,3 +523,34 @@ fn cull_backfaces_makes_an_obj_single_sided() {
         stderr(&o)
     );
 }
+
+#[test]
+fn serve_takes_a_texture_cache_cap_and_checks_it() {
+    // Out of range: a usage error before anything listens.
+    let o = parvo(&["serve", "--texture-cache-mib", "0"]);
+    fails_with(
+        &o,
+        2,
+        &["--texture-cache-mib", "0 is out of range", "1 to 1048576"],
+    );
+    let o = parvo(&["serve", "--texture-cache-mib", "lots"]);
+    fails_with(&o, 2, &["--texture-cache-mib"]);
+    // Accepted: the run goes on to listening, here on an address that
+    // cannot exist (so the test never serves).
+    let o = parvo(&[
+        "serve",
+        "--texture-cache-mib",
+        "8",
+        "--host",
+        "999.1.1.1",
+        "--port",
+        "0",
+    ]);
+    fails_with(&o, 1, &["parvo: error:", "cannot listen on 999.1.1.1:0"]);
+    let help = parvo(&["serve", "--help"]);
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert!(
+        text.contains("--texture-cache-mib") && text.contains("[default: 1024]"),
+        "{text}"
+    );
+}
