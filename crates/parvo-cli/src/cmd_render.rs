@@ -8,8 +8,9 @@ use crate::sniff::{self, Input};
 use crate::{arg_values, outpath, CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use parvo::{
-    Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat, RenderOptions,
-    RenderSettings, Scene, SceneLimits, StageOptions, TextureCache, UpAxis,
+    Asset, AssetOptions, Camera, DebugView, Filter, LoadOptions, Orbit, PixelFormat,
+    PngCompression, RenderOptions, RenderSettings, Scene, SceneLimits, StageOptions, TextureCache,
+    UpAxis,
 };
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -63,6 +64,12 @@ pub struct Args {
     /// Print one JSON line of timings to stdout.
     #[arg(long)]
     pub stats: bool,
+    /// How hard a PNG output is compressed: fast (the quickest to write),
+    /// default (balanced: files 1.2 to 2.7x smaller, 7 to 9x the encoding
+    /// time) or best (a little smaller again, slower still); the pixels are
+    /// the same (docs/performance.md). EXR output is not affected.
+    #[arg(long, value_name = "LEVEL", default_value = "fast", value_parser = ["fast", "default", "best"])]
+    pub png_compression: String,
     /// Render N times and report the median render time.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = arg_values::repeat, allow_negative_numbers = true)]
     pub repeat: u32,
@@ -220,7 +227,7 @@ pub fn run(args: Args) -> CliResult {
             format,
             debug,
             (args.unclamped_light, args.crop),
-            &args.output,
+            (&args.output, png_compression(&args)),
             args.repeat,
             args.stats,
             load_ms,
@@ -327,7 +334,7 @@ fn run_model(
             format,
             debug,
             (args.unclamped_light, args.crop),
-            &out,
+            (&out, png_compression(args)),
             args.repeat,
             args.stats,
             load_ms,
@@ -372,7 +379,7 @@ pub fn run_default() -> CliResult {
         PixelFormat::U8,
         DebugView::Off,
         (false, None),
-        &out,
+        (&out, PngCompression::default()),
         1,
         false,
         ms(t0),
@@ -426,6 +433,11 @@ fn refuse_overwriting_inputs(out: &Path, scene: &Scene) -> CliResult {
     outpath::check_not_input(out, scene.input_files.iter().map(PathBuf::as_path))
 }
 
+/// `--png-compression` (the parser accepted only known names).
+fn png_compression(args: &Args) -> PngCompression {
+    PngCompression::from_name(&args.png_compression).unwrap_or_default()
+}
+
 fn ms(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1000.0
 }
@@ -444,7 +456,7 @@ fn render_and_save(
     format: PixelFormat,
     debug: DebugView,
     (unclamped_light, crop): (bool, Option<parvo::Crop>),
-    out: &Path,
+    (out, png): (&Path, PngCompression),
     repeat: u32,
     stats: bool,
     load_ms: f64,
@@ -504,7 +516,7 @@ fn render_and_save(
         eprintln!("parvo: warning: {msg}");
     }
     let t_save = Instant::now();
-    rendered.image.save(out)?;
+    rendered.image.save_with(out, png)?;
     let save_ms = ms(t_save);
     if stats {
         // Median by render time.

@@ -84,6 +84,42 @@ fn thread_count_does_not_change_the_image() {
 }
 
 #[test]
+fn png_compression_changes_the_file_not_the_pixels() {
+    let dir = temp_dir("pngz");
+    let mut out = Vec::new();
+    for level in ["fast", "default", "best"] {
+        let path = dir.join(format!("ps-{level}.png"));
+        let o = parvo()
+            .arg("render")
+            .arg(scenes().join("bench/phong_spheres.toml"))
+            .arg("-o")
+            .arg(&path)
+            .args(["--width", "200", "--height", "120"])
+            .args(["--png-compression", level])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let size = std::fs::metadata(&path).unwrap().len();
+        out.push((image::open(&path).unwrap().to_rgba8().into_raw(), size));
+    }
+    assert!(out[0].0 == out[1].0 && out[0].0 == out[2].0);
+    assert!(out[1].1 < out[0].1 && out[2].1 < out[0].1, "sizes");
+    let o = parvo()
+        .arg("render")
+        .arg(scenes().join("bench/phong_spheres.toml"))
+        .arg("-o")
+        .arg(dir.join("x.png"))
+        .args(["--png-compression", "none"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("fast, default, best"), "{e}");
+    assert!(!dir.join("x.png").exists());
+    std::fs::remove_dir_all(dir).ok();
+}
+
+#[test]
 fn writes_exr() {
     let dir = temp_dir("exr");
     let out = dir.join("ps.exr");

@@ -12,10 +12,59 @@
 use crate::color::{linear_to_srgb8, srgb8_to_linear, srgb_to_linear, unorm8, ColorSpace};
 use crate::error::{Error, Result};
 use crate::image::{Image, SampleFormat, TexelData};
+use image::codecs::png::{CompressionType, FilterType};
 use image::{ColorType, DynamicImage, ExtendedColorType, ImageDecoder, ImageEncoder, ImageError};
 use std::io::{BufReader, Cursor, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
+
+/// How hard PNG output is compressed (`parvo render --png-compression`,
+/// [`Image::save_with`]): the same pixels, a trade of encoding time for file
+/// size, the levels of the `png` crate's encoder (through `image`), with
+/// adaptive row filters; `Fast` is what [`Image::save`] writes. (No
+/// uncompressed level: at 1080p writing the 6 MB took longer than `Fast`'s
+/// encoding, docs/performance.md.)
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PngCompression {
+    /// `png`'s fast deflate (fdeflate), the default.
+    #[default]
+    Fast,
+    /// `png`'s balanced level (zlib-style deflate).
+    Default,
+    /// `png`'s high level: the smallest files, the slowest.
+    Best,
+}
+
+impl PngCompression {
+    /// Every level, by its name.
+    pub const ALL: [PngCompression; 3] = [
+        PngCompression::Fast,
+        PngCompression::Default,
+        PngCompression::Best,
+    ];
+
+    /// `fast`, `default` or `best`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PngCompression::Fast => "fast",
+            PngCompression::Default => "default",
+            PngCompression::Best => "best",
+        }
+    }
+
+    /// The level of a name (as [`PngCompression::name`] gives it).
+    pub fn from_name(name: &str) -> Option<PngCompression> {
+        PngCompression::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    fn codec(self) -> CompressionType {
+        match self {
+            PngCompression::Fast => CompressionType::Fast,
+            PngCompression::Default => CompressionType::Default,
+            PngCompression::Best => CompressionType::Best,
+        }
+    }
+}
 
 /// How an image file is loaded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -387,12 +436,18 @@ impl Image {
     /// renamed over it). Errors: [`Error::Io`] naming the path if the folder
     /// cannot be written, [`Error::Unsupported`] for other extensions.
     pub fn save(&self, path: &Path) -> Result<()> {
+        self.save_with(path, PngCompression::default())
+    }
+
+    /// As [`Image::save`], a PNG compressed as `png` says (EXR files are
+    /// written as by `save`).
+    pub fn save_with(&self, path: &Path, png: PngCompression) -> Result<()> {
         let ext = path
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         let bytes = match ext.as_deref() {
-            Some("png") => self.encode_png(path)?,
+            Some("png") => self.encode_png(path, png)?,
             Some("exr") => self.encode_exr(path)?,
             _ => {
                 return Err(Error::Unsupported(format!(
@@ -404,7 +459,7 @@ impl Image {
         write_atomically(path, &bytes)
     }
 
-    fn encode_png(&self, path: &Path) -> Result<Vec<u8>> {
+    fn encode_png(&self, path: &Path, png: PngCompression) -> Result<Vec<u8>> {
         let c = self.channels();
         let (buf, color): (Vec<u8>, ExtendedColorType) = match self.data() {
             TexelData::U8(d) => (d.clone(), extended(c, 8)),
@@ -430,9 +485,13 @@ impl Image {
             }
         };
         let mut out = Vec::new();
-        image::codecs::png::PngEncoder::new(&mut out)
-            .write_image(&buf, self.width(), self.height(), color)
-            .map_err(|e| Error::encoding(path, e.to_string()))?;
+        image::codecs::png::PngEncoder::new_with_quality(
+            &mut out,
+            png.codec(),
+            FilterType::Adaptive,
+        )
+        .write_image(&buf, self.width(), self.height(), color)
+        .map_err(|e| Error::encoding(path, e.to_string()))?;
         Ok(out)
     }
 

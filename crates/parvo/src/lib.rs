@@ -50,7 +50,7 @@ pub use compare::{
 pub use cpu::set_simd;
 pub use error::{Error, Result};
 pub use image::{Image, SampleFormat, TexelData};
-pub use io::{ImageInfo, LoadOptions};
+pub use io::{ImageInfo, LoadOptions, PngCompression};
 pub use mipmap::{MipKernel, MipOptions, MipPyramid};
 pub use sampler::{Cursors, Filter, LookupTrace, Sampler, TexCoord2D, TraceProbe, Wrap};
 pub use texture::procedural::{

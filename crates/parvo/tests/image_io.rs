@@ -1,7 +1,7 @@
 //! Image files: exact round trips, the colour-space rule, and every kind of
 //! bad input giving the right error, naming the file, without panicking.
 
-use parvo::{ColorSpace, Error, Image, LoadOptions, SampleFormat, TexelData};
+use parvo::{ColorSpace, Error, Image, LoadOptions, PngCompression, SampleFormat, TexelData};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -61,6 +61,42 @@ fn png_8_bit_round_trips_exactly_for_1_to_4_channels() {
         assert_eq!(back, img, "{c} channels");
         assert_eq!(back.byte_size(), 17 * 9 * c as usize, "compact storage");
     }
+}
+
+#[test]
+fn png_compression_levels_keep_the_pixels_and_trade_size() {
+    let dir = temp_dir("pngz");
+    // Smooth (compressible) rows with some noise, 8 and 16 bits.
+    for format in [SampleFormat::U8, SampleFormat::U16] {
+        let img = Image::from_fn(96, 64, 3, format, ColorSpace::Srgb, |x, y| {
+            let n = (hash(x, y, 0) >> 28) as f32 / 255.0;
+            [x as f32 / 95.0, y as f32 / 63.0, 0.5 + n, 1.0]
+        })
+        .unwrap();
+        let mut sizes = Vec::new();
+        for level in PngCompression::ALL {
+            assert_eq!(PngCompression::from_name(level.name()), Some(level));
+            let path = dir.join(format!("{}-{format:?}.png", level.name()));
+            img.save_with(&path, level).unwrap();
+            assert_eq!(open(&path).unwrap(), img, "{level:?} {format:?}");
+            sizes.push(std::fs::metadata(&path).unwrap().len());
+        }
+        // save is the fast level, byte for byte.
+        let plain = dir.join(format!("plain-{format:?}.png"));
+        img.save(&plain).unwrap();
+        let fast = dir.join(format!("fast-{format:?}.png"));
+        assert_eq!(
+            std::fs::read(&plain).unwrap(),
+            std::fs::read(&fast).unwrap()
+        );
+        // default and best: smaller than fast (best is not always smaller
+        // than default: on this small image it is 9 bytes larger).
+        assert!(
+            sizes[1] < sizes[0] && sizes[2] < sizes[0],
+            "{format:?}: {sizes:?}"
+        );
+    }
+    assert_eq!(PngCompression::from_name("none"), None);
 }
 
 #[test]
