@@ -97,6 +97,7 @@ impl Homogeneous {
     /// [`Homogeneous::exists`] is true (its test not made again).
     #[inline]
     pub fn from_screen_existing(c: &[DVec3; 3]) -> Homogeneous {
+        debug_assert!(Homogeneous::exists(c));
         let r0 = c[1].cross(c[2]);
         let r1 = c[2].cross(c[0]);
         let r2 = c[0].cross(c[1]);

@@ -31,10 +31,11 @@ pub(super) struct TriCache {
     /// thread, zeroed.
     blocks: Vec<u32>,
     /// Blocks of [`SETUP_CHUNK`] slots, per id its index in `setups` plus
-    /// one (0: not held); the first `used` blocks are given out.
+    /// one (0: not held); the first `held_chunks.len()` blocks are given
+    /// out.
     slots: Vec<u32>,
-    used: usize,
-    /// The ids held and the chunks given blocks, to clear them.
+    /// The ids held and the chunks given blocks (in that order), to clear
+    /// them.
     held: Vec<u32>,
     held_chunks: Vec<u32>,
     setups: Vec<TriSetup>,
@@ -54,8 +55,23 @@ impl TriCache {
     /// The slot of held id `id`.
     #[inline(always)]
     fn slot(&self, id: u32) -> u32 {
+        self.slots[self.at(id)]
+    }
+
+    /// Where in `slots` the slot of `id` is (its chunk has a block).
+    #[inline(always)]
+    fn at(&self, id: u32) -> usize {
         let b = self.blocks[(id >> CHUNK_BITS) as usize] as usize - 1;
-        self.slots[b * SETUP_CHUNK + (id as usize & (SETUP_CHUNK - 1))]
+        b * SETUP_CHUNK + (id as usize & (SETUP_CHUNK - 1))
+    }
+
+    /// Readies the (empty) cache for a tile of `frame`: a block entry per
+    /// chunk of its triangle store.
+    pub(super) fn begin(&mut self, frame: &Frame) {
+        let chunks = frame.store.chunk_count();
+        if self.blocks.len() < chunks {
+            self.blocks.resize(chunks, 0);
+        }
     }
 
     /// The light-sum planes of set-up triangle `id` (held; flat and Gouraud
@@ -96,14 +112,13 @@ impl TriCache {
 
     /// Empties the cache (after a tile).
     pub(super) fn clear(&mut self) {
-        for &id in &self.held {
-            let b = self.blocks[(id >> CHUNK_BITS) as usize] as usize - 1;
-            self.slots[b * SETUP_CHUNK + (id as usize & (SETUP_CHUNK - 1))] = 0;
+        for k in 0..self.held.len() {
+            let at = self.at(self.held[k]);
+            self.slots[at] = 0;
         }
         for &c in &self.held_chunks {
             self.blocks[c as usize] = 0;
         }
-        self.used = 0;
         self.held.clear();
         self.held_chunks.clear();
         self.setups.clear();
@@ -111,21 +126,17 @@ impl TriCache {
         self.frames.clear();
     }
 
+    /// (After [`TriCache::begin`] for this frame.)
     fn hold(&mut self, frame: &Frame, id: u32) {
-        let chunks = frame.store.id_space() >> CHUNK_BITS;
-        if self.blocks.len() < chunks {
-            self.blocks.resize(chunks, 0);
-        }
         let c = (id >> CHUNK_BITS) as usize;
         if self.blocks[c] == 0 {
-            if self.used * SETUP_CHUNK == self.slots.len() {
+            if self.held_chunks.len() * SETUP_CHUNK == self.slots.len() {
                 self.slots.resize(self.slots.len() + SETUP_CHUNK, 0);
             }
-            self.used += 1;
-            self.blocks[c] = self.used as u32;
             self.held_chunks.push(c as u32);
+            self.blocks[c] = self.held_chunks.len() as u32;
         }
-        let at = (self.blocks[c] as usize - 1) * SETUP_CHUNK + (id as usize & (SETUP_CHUNK - 1));
+        let at = self.at(id);
         if self.slots[at] != 0 {
             return;
         }
@@ -146,21 +157,10 @@ impl TriCache {
         let mode = frame.scene.shading;
         let vi = mesh.indices[t].map(|i| i as usize);
         let p = vi.map(|i| mesh.positions[i]);
+        // The vertex stage's positions, for which the setup found that
+        // `Homogeneous::exists` before it kept the triangle.
         let screen = vi.map(|v| frame.store.screen(o, v));
-        // The setup kept the triangle only if this exists; a stand-in
-        // otherwise (never drawn differently, as it never happens).
-        let Some(hom) = Homogeneous::from_screen(&screen) else {
-            self.setups.push(TriSetup {
-                frame: NO_FRAME,
-                q: Plane::default(),
-                attr: [Plane::default(); N_ATTR],
-                uv_base: DVec2::ZERO,
-            });
-            if mode != ShadingMode::Phong {
-                self.lit.push([Plane::default(); N_LIT]);
-            }
-            return;
-        };
+        let hom = Homogeneous::from_screen_existing(&screen);
         let face = (p[1] - p[0]).cross(p[2] - p[0]);
         let back = face.dot(frame.eye - p[0]) < 0.0;
         let flip = if back && plan.m.double_sided {

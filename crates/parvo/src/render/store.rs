@@ -235,9 +235,9 @@ impl TriStore {
         self.post[o][v].screen
     }
 
-    /// One more than the largest id a triangle can have.
-    pub(super) fn id_space(&self) -> usize {
-        self.chunks.len() << CHUNK_BITS
+    /// The number of chunks (`id >> CHUNK_BITS` is below it).
+    pub(super) fn chunk_count(&self) -> usize {
+        self.chunks.len()
     }
 
     /// The material of triangle `id`.

@@ -162,6 +162,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
     for layer in &mut s.tex {
         layer.resize(SPAN, Vec4::ZERO);
     }
+    s.tris.begin(frame);
     s.coords.resize(SPAN, TexCoord2D::default());
     s.uv_base.resize(SPAN, DVec2::ZERO);
     s.ctxs.resize(SPAN, TextureEvalContext::default());

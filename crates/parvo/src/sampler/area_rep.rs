@@ -173,13 +173,10 @@ pub(super) struct Scratch {
 }
 
 impl Scratch {
-    /// The positions of the last chunk (for the tests).
-    #[cfg(test)]
-    pub(super) fn ends_mut(&mut self) -> &mut Ends {
-        &mut self.ends
-    }
-
+    /// Working memory; the AVX2 passes run where `simd` is asked for and
+    /// the CPU has AVX2 (`cpu::avx2`, which `set_simd` can turn off).
     pub(super) fn new(simd: bool) -> Box<Scratch> {
+        let simd = simd && crate::cpu::avx2();
         Box::new(Scratch {
             nodes: Nodes {
                 yr: [0.0; CHUNK],
@@ -192,6 +189,22 @@ impl Scratch {
             simd,
         })
     }
+}
+
+/// `f` with this thread's scratch for single lookups (made once per
+/// thread, not 5 KB allocated and zeroed per lookup), AVX2 as
+/// [`Scratch::new`] says now.
+pub(super) fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
+    thread_local! {
+        static SCRATCH: std::cell::RefCell<Option<Box<Scratch>>> =
+            const { std::cell::RefCell::new(None) };
+    }
+    SCRATCH.with(|c| {
+        let mut c = c.borrow_mut();
+        let s = c.get_or_insert_with(|| Scratch::new(true));
+        s.simd = crate::cpu::avx2();
+        f(s)
+    })
 }
 
 /// i wrapped into 0..n (repeat).
@@ -378,7 +391,8 @@ pub(super) fn chords(
         }
         y = next;
     }
-    if n > 0 || acc.first {
+    // (n >= 1 while no chunk has been summed: the first node is in.)
+    if n > 0 {
         nodes.len = n;
         flush(
             g,
@@ -392,7 +406,6 @@ pub(super) fn chords(
             &mut acc,
         );
     }
-    nodes.len = 0;
     (acc.len > 0.0).then(|| (acc.sum / acc.len, chords))
 }
 
@@ -423,7 +436,8 @@ fn values(
 fn positions(g: &Geometry, nodes: &Nodes, out: &mut Ends, simd: bool, cells: &[[u32; 4]]) {
     #[cfg(target_arch = "x86_64")]
     if simd {
-        let done = super::area_simd::ends_avx2(g, nodes, out, cells);
+        // SAFETY: `simd` is set only where AVX2 runs (`Scratch::new`).
+        let done = unsafe { super::area_simd::ends_avx2(g, nodes, out, cells) };
         return ends_scalar(g, nodes, done, out);
     }
     let _ = (simd, cells);
@@ -458,7 +472,11 @@ fn pick(c: bool, a: f32, b: f32) -> f32 {
     f32::from_bits((a.to_bits() & m) | (b.to_bits() & !m))
 }
 
-/// The positions, values and Simpson sum of a chunk's nodes.
+/// The positions, values and Simpson sum of a chunk's nodes. (A free
+/// function of nine arguments, called at two places: folding `g`, `cells`,
+/// `row` and `simd` into a struct with this as its method measured 5 %
+/// slower on plane_grazing's area frame, 225-228 ms against 215-218 in
+/// four interleaved rounds; so was a closure over the chunk.)
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn flush(

@@ -6,6 +6,7 @@
 //! bit-identical (`area_simd_positions_agree_bit_for_bit`).
 
 use super::area_nodes::{Ends, Geometry, Nodes, CHUNK};
+use super::simd::floor_frac8 as floor_frac;
 use glam::Vec4;
 use std::arch::x86_64::*;
 
@@ -17,26 +18,26 @@ use std::arch::x86_64::*;
 /// It also prefetches, for the values pass, the cells of `cells` that each
 /// node reads on its second line (the line a blend's first line was the
 /// second of, one node before, is already in cache).
-pub(super) fn ends_avx2(g: &Geometry, nodes: &Nodes, out: &mut Ends, cells: &[[u32; 4]]) -> usize {
+///
+/// # Safety
+///
+/// AVX2 must be available.
+pub(super) unsafe fn ends_avx2(
+    g: &Geometry,
+    nodes: &Nodes,
+    out: &mut Ends,
+    cells: &[[u32; 4]],
+) -> usize {
     let pow2 = |n: i32| n > 0 && n & (n - 1) == 0;
     if !pow2(g.n) || !pow2(g.count) {
         return 0;
     }
     let done = nodes.len.div_ceil(8) * 8;
     debug_assert!(done <= CHUNK);
-    // SAFETY: the caller runs this only where AVX2 is (`cpu::avx2`);
-    // `done` is at most the arrays' length.
+    // SAFETY: AVX2 is there (the caller's promise); `done` is at most the
+    // arrays' length.
     unsafe { ends(g, nodes, done, out, cells.as_ptr()) };
     nodes.len
-}
-
-/// floor(x) and x - floor(x), as `taps::floor_frac`.
-#[inline(always)]
-unsafe fn floor_frac(x: __m256) -> (__m256i, __m256) {
-    let t = _mm256_cvttps_epi32(x);
-    let above = _mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_cvtepi32_ps(t), x);
-    let i = _mm256_add_epi32(t, _mm256_castps_si256(above));
-    (i, _mm256_sub_ps(x, _mm256_cvtepi32_ps(i)))
 }
 
 #[target_feature(enable = "avx2")]

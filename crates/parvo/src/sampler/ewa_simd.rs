@@ -18,7 +18,7 @@ use super::ewa::{EwaForm, FastSums, Partials, Spans, WEIGHTS, WEIGHT_STEPS};
 use super::ewa::{EWA_MAGNIFY_VAR, EWA_MAX_TEXELS, EWA_MINOR_SIGMA, EWA_MIN_VAR, EWA_MOMENT};
 use super::ewa::{EWA_R2, MIP_VAR, PIXEL_VAR, RECON_VAR};
 use super::level::Level;
-use super::simd::fast_log2_8;
+use super::simd::{clamp_lod8, enabled, fast_log2_8};
 use super::view::Pyramid;
 use super::{formats::Format, sanitize};
 use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
@@ -220,22 +220,6 @@ fn forms8(
             (ds[i] as usize, f)
         })
     })
-}
-
-/// `Sampler::clamp_lod` on eight lanes.
-#[inline]
-#[target_feature(enable = "avx2")]
-fn clamp_lod8(s: &Sampler, lod: __m256) -> __m256 {
-    let l = _mm256_add_ps(lod, _mm256_set1_ps(s.lod_bias));
-    let lo = _mm256_set1_ps(s.min_lod);
-    let l = _mm256_blendv_ps(lo, l, _mm256_cmp_ps::<_CMP_GT_OQ>(l, lo));
-    let hi = _mm256_set1_ps(s.max_lod);
-    _mm256_blendv_ps(hi, l, _mm256_cmp_ps::<_CMP_LT_OQ>(l, hi))
-}
-
-/// Whether the AVX2 path may run (the crate's one detector, [`crate::cpu`]).
-pub(super) fn enabled() -> bool {
-    crate::cpu::avx2()
 }
 
 /// The weighted sum and the sum of weights over the texels of `data` (the

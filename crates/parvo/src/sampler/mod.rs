@@ -348,7 +348,7 @@ impl<F: Format> Pyramid<'_, F> {
                 .for_each(|(o, tc)| *o = self.ewa::<REP>(&self.footprint(&tc), s, border, &tc).0),
             Filter::Area => {
                 // The area filter's AVX2 path is within its lookups.
-                let mut scratch = area_rep::Scratch::new(simd && crate::cpu::avx2());
+                let mut scratch = area_rep::Scratch::new(simd);
                 pairs.for_each(|(o, tc)| {
                     *o = self
                         .area::<REP>(&self.footprint(&tc), s, border, &tc, &mut scratch)
@@ -373,10 +373,9 @@ impl<F: Format> Pyramid<'_, F> {
             Filter::Trilinear => self.trilinear::<REP>(s, border, &tc),
             Filter::Fpa => self.fpa::<REP>(&self.footprint(&tc), s, border, &tc),
             Filter::Ewa => self.ewa::<REP>(&self.footprint(&tc), s, border, &tc),
-            Filter::Area => {
-                let mut scratch = area_rep::Scratch::new(crate::cpu::avx2());
-                self.area::<REP>(&self.footprint(&tc), s, border, &tc, &mut scratch)
-            }
+            Filter::Area => area_rep::with_scratch(|scratch| {
+                self.area::<REP>(&self.footprint(&tc), s, border, &tc, scratch)
+            }),
         }
     }
 }

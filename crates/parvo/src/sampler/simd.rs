@@ -292,7 +292,7 @@ fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes
 /// `Sampler::clamp_lod` per lane (on a sanitized sampler).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn clamp_lod8(s: &Sampler, lod: __m256) -> __m256 {
+pub(super) fn clamp_lod8(s: &Sampler, lod: __m256) -> __m256 {
     let l = _mm256_add_ps(lod, _mm256_set1_ps(s.lod_bias));
     let min = _mm256_set1_ps(s.min_lod);
     let max = _mm256_set1_ps(s.max_lod);
@@ -612,7 +612,7 @@ fn lookup16(table: &[__m256i; 2], d: __m256i) -> __m256i {
 /// `floor_frac` per lane: floor(x) and x - floor(x).
 #[inline]
 #[target_feature(enable = "avx2")]
-fn floor_frac8(x: __m256) -> (__m256i, __m256) {
+pub(super) fn floor_frac8(x: __m256) -> (__m256i, __m256) {
     let i = _mm256_cvttps_epi32(x);
     let gt = _mm256_castps_si256(_mm256_cmp_ps::<_CMP_GT_OQ>(_mm256_cvtepi32_ps(i), x));
     // gt is -1 where the truncation rounded up.

@@ -4,6 +4,40 @@
 
 use super::*;
 
+/// Samples `coords` with the SIMD path and without; asserts the same bits
+/// (`what` names the case) and returns the portable results.
+fn assert_same_bits(
+    s: &Sampler,
+    tex: &MipPyramid,
+    coords: &[TexCoord2D],
+    what: &dyn Fn() -> String,
+) -> Vec<Vec4> {
+    let mut fast = vec![Vec4::ZERO; coords.len()];
+    let mut slow = vec![Vec4::ZERO; coords.len()];
+    s.sample_batch(tex, coords, &mut fast);
+    s.sample_batch_with(tex, coords, &mut slow, false, None);
+    for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
+        let (a, b) = (
+            a.to_array().map(f32::to_bits),
+            b.to_array().map(f32::to_bits),
+        );
+        assert_eq!(a, b, "{} #{k} {:?}", what(), coords[k]);
+    }
+    slow
+}
+
+/// Says so where the CPU has no AVX2 (the SIMD-path tests then compare the
+/// portable path with itself).
+fn note_without_avx2(test: &str) {
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = simd::enabled();
+    #[cfg(not(target_arch = "x86_64"))]
+    let avx2 = false;
+    if !avx2 {
+        eprintln!("{test}: no AVX2 here: the portable path is compared with itself");
+    }
+}
+
 /// Checks that `tex` samples the same with the SIMD path as without, for
 /// every SIMD filter, wrap pair and a few level settings; returns the cases.
 fn agree_with_and_without_simd(tex: &MipPyramid, coords: &[TexCoord2D], what: &str) -> usize {
@@ -24,17 +58,8 @@ fn agree_with_and_without_simd(tex: &MipPyramid, coords: &[TexCoord2D], what: &s
                 s.lod_bias = [0.0, 0.0, -0.7, 1.3][j];
                 s.min_lod = [0.0, 0.5, -1.0, 0.0][j];
                 s.max_lod = [1000.0, 3.25, 1000.0, 2.0][j];
-                let mut fast = vec![Vec4::ZERO; coords.len()];
-                let mut slow = vec![Vec4::ZERO; coords.len()];
-                s.sample_batch(tex, coords, &mut fast);
-                s.sample_batch_with(tex, coords, &mut slow, false, None);
-                for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
-                    let (a, b) = (
-                        a.to_array().map(f32::to_bits),
-                        b.to_array().map(f32::to_bits),
-                    );
-                    assert_eq!(a, b, "{what} {f:?} {wu:?}/{wv:?} #{k} {:?}", coords[k]);
-                }
+                let slow =
+                    assert_same_bits(&s, tex, coords, &|| format!("{what} {f:?} {wu:?}/{wv:?}"));
                 // Batches of every length agree too (padding, flushes).
                 for len in [1usize, 7, 9, 64] {
                     let mut part = vec![Vec4::ZERO; len];
@@ -109,6 +134,7 @@ fn simd_coords() -> Vec<TexCoord2D> {
 
 #[test]
 fn simd_and_scalar_paths_agree_bit_for_bit() {
+    note_without_avx2("simd_and_scalar_paths_agree_bit_for_bit");
     let coords = simd_coords();
     let textures = [
         (64, 64, 3, ColorSpace::Srgb),
@@ -162,6 +188,7 @@ fn the_simd_path_runs_where_avx2_is_available() {
 /// far from the origin (the scalar span bounds), every wrap pair.
 #[test]
 fn ewa_simd_and_scalar_paths_agree_bit_for_bit() {
+    note_without_avx2("ewa_simd_and_scalar_paths_agree_bit_for_bit");
     let mut coords = simd_coords();
     // Long footprints in every direction, some far from the origin.
     for k in 0..400 {
@@ -200,21 +227,9 @@ fn ewa_simd_and_scalar_paths_agree_bit_for_bit() {
                     s.max_aniso = aniso;
                     s.lod_bias = bias;
                     s.max_lod = max_lod;
-                    let mut fast = vec![Vec4::ZERO; coords.len()];
-                    let mut slow = vec![Vec4::ZERO; coords.len()];
-                    s.sample_batch(&tex, &coords, &mut fast);
-                    s.sample_batch_with(&tex, &coords, &mut slow, false, None);
-                    for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
-                        let (a, b) = (
-                            a.to_array().map(f32::to_bits),
-                            b.to_array().map(f32::to_bits),
-                        );
-                        assert_eq!(
-                            a, b,
-                            "{w}x{h} {wu:?}/{wv:?} {aniso} {bias} {max_lod} #{k} {:?}",
-                            coords[k]
-                        );
-                    }
+                    let slow = assert_same_bits(&s, &tex, &coords, &|| {
+                        format!("{w}x{h} {wu:?}/{wv:?} {aniso} {bias} {max_lod}")
+                    });
                     // Single lookups (the portable path) agree too.
                     for k in (0..coords.len()).step_by(97) {
                         assert_eq!(s.sample(&tex, coords[k]), slow[k]);
@@ -285,6 +300,7 @@ fn simd_and_scalar_paths_agree_through_the_texture_cache() {
 
 #[test]
 fn area_simd_and_scalar_paths_agree_bit_for_bit() {
+    note_without_avx2("area_simd_and_scalar_paths_agree_bit_for_bit");
     // The area filter's AVX2 passes (positions eight nodes at a time, two
     // lines or two ends a register, prefetches) against the portable ones,
     // on exact cells with repeat (the sides powers of two or not) and in
@@ -315,17 +331,7 @@ fn area_simd_and_scalar_paths_agree_bit_for_bit() {
                 s.wrap_u = wu;
                 s.wrap_v = wv;
                 s.max_aniso = max_aniso;
-                let mut fast = vec![Vec4::ZERO; coords.len()];
-                let mut slow = vec![Vec4::ZERO; coords.len()];
-                s.sample_batch(&tex, &coords, &mut fast);
-                s.sample_batch_with(&tex, &coords, &mut slow, false, None);
-                for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
-                    let (a, b) = (
-                        a.to_array().map(f32::to_bits),
-                        b.to_array().map(f32::to_bits),
-                    );
-                    assert_eq!(a, b, "{w}x{h} {wu:?}/{wv:?} #{k} {:?}", coords[k]);
-                }
+                assert_same_bits(&s, &tex, &coords, &|| format!("{w}x{h} {wu:?}/{wv:?}"));
                 checked += 1;
             }
         }
@@ -336,8 +342,9 @@ fn area_simd_and_scalar_paths_agree_bit_for_bit() {
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn area_simd_positions_agree_bit_for_bit() {
-    use super::area_rep::{ends_scalar, Geometry, Nodes, Scratch, CHUNK};
+    use super::area_rep::{ends_scalar, Ends, Geometry, Nodes, CHUNK};
     if !simd::enabled() {
+        eprintln!("area_simd_positions_agree_bit_for_bit: skipped, no AVX2 here");
         return;
     }
     let mut x = 0x9e37_79b9_7f4a_7c15u64;
@@ -383,11 +390,11 @@ fn area_simd_positions_agree_bit_for_bit() {
             nodes.line[i] = (rnd() * 100.0) as i32 - 50;
             nodes.on[i] = (rnd() < 0.5) as i32;
         }
-        let (mut a, mut b) = (Scratch::new(true), Scratch::new(false));
-        let done = super::area_simd::ends_avx2(&g, &nodes, a.ends_mut(), &cells);
+        let (mut a, mut b) = (Box::new(Ends::new()), Box::new(Ends::new()));
+        // SAFETY: AVX2 is there (checked above).
+        let done = unsafe { super::area_simd::ends_avx2(&g, &nodes, &mut a, &cells) };
         assert_eq!(done, nodes.len);
-        ends_scalar(&g, &nodes, 0, b.ends_mut());
-        let (a, b) = (a.ends_mut(), b.ends_mut());
+        ends_scalar(&g, &nodes, 0, &mut b);
         // Bits, but one NaN for all (Rust leaves a NaN's sign and payload
         // to the compiler: the bits of a NaN of either path may vary).
         let f = |v: &[f32]| {
