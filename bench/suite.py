@@ -24,8 +24,8 @@ Parts (--only):
 - finer: phong_spheres with every sphere's slices and stacks multiplied by
   K = 1, 2, 4, 8 (19,842 to 1,305,602 triangles), parvo and llvmpipe
   (the peer's `--subdiv K`: the same meshes), at --width x --height.
-  With matrix, the report opens with issue 18's table: every row of it from
-  this one run.
+  With matrix or finer, the report gives issue 18's table after the
+  matrix's: with both, every row of it from this one run.
 - texture: plane_grazing with a generated checker of 256 .. 8192 texels
   (PNG files in a temp dir, 8-texel checks, uv repeat scaled so the picture
   stays the same: only the texture's size changes), trilinear and fpa;
@@ -95,6 +95,21 @@ def sphere_triangles(slices, stacks):
     """Triangles of the SCENES.md UV sphere: slices x stacks quads, one
     triangle of each quad dropped on the top and the bottom row."""
     return 2 * slices * (stacks - 1)
+
+
+def scene_triangles(text):
+    """Triangles of a scene's sphere and plane objects (two a plane), read
+    from its TOML."""
+    import tomllib
+    n = 0
+    for o in tomllib.loads(text).get("objects", []):
+        if "sphere" in o:
+            n += sphere_triangles(o["sphere"]["slices"], o["sphere"]["stacks"])
+        elif "plane" in o:
+            n += 2
+        else:
+            raise ValueError(f"cannot count the triangles of object {o.get('name', '?')}")
+    return n
 
 
 # ---------------------------------------------------------------- generated scenes
@@ -376,11 +391,12 @@ def part_finer(rn, a):
     pts = []
     W, H = a.width, a.height
     for k in a.subdivs:
-        n = 5 * sphere_triangles(64 * k, 32 * k) + 2
+        text = finer_spheres(k)
+        n = scene_triangles(text)
         log(f"finer spheres x{k} ({n:,} triangles)")
         L = rn.peer("phong_spheres_gl.py", W, H, a.sweep_frames, ["--subdiv", str(k)],
                     f"_subdiv{k}" if k != 1 else "")
-        scene = rn.scene_file(f"finer_{k}", finer_spheres(k))
+        scene = rn.scene_file(f"finer_{k}", text)
         pts.append({"subdiv": k, "triangles": n, "llvmpipe": L.get("phong"),
                     "parvo": rn.parvo(scene, f"finer_{k}", W, H, a.sweep_frames)})
     return {"points": pts, "width": W, "height": H, "frames": a.sweep_frames}

@@ -60,8 +60,10 @@ class GeneratedScenes(unittest.TestCase):
         spheres = [o["sphere"] for o in doc["objects"] if "sphere" in o]
         self.assertEqual(len(spheres), 5)
         self.assertTrue(all((s["slices"], s["stacks"]) == (512, 256) for s in spheres))
-        # The peer's --subdiv 8 scene: about 1.3 M triangles.
-        self.assertEqual(5 * suite.sphere_triangles(512, 256) + 2, 1_305_602)
+        # Counted from the scenes: phong_spheres' 19,842 triangles
+        # (SCENES.md), the peer's --subdiv 8 scene's 1,305,602.
+        self.assertEqual(suite.scene_triangles(suite.finer_spheres(1)), 19_842)
+        self.assertEqual(suite.scene_triangles(suite.finer_spheres(8)), 1_305_602)
 
     def test_issue18_table_takes_each_row_from_its_part(self):
         ok = lambda ms: {"ok": True, "render_ms": ms}  # noqa: E731

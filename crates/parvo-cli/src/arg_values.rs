@@ -2,7 +2,7 @@
 //! (exit code 2, from clap) that says what the option expects.
 
 use clap::builder::{PossibleValue, PossibleValuesParser};
-use parvo::{DebugView, Filter, RenderLimits};
+use parvo::{DebugView, Filter, PngCompression, RenderLimits, TextureCache};
 
 /// Most worker threads `--threads` accepts.
 pub const MAX_THREADS: u64 = 1024;
@@ -147,6 +147,30 @@ pub fn debug_values() -> PossibleValuesParser {
             .into_iter()
             .map(|d| PossibleValue::new(d.name()).help(debug_legend(d))),
     )
+}
+
+/// `--png-compression`: the library's levels.
+pub fn png_compression_values() -> PossibleValuesParser {
+    PossibleValuesParser::new(PngCompression::ALL.into_iter().map(|c| c.name()))
+}
+
+/// `--texture-cache-mib` of the commands that render many scenes in one
+/// process (`parvo serve`, `parvo batch`): one cap for the one cache.
+#[derive(clap::Args, Debug)]
+pub struct SharedCacheCap {
+    /// Memory cap of the texture cache that every scene shares, in MiB
+    /// (tiled, mip-mapped files are read through it tile by tile;
+    /// docs/textures-tiled.md). Scenes' own `[texture_cache] max_mib` is
+    /// not applied here: one scene's cap would change the others'.
+    #[arg(long, value_name = "MIB", default_value_t = TextureCache::DEFAULT_CAPACITY >> 20, value_parser = cache_mib)]
+    pub texture_cache_mib: u64,
+}
+
+impl SharedCacheCap {
+    /// Sets the process's cache to this cap.
+    pub fn apply(&self) {
+        TextureCache::global().set_capacity(self.texture_cache_mib.saturating_mul(1 << 20));
+    }
 }
 
 #[cfg(test)]

@@ -38,10 +38,13 @@ pub struct Args {
     /// [defaults], else all cores].
     #[arg(long, value_name = "N", value_parser = crate::arg_values::threads, allow_negative_numbers = true)]
     pub threads: Option<usize>,
+    #[command(flatten)]
+    pub cache: crate::arg_values::SharedCacheCap,
 }
 
 pub fn run(args: Args) -> CliResult {
     let t0 = Instant::now();
+    args.cache.apply();
     let jobs = Jobs::load(&args.jobs)?;
     std::fs::create_dir_all(&args.out).map_err(|e| {
         CliError::Msg(format!(

@@ -65,10 +65,10 @@ pub struct Args {
     #[arg(long)]
     pub stats: bool,
     /// How hard a PNG output is compressed: fast (the quickest to write),
-    /// default (balanced: files 1.2 to 2.7x smaller, 7 to 9x the encoding
-    /// time) or best (a little smaller again, slower still); the pixels are
-    /// the same (docs/performance.md). EXR output is not affected.
-    #[arg(long, value_name = "LEVEL", default_value = "fast", value_parser = ["fast", "default", "best"])]
+    /// balanced (files 1.2 to 2.7x smaller, 7 to 9x the encoding time) or
+    /// best (a little smaller again, slower still); the pixels are the
+    /// same (docs/performance.md). EXR output is not affected.
+    #[arg(long, value_name = "LEVEL", default_value = "fast", value_parser = arg_values::png_compression_values())]
     pub png_compression: String,
     /// Render N times and report the median render time.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = arg_values::repeat, allow_negative_numbers = true)]
@@ -433,7 +433,7 @@ fn refuse_overwriting_inputs(out: &Path, scene: &Scene) -> CliResult {
     outpath::check_not_input(out, scene.input_files.iter().map(PathBuf::as_path))
 }
 
-/// `--png-compression` (the parser accepted only known names).
+/// `--png-compression` (the parser accepts only the levels' names).
 fn png_compression(args: &Args) -> PngCompression {
     PngCompression::from_name(&args.png_compression).unwrap_or_default()
 }

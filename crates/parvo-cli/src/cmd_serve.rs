@@ -2,7 +2,6 @@
 //! explorer (crates/parvo-serve, docs/serve.md).
 
 use crate::{arg_values, CliError, CliResult};
-use parvo::TextureCache;
 use std::path::PathBuf;
 
 /// Arguments of `parvo serve`.
@@ -22,16 +21,12 @@ pub struct Args {
     /// Most renders at once; more wait briefly, then get a 503.
     #[arg(long, value_name = "N", default_value_t = 2, value_parser = clap::value_parser!(u16).range(1..=64))]
     pub jobs: u16,
-    /// Memory cap of the texture cache that every scene and model served
-    /// shares, in MiB (tiled, mip-mapped files are read through it tile by
-    /// tile; docs/textures-tiled.md). Scenes' own `[texture_cache]
-    /// max_mib` is not applied: the server has one cache for all of them.
-    #[arg(long, value_name = "MIB", default_value_t = TextureCache::DEFAULT_CAPACITY >> 20, value_parser = arg_values::cache_mib)]
-    pub texture_cache_mib: u64,
+    #[command(flatten)]
+    pub cache: arg_values::SharedCacheCap,
 }
 
 pub fn run(args: Args) -> CliResult {
-    TextureCache::global().set_capacity(args.texture_cache_mib.saturating_mul(1 << 20));
+    args.cache.apply();
     let config = parvo_serve::Config {
         host: args.host,
         port: args.port,

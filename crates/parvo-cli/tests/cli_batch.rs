@@ -236,6 +236,43 @@ fn a_broken_input_fails_alone_and_is_recorded() {
 }
 
 #[test]
+fn batch_takes_one_texture_cache_cap() {
+    let dir = temp_dir("batch-cache");
+    let obj = textured_cube_obj(&dir.join("in"));
+    let jobs = write_file(
+        &dir,
+        "jobs.toml",
+        format!(
+            "[defaults]\nwidth = 32\nheight = 24\n\n[[render]]\nmodel = \"{}\"\n",
+            obj.display()
+        ),
+    );
+    let out = dir.join("out");
+    let o = parvo(&[
+        "batch",
+        s(&jobs),
+        "--out",
+        s(&out),
+        "--texture-cache-mib",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--texture-cache-mib"), "{}", stderr(&o));
+    assert!(!out.exists(), "nothing runs on a usage error");
+    let o = parvo(&[
+        "batch",
+        s(&jobs),
+        "--out",
+        s(&out),
+        "--texture-cache-mib",
+        "8",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(files(&out), ["cube.png", "manifest.jsonl"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn bad_jobs_files_stop_before_anything_runs() {
     let dir = temp_dir("batch-bad");
     let obj = textured_cube_obj(&dir.join("in"));

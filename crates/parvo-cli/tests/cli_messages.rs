@@ -535,18 +535,20 @@ fn serve_takes_a_texture_cache_cap_and_checks_it() {
     );
     let o = parvo(&["serve", "--texture-cache-mib", "lots"]);
     fails_with(&o, 2, &["--texture-cache-mib"]);
-    // Accepted: the run goes on to listening, here on an address that
-    // cannot exist (so the test never serves).
-    let o = parvo(&[
-        "serve",
-        "--texture-cache-mib",
-        "8",
-        "--host",
-        "999.1.1.1",
-        "--port",
-        "0",
-    ]);
-    fails_with(&o, 1, &["parvo: error:", "cannot listen on 999.1.1.1:0"]);
+    // Accepted: the run goes on to listening, here on a loopback port
+    // this test holds (so it never serves).
+    let held = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = held.local_addr().unwrap().port().to_string();
+    let o = parvo(&["serve", "--texture-cache-mib", "8", "--port", &port]);
+    fails_with(
+        &o,
+        1,
+        &[
+            "parvo: error:",
+            &format!("cannot listen on 127.0.0.1:{port}"),
+        ],
+    );
+    drop(held);
     let help = parvo(&["serve", "--help"]);
     let text = String::from_utf8_lossy(&help.stdout);
     assert!(

@@ -87,7 +87,7 @@ fn thread_count_does_not_change_the_image() {
 fn png_compression_changes_the_file_not_the_pixels() {
     let dir = temp_dir("pngz");
     let mut out = Vec::new();
-    for level in ["fast", "default", "best"] {
+    for level in ["fast", "balanced", "best"] {
         let path = dir.join(format!("ps-{level}.png"));
         let o = parvo()
             .arg("render")
@@ -114,7 +114,7 @@ fn png_compression_changes_the_file_not_the_pixels() {
         .unwrap();
     let e = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{e}");
-    assert!(e.contains("fast, default, best"), "{e}");
+    assert!(e.contains("fast, balanced, best"), "{e}");
     assert!(!dir.join("x.png").exists());
     std::fs::remove_dir_all(dir).ok();
 }

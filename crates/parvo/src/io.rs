@@ -21,16 +21,16 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// How hard PNG output is compressed (`parvo render --png-compression`,
 /// [`Image::save_with`]): the same pixels, a trade of encoding time for file
 /// size, the levels of the `png` crate's encoder (through `image`), with
-/// adaptive row filters; `Fast` is what [`Image::save`] writes. (No
-/// uncompressed level: at 1080p writing the 6 MB took longer than `Fast`'s
-/// encoding, docs/performance.md.)
+/// adaptive row filters; `Fast` is what [`Image::save`] writes (and
+/// [`PngCompression::default`]). (No uncompressed level: at 1080p writing
+/// the 6 MB took longer than `Fast`'s encoding, docs/performance.md.)
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PngCompression {
     /// `png`'s fast deflate (fdeflate), the default.
     #[default]
     Fast,
-    /// `png`'s balanced level (zlib-style deflate).
-    Default,
+    /// `png`'s balanced level (zlib-style deflate; `parvo batch`'s level).
+    Balanced,
     /// `png`'s high level: the smallest files, the slowest.
     Best,
 }
@@ -39,15 +39,15 @@ impl PngCompression {
     /// Every level, by its name.
     pub const ALL: [PngCompression; 3] = [
         PngCompression::Fast,
-        PngCompression::Default,
+        PngCompression::Balanced,
         PngCompression::Best,
     ];
 
-    /// `fast`, `default` or `best`.
+    /// `fast`, `balanced` or `best`.
     pub fn name(self) -> &'static str {
         match self {
             PngCompression::Fast => "fast",
-            PngCompression::Default => "default",
+            PngCompression::Balanced => "balanced",
             PngCompression::Best => "best",
         }
     }
@@ -57,10 +57,20 @@ impl PngCompression {
         PngCompression::ALL.into_iter().find(|c| c.name() == name)
     }
 
+    /// The `png` crate's level (what `image` maps [`PngCompression::codec`]
+    /// to), for the encoders that use `png` directly.
+    pub(crate) fn png(self) -> png::Compression {
+        match self {
+            PngCompression::Fast => png::Compression::Fast,
+            PngCompression::Balanced => png::Compression::Balanced,
+            PngCompression::Best => png::Compression::High,
+        }
+    }
+
     fn codec(self) -> CompressionType {
         match self {
             PngCompression::Fast => CompressionType::Fast,
-            PngCompression::Default => CompressionType::Default,
+            PngCompression::Balanced => CompressionType::Default,
             PngCompression::Best => CompressionType::Best,
         }
     }

@@ -89,8 +89,8 @@ fn png_compression_levels_keep_the_pixels_and_trade_size() {
             std::fs::read(&plain).unwrap(),
             std::fs::read(&fast).unwrap()
         );
-        // default and best: smaller than fast (best is not always smaller
-        // than default: on this small image it is 9 bytes larger).
+        // balanced and best: smaller than fast (best is not always smaller
+        // than balanced: on this small image it is 9 bytes larger).
         assert!(
             sizes[1] < sizes[0] && sizes[2] < sizes[0],
             "{format:?}: {sizes:?}"

@@ -57,7 +57,7 @@ fn encoder<'a, W: Write>(w: W, width: u32, height: u32, channels: u8) -> png::En
         png::ColorType::Rgb
     });
     enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(png::Compression::Balanced);
+    enc.set_compression(crate::PngCompression::Balanced.png());
     enc.set_filter(png::Filter::Adaptive);
     enc
 }

@@ -251,8 +251,10 @@ fn model_scene(
 pub(super) fn load(task: &Task) -> Result<Loaded> {
     match task.input {
         TaskInput::Scene => {
+            // The scene's `[texture_cache]` cap is not applied: a batch's
+            // tasks share the process's cache while they render in
+            // parallel (`parvo batch --texture-cache-mib`).
             let scene = Scene::load_with_limits(&task.input_path, &SceneLimits::default())?;
-            scene.apply_texture_cache();
             Ok(Loaded::Scene(Arc::new(scene)))
         }
         TaskInput::Model { .. } => {

@@ -76,10 +76,11 @@ impl Scene {
     /// asks for, if it asks for one; returns the cap now in force. The
     /// cache is one a process (as OpenImageIO's texture system is to a
     /// renderer), so the cap stays for the scenes rendered after: front
-    /// ends call this once a scene is loaded (`parvo render`, unless
-    /// `--texture-cache-mib` is given; batch tasks; Python's
+    /// ends that render one scene at a time call this once it is loaded
+    /// (`parvo render`, unless `--texture-cache-mib` is given; Python's
     /// `load_scene`). Loading reads no tile, so the cap holds for the whole
-    /// render.
+    /// render. `parvo batch` and `parvo serve`, whose scenes share the
+    /// cache at once, do not: they keep the cap they were given.
     ///
     /// [`TextureCache::global`]: crate::TextureCache::global
     pub fn apply_texture_cache(&self) -> u64 {
