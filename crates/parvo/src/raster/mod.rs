@@ -366,27 +366,13 @@ impl TileTris for SliceTris<'_> {
 
 /// The visibility pass of one tile for one sample position: for every pixel
 /// of `rect`, the nearest triangle (depth test LESS against `depth`) of
-/// `bin` covering the sample at `(i, j) + offset/256`.
+/// `bin` covering the sample at `(i, j) + offset/256`; `src` holds the
+/// triangles the bin names and their window depth (`z_ndc/2 + 1/2`) planes
+/// ([`SliceTris`] for slices).
 ///
 /// `depth` and `ids` are `rect.width() * rect.height()`, row-major; the
-/// caller clears them (1.0 and [`NO_TRIANGLE`]). `depth_planes[tri]` is the
-/// window depth (`z_ndc/2 + 1/2`) plane of scene triangle `tri`.
-#[allow(clippy::too_many_arguments)]
-pub fn rasterize_tile(
-    rect: Rect,
-    tris: &[RasterTri],
-    bin: &[u32],
-    depth_planes: &[Plane],
-    offset: [i64; 2],
-    depth: &mut [f32],
-    ids: &mut [u32],
-) {
-    let src = SliceTris { tris, depth_planes };
-    rasterize_tile_in(rect, &src, bin, offset, depth, ids);
-}
-
-/// [`rasterize_tile`] of the triangles `src` holds.
-pub fn rasterize_tile_in<S: TileTris>(
+/// caller clears them (1.0 and [`NO_TRIANGLE`]).
+pub fn rasterize_tile<S: TileTris>(
     rect: Rect,
     src: &S,
     bin: &[u32],
@@ -464,17 +450,15 @@ pub struct Fragment {
 /// The fragment pass of one tile (an A-buffer): every sample of the
 /// triangles of `bin` in front of `depth` (which is not changed) is
 /// appended to `out`, in no particular order.
-pub fn rasterize_fragments(
+pub fn rasterize_fragments<S: TileTris>(
     rect: Rect,
-    tris: &[RasterTri],
+    src: &S,
     bin: &[u32],
-    depth_planes: &[Plane],
     offset: [i64; 2],
     depth: &[f32],
     out: &mut Vec<Fragment>,
 ) {
-    let src = SliceTris { tris, depth_planes };
-    walk_tile(rect, &src, bin, offset, |sp| {
+    walk_tile(rect, src, bin, offset, |sp| {
         for i in 0..sp.len {
             let (at, z) = (sp.at + i, sp.z(i));
             if z < depth[at] {
@@ -502,25 +486,7 @@ pub fn fragment_key(z: f32, tri: u32) -> u64 {
 /// `slots[at * cap..][..counts[at]]` (`counts` is set here). Which ones are
 /// kept depends only on their keys, not on the order the triangles come in.
 #[allow(clippy::too_many_arguments)]
-pub fn rasterize_fragments_peel(
-    rect: Rect,
-    tris: &[RasterTri],
-    bin: &[u32],
-    depth_planes: &[Plane],
-    offset: [i64; 2],
-    depth: &[f32],
-    after: &[u64],
-    cap: usize,
-    slots: &mut [Fragment],
-    counts: &mut [u32],
-) {
-    let src = SliceTris { tris, depth_planes };
-    rasterize_fragments_peel_in(rect, &src, bin, offset, depth, after, cap, slots, counts);
-}
-
-/// [`rasterize_fragments_peel`] of the triangles `src` holds.
-#[allow(clippy::too_many_arguments)]
-pub fn rasterize_fragments_peel_in<S: TileTris>(
+pub fn rasterize_fragments_peel<S: TileTris>(
     rect: Rect,
     src: &S,
     bin: &[u32],

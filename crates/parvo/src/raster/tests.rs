@@ -49,11 +49,14 @@ fn fan_covers_every_pixel_exactly_once() {
         for t in &tris {
             let mut depth = vec![1.0f32; (w * h) as usize];
             let mut ids = vec![NO_TRIANGLE; (w * h) as usize];
+            let src = SliceTris {
+                tris: std::slice::from_ref(t),
+                depth_planes: &planes,
+            };
             rasterize_tile(
                 rect,
-                std::slice::from_ref(t),
+                &src,
                 &[0],
-                &planes,
                 [SUBPIXEL / 2, SUBPIXEL / 2],
                 &mut depth,
                 &mut ids,
@@ -185,17 +188,17 @@ fn span_walk_matches_a_per_sample_walk() {
                 i0[i] = tri;
             }
         });
+        let src = SliceTris {
+            tris: &tris,
+            depth_planes: &planes,
+        };
         let (mut d1, mut i1) = (vec![1.0f32; w * hgt], vec![NO_TRIANGLE; w * hgt]);
-        rasterize_tile(rect, &tris, &bin, &planes, offset, &mut d1, &mut i1);
+        rasterize_tile(rect, &src, &bin, offset, &mut d1, &mut i1);
         assert_eq!(i0, i1, "offset {offset:?}");
         let bits = |d: &[f32]| d.iter().map(|z| z.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&d0), bits(&d1), "offset {offset:?}");
         // The scalar depth test too (the dispatch above takes AVX2 if it can).
         let (mut d2, mut i2) = (vec![1.0f32; w * hgt], vec![NO_TRIANGLE; w * hgt]);
-        let src = SliceTris {
-            tris: &tris,
-            depth_planes: &planes,
-        };
         walk_tile(rect, &src, &bin, offset, |sp| {
             let r = sp.at..sp.at + sp.len;
             depth_span(&sp, 0, &mut d2[r.clone()], &mut i2[r]);
@@ -208,7 +211,7 @@ fn span_walk_matches_a_per_sample_walk() {
         // Fragments in front of depth 2 (all of them), in walk order.
         let mut f1 = Vec::new();
         let far = vec![2.0f32; w * hgt];
-        rasterize_fragments(rect, &tris, &bin, &planes, offset, &far, &mut f1);
+        rasterize_fragments(rect, &src, &bin, offset, &far, &mut f1);
         assert_eq!(f0, f1, "offset {offset:?}");
         covered += f0.len();
     }

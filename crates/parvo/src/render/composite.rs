@@ -48,7 +48,7 @@ pub(super) fn peel(
         },
     );
     s.counts.resize(n, 0);
-    raster::rasterize_fragments_peel_in(
+    raster::rasterize_fragments_peel(
         rect,
         &frame.store,
         bin,

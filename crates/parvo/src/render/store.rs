@@ -304,3 +304,69 @@ impl TileTris for TriStore {
         &self.chunks[(tri >> CHUNK_BITS) as usize].depth[tri as usize & (SETUP_CHUNK - 1)]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The chunks' own binning, gathered per tile, against `Bins::new` of
+    /// all their pieces concatenated in chunk order: the same entries in
+    /// the same order, per tile, for opaque and transparent chunks apart
+    /// (pieces partly or wholly off the frame, of every size, chunks of
+    /// different lengths, an empty one).
+    #[test]
+    fn chunk_bins_gather_to_the_bins_of_the_concatenated_pieces() {
+        let (width, height) = (300u32, 170u32);
+        let mut x = 0x243f_6a88_85a3_08d3u64;
+        let mut rnd = move |n: i64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x % n as u64) as i64
+        };
+        let lengths = [700usize, 0, 1024, 35, 300, 1];
+        let mut chunks = Vec::new();
+        for (index, &len) in lengths.iter().enumerate() {
+            let transparent = index % 3 == 2;
+            let mut c = Chunk::new(index, 0, transparent, len);
+            while c.rasters.len() < len {
+                // Sizes from under a pixel to beyond the frame.
+                let size = [3 * SUBPIXEL, 40 * SUBPIXEL, 400 * SUBPIXEL][rnd(3) as usize];
+                let (cx, cy) = (
+                    rnd(420 * SUBPIXEL) - 60 * SUBPIXEL,
+                    rnd(260 * SUBPIXEL) - 45 * SUBPIXEL,
+                );
+                let v = [0, 1, 2].map(|_| [cx + rnd(size), cy + rnd(size)]);
+                if let Some(t) = RasterTri::new(v, false, c.next_id(index)) {
+                    c.rasters.push(t);
+                }
+            }
+            c.bin(index, width.div_ceil(TILE_SIZE), height.div_ceil(TILE_SIZE));
+            chunks.push(c);
+        }
+        let store = TriStore::new(chunks, Vec::new());
+        let mut entries = 0;
+        for transparent in [false, true] {
+            let mut all = Vec::new();
+            let mut ids = Vec::new();
+            for (index, c) in store.chunks.iter().enumerate() {
+                if c.transparent == transparent {
+                    for (p, t) in c.rasters.iter().enumerate() {
+                        all.push(*t);
+                        ids.push(((index << PIECE_BITS) | p) as u32);
+                    }
+                }
+            }
+            let want = Bins::new(&all, width, height);
+            let got = store.bins(transparent, width, height);
+            assert_eq!((got.tiles_x, got.tiles_y), (want.tiles_x, want.tiles_y));
+            for (k, (g, w)) in got.bins.iter().zip(&want.bins).enumerate() {
+                let w: Vec<u32> = w.iter().map(|&i| ids[i as usize]).collect();
+                assert_eq!(g, &w, "tile {k}, transparent {transparent}");
+                entries += g.len();
+            }
+        }
+        // Most pieces land in a tile, many in several.
+        assert!(entries > 2000, "{entries}");
+    }
+}

@@ -201,7 +201,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
         s.depth[..n].fill(1.0);
         s.ids[..n].fill(NO_TRIANGLE);
         if !bin.is_empty() {
-            raster::rasterize_tile_in(
+            raster::rasterize_tile(
                 rect,
                 &frame.store,
                 bin,
