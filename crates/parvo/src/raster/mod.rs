@@ -213,9 +213,16 @@ impl RasterTri {
 /// `width x height` image (1/256 pixel, rounded; y down).
 #[inline]
 pub fn snap(p: DVec4, width: u32, height: u32) -> [i64; 2] {
+    snap_ndc(p.x / p.w, p.y / p.w, width, height)
+}
+
+/// [`snap`] of a point whose NDC `x = p.x / p.w` and `y = p.y / p.w` are
+/// given (divided elsewhere, e.g. four points at a time).
+#[inline]
+pub fn snap_ndc(x: f64, y: f64, width: u32, height: u32) -> [i64; 2] {
     let (hw, hh) = (width as f64 / 2.0, height as f64 / 2.0);
-    let x = hw * (p.x / p.w + 1.0);
-    let y = hh * (1.0 - p.y / p.w);
+    let x = hw * (x + 1.0);
+    let y = hh * (1.0 - y);
     [
         round_to_int(x * SUBPIXEL as f64),
         round_to_int(y * SUBPIXEL as f64),
@@ -235,13 +242,10 @@ fn round_to_int(v: f64) -> i64 {
     }
     let t = v as i64;
     let f = v - t as f64;
-    if f >= 0.5 {
-        t + 1
-    } else if f <= -0.5 {
-        t - 1
-    } else {
-        t
-    }
+    // Without branches: the fraction's sign and size are data, and a
+    // mispredicted branch per coordinate cost more than the rest of a
+    // vertex's snap.
+    t + (f >= 0.5) as i64 - (f <= -0.5) as i64
 }
 
 /// Snaps a clipped polygon to fixed point and splits it into a fan of
@@ -586,15 +590,14 @@ fn floor_div(a: i64, d: i64) -> i64 {
     if !(-EXACT..EXACT).contains(&a) || d >= EXACT {
         return a.div_euclid(d);
     }
-    // |q d| <= |a| + 2 d < 2^54: no overflow.
-    let mut q = (a as f64 / d as f64) as i64;
-    while q * d > a {
-        q -= 1;
-    }
-    while (q + 1) * d <= a {
-        q += 1;
-    }
-    q
+    // The correctly rounded quotient is monotonic in `a / d` and exact at
+    // integers, so its truncation is the floor or one above it (above when
+    // the quotient rounds up to an integer, or is negative and not one):
+    // one step down corrects it. Without branches, since which case it is
+    // is data (a mispredicted branch per edge and row was a large part of
+    // the walk at small triangles). |q d| <= |a| + d < 2^53: no overflow.
+    let q = (a as f64 / d as f64) as i64;
+    q - (q * d > a) as i64
 }
 
 /// Calls `visit` with the covered span of every row of `rect` for every

@@ -107,6 +107,7 @@ pub(super) fn shade_fragments(frame: &Frame, rect: Rect, sx: f64, sy: f64, s: &m
                 j += 1;
             }
             b.len = j - i;
+            b.row = false;
         }
         shade_batch(frame, mat, s);
         s.frag_rgba[i..j].copy_from_slice(&s.batch.out[..j - i]);

@@ -12,6 +12,9 @@ use glam::{DVec2, Vec3, Vec4};
 /// One batch of up to [`SPAN`] samples of one material, anywhere in the tile.
 pub(super) struct Batch {
     pub(super) len: usize,
+    /// Whether the samples are consecutive pixels of one row (`x` steps by
+    /// one, `y` is the same), as [`super::shade::shade_run`] makes them.
+    pub(super) row: bool,
     pub(super) ids: [u32; SPAN],
     pub(super) x: [f64; SPAN],
     pub(super) y: [f64; SPAN],
@@ -23,6 +26,7 @@ impl Default for Batch {
     fn default() -> Self {
         Batch {
             len: 0,
+            row: false,
             ids: [0; SPAN],
             x: [0.0; SPAN],
             y: [0.0; SPAN],

@@ -8,7 +8,7 @@
 use super::frame::ObjectFrames;
 use super::plan::MaterialPlan;
 use super::store::{
-    clip_of, clip_z, Chunk, PostVertex, TriStore, MAX_CHUNKS, OUTSIDE, SETUP_CHUNK,
+    clip_of, clip_z, post_vertices, Chunk, PostVertex, TriStore, MAX_CHUNKS, OUTSIDE, SETUP_CHUNK,
 };
 use crate::displace::{displace, View};
 use crate::error::{Error, Result};
@@ -105,12 +105,7 @@ pub(super) fn setup(
     // many triangles share it (written in parallel, first touch included).
     let post: Vec<Vec<PostVertex>> = meshes
         .iter()
-        .map(|mesh| {
-            mesh.positions
-                .par_iter()
-                .map(|p| PostVertex::new(clip_from_world, *p, width, height))
-                .collect()
-        })
+        .map(|mesh| post_vertices(clip_from_world, &mesh.positions, width, height))
         .collect();
 
     // Triangle setup, in parallel chunks

@@ -12,13 +12,14 @@ use super::interp;
 use super::layers::{
     color_product, layer_color, layer_scalar, lookup_layer, modulated, total, whole_uv,
 };
+use super::plan::MaterialPlan;
 use super::planes::TriCache;
 use super::projector::projector_tint;
 use super::scratch::{run_end, Batch, Scratch};
 use crate::sampler::TexCoord2D;
-use crate::shading::{light_sums_span, ShadingMode, SPAN};
+use crate::shading::{light_sums_span, ShadingMode, SpanLighting, SPAN};
 use crate::texture::TextureEvalContext;
-use glam::{DVec2, Vec3};
+use glam::{DVec2, Vec3, Vec4};
 
 /// `k as f64` for every lane `k`.
 const LANE_F64: [f64; SPAN] = {
@@ -26,6 +27,17 @@ const LANE_F64: [f64; SPAN] = {
     let mut k = 0;
     while k < SPAN {
         t[k] = k as f64;
+        k += 1;
+    }
+    t
+};
+
+/// `k as f32` for every lane `k`.
+const LANE_F32: [f32; SPAN] = {
+    let mut t = [0.0; SPAN];
+    let mut k = 0;
+    while k < SPAN {
+        t[k] = k as f32;
         k += 1;
     }
     t
@@ -59,6 +71,7 @@ pub(super) fn shade_run(
     let len = len.min(SPAN);
     let b = &mut *s.batch;
     b.len = len;
+    b.row = true;
     b.ids[..len].copy_from_slice(&s.ids[at..at + len]);
     // `k as f64` from a table: the conversion from usize does not vectorise.
     for k in 0..len {
@@ -87,8 +100,31 @@ pub(super) fn shade_run(
 }
 
 /// Shades the samples of `s.batch` (one material), writing `s.batch.out`.
+///
+/// On x86-64 CPUs with AVX2 the same code is compiled a second time with
+/// AVX2 enabled and chosen at run time; Rust never contracts `a * b + c`
+/// into a fused multiply-add, so both give the same bits.
 #[inline(never)]
 pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::cpu::avx2() {
+            // SAFETY: the CPU supports AVX2 (checked by `cpu::avx2`).
+            unsafe { shade_batch_avx2(frame, material, s) };
+            return;
+        }
+    }
+    shade_batch_impl(frame, material, s);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn shade_batch_avx2(frame: &Frame, material: u32, s: &mut Scratch) {
+    shade_batch_impl(frame, material, s);
+}
+
+#[inline(always)]
+fn shade_batch_impl(frame: &Frame, material: u32, s: &mut Scratch) {
     let plan = &frame.plans[material as usize];
     let m = &plan.m;
     let fp = frame.footprint;
@@ -161,22 +197,34 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
         let mut k0 = 0;
         while k0 < len {
             let id = b.ids[k0];
-            let mut k1 = k0 + 1;
-            while k1 < len && b.ids[k1] == id && b.y[k1] == b.y[k0] && b.x[k1] == b.x[k1 - 1] + 1.0
-            {
-                k1 += 1;
-            }
+            let k1 = if b.row {
+                run_end(&b.ids[..len], k0 + 1, id)
+            } else {
+                let mut k1 = k0 + 1;
+                while k1 < len
+                    && b.ids[k1] == id
+                    && b.y[k1] == b.y[k0]
+                    && b.x[k1] == b.x[k1 - 1] + 1.0
+                {
+                    k1 += 1;
+                }
+                k1
+            };
             let tri = tris.get(id);
             let (xk, y) = (b.x[k0], b.y[k0]);
             for c in 0..3 {
                 let (pp, pn) = (&tri.attr[A_P + c], &tri.attr[A_N + c]);
                 let (p0, pa) = (pp.at(xk, y) as f32, pp.a as f32);
                 let (n0, na) = (pn.at(xk, y) as f32, pn.a as f32);
-                let (lp, ln) = (&mut sl.p[c], &mut sl.n[c]);
-                for k in k0..k1 {
-                    let j = (k - k0) as f32;
-                    lp[k] = (p0 + pa * j) * ws[k];
-                    ln[k] = n0 + na * j;
+                // `(k - k0) as f32` from a table (the conversion does not
+                // vectorise).
+                let j = &LANE_F32[..k1 - k0];
+                let (lp, ln) = (&mut sl.p[c][k0..k1], &mut sl.n[c][k0..k1]);
+                for ((o, &w), &j) in lp.iter_mut().zip(&ws[k0..k1]).zip(j) {
+                    *o = (p0 + pa * j) * w;
+                }
+                for (o, &j) in ln.iter_mut().zip(j) {
+                    *o = n0 + na * j;
                 }
             }
             k0 = k1;
@@ -276,12 +324,16 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             sl,
             len,
         );
-        for k in 0..len {
-            let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
-            let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
-            let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
-            let c = clamp_lit(total(plan, tex, k, only_diffuse, amb, diff, spec), clamp);
-            out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
+        if only_diffuse && plan.modulate.is_empty() {
+            diffuse_total_lanes(plan, tex, sl, &alpha, clamp, len, out);
+        } else {
+            for k in 0..len {
+                let amb = Vec3::new(sl.amb[0][k], sl.amb[1][k], sl.amb[2][k]);
+                let diff = Vec3::new(sl.diff[0][k], sl.diff[1][k], sl.diff[2][k]);
+                let spec = Vec3::new(sl.spec[0][k], sl.spec[1][k], sl.spec[2][k]);
+                let c = clamp_lit(total(plan, tex, k, only_diffuse, amb, diff, spec), clamp);
+                out[k] = modulated(plan, tex, k, c).extend(alpha[k]);
+            }
         }
     } else {
         // Flat and Gouraud: the light sums interpolated from the vertices.
@@ -319,6 +371,67 @@ pub(super) fn shade_batch(frame: &Frame, material: u32, s: &mut Scratch) {
             };
             out[k] = c.extend(out[k].w);
         }
+    }
+}
+
+/// [`total`] with only the diffuse maps and no `modulate` layer, clamped
+/// (`clamp_lit`), for every lane at once: the same products and sums in the
+/// same order, a colour channel at a time so that they vectorise.
+#[inline(always)]
+fn diffuse_total_lanes(
+    plan: &MaterialPlan,
+    tex: &[Vec<Vec4>],
+    sl: &SpanLighting,
+    alpha: &[f32; SPAN],
+    clamp: bool,
+    len: usize,
+    out: &mut [Vec4],
+) {
+    let len = len.min(SPAN).min(out.len());
+    let m = &plan.m;
+    let mut td = [[1.0f32; SPAN]; 3];
+    for &li in &plan.diffuse {
+        if plan.plain[li] {
+            for (k, t) in tex[li][..len].iter().enumerate() {
+                for c in 0..3 {
+                    td[c][k] *= t[c];
+                }
+            }
+        } else {
+            for k in 0..len {
+                let t = layer_color(plan, tex, li, k);
+                for c in 0..3 {
+                    td[c][k] *= t[c];
+                }
+            }
+        }
+    }
+    let mut rgb = [[0.0f32; SPAN]; 3];
+    for c in 0..3 {
+        let (emi, amb, diff, spec) = (m.m_emi[c], m.m_amb[c], m.m_diff[c], m.m_spec[c]);
+        let (td, a, d, s) = (
+            &td[c][..len],
+            &sl.amb[c][..len],
+            &sl.diff[c][..len],
+            &sl.spec[c][..len],
+        );
+        for (k, o) in rgb[c][..len].iter_mut().enumerate() {
+            let v = emi + (amb * td[k]) * a[k] + (diff * td[k]) * d[k] + spec * s[k];
+            // `Vec3::clamp` as glam writes it (NaN and -0 to +0).
+            *o = if clamp {
+                let v = if v > 0.0 { v } else { 0.0 };
+                if v < 1.0 {
+                    v
+                } else {
+                    1.0
+                }
+            } else {
+                v
+            };
+        }
+    }
+    for (k, o) in out[..len].iter_mut().enumerate() {
+        *o = Vec4::new(rgb[0][k], rgb[1][k], rgb[2][k], alpha[k]);
     }
 }
 

@@ -46,9 +46,16 @@ pub(super) const OUTSIDE: [i32; 2] = [i32::MIN; 2];
 impl PostVertex {
     pub(super) fn new(clip_from_world: DMat4, p: Vec3, width: u32, height: u32) -> PostVertex {
         let clip = clip_of(clip_from_world, p);
+        PostVertex::of_clip(clip, [clip.x / clip.w, clip.y / clip.w], width, height)
+    }
+
+    /// The vertex at clip-space position `clip`, whose NDC `x`, `y` are
+    /// `ndc` (`clip.x / clip.w`, `clip.y / clip.w`).
+    #[inline(always)]
+    fn of_clip(clip: DVec4, ndc: [f64; 2], width: u32, height: u32) -> PostVertex {
         let mut snap = OUTSIDE;
         if raster::clip::inside(clip) {
-            let s = raster::snap(clip, width, height);
+            let s = raster::snap_ndc(ndc[0], ndc[1], width, height);
             if let (Ok(x), Ok(y)) = (i32::try_from(s[0]), i32::try_from(s[1])) {
                 snap = [x, y];
             }
@@ -58,6 +65,99 @@ impl PostVertex {
             snap,
         }
     }
+}
+
+/// The vertex stage of `positions`: [`PostVertex::new`] of each, in
+/// parallel blocks (each thread first touches the pages it writes).
+pub(super) fn post_vertices(
+    clip_from_world: DMat4,
+    positions: &[Vec3],
+    width: u32,
+    height: u32,
+) -> Vec<PostVertex> {
+    const BLOCK: usize = 4096;
+    let n = positions.len();
+    let mut out = Vec::with_capacity(n);
+    out.spare_capacity_mut()[..n]
+        .par_chunks_mut(BLOCK)
+        .zip(positions.par_chunks(BLOCK))
+        .for_each(|(o, p)| post_block(clip_from_world, p, width, height, o));
+    // SAFETY: `post_block` wrote each of the first `n` elements.
+    unsafe { out.set_len(n) };
+    out
+}
+
+/// Writes [`PostVertex::new`] of `p[k]` to `out[k]`, every `k` (the two
+/// are the same length): four at a time with AVX2, where the CPU has it.
+fn post_block(
+    m: DMat4,
+    p: &[Vec3],
+    width: u32,
+    height: u32,
+    out: &mut [std::mem::MaybeUninit<PostVertex>],
+) {
+    debug_assert_eq!(p.len(), out.len());
+    let mut done = 0;
+    #[cfg(target_arch = "x86_64")]
+    if crate::cpu::avx2() {
+        // SAFETY: the CPU has AVX2 (checked by `cpu::avx2`).
+        done = unsafe { post_block_avx2(m, p, width, height, out) };
+    }
+    for (o, &p) in out[done..].iter_mut().zip(&p[done..]) {
+        o.write(PostVertex::new(m, p, width, height));
+    }
+}
+
+/// [`post_block`]'s clip-space positions and their two divisions, four
+/// vertices at a time (the same products and sums in the same order as
+/// glam's `DMat4 * DVec4`, no fused multiply-add); the rest per vertex by
+/// the same [`PostVertex::of_clip`]. Returns how many vertices it wrote
+/// (a multiple of four).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn post_block_avx2(
+    m: DMat4,
+    p: &[Vec3],
+    width: u32,
+    height: u32,
+    out: &mut [std::mem::MaybeUninit<PostVertex>],
+) -> usize {
+    use std::arch::x86_64::*;
+    let n = p.len().min(out.len()) / 4 * 4;
+    let axes = [m.x_axis, m.y_axis, m.z_axis, m.w_axis];
+    let col = |c: usize| axes.map(|a| _mm256_set1_pd(a[c]));
+    let rows = [col(0), col(1), col(2), col(3)];
+    let one = _mm256_set1_pd(1.0);
+    for k in (0..n).step_by(4) {
+        let q = &p[k..k + 4];
+        let lane = |f: fn(&Vec3) -> f32| {
+            _mm256_setr_pd(
+                f(&q[0]) as f64,
+                f(&q[1]) as f64,
+                f(&q[2]) as f64,
+                f(&q[3]) as f64,
+            )
+        };
+        let (x, y, z) = (lane(|v| v.x), lane(|v| v.y), lane(|v| v.z));
+        let c = rows.map(|r| {
+            let s = _mm256_mul_pd(r[0], x);
+            let s = _mm256_add_pd(s, _mm256_mul_pd(r[1], y));
+            let s = _mm256_add_pd(s, _mm256_mul_pd(r[2], z));
+            _mm256_add_pd(s, _mm256_mul_pd(r[3], one))
+        });
+        let nx = _mm256_div_pd(c[0], c[3]);
+        let ny = _mm256_div_pd(c[1], c[3]);
+        let mut v = [[0.0f64; 4]; 6];
+        for (dst, src) in v.iter_mut().zip([c[0], c[1], c[2], c[3], nx, ny]) {
+            // SAFETY: `dst` holds four doubles.
+            unsafe { _mm256_storeu_pd(dst.as_mut_ptr(), src) };
+        }
+        for j in 0..4 {
+            let clip = DVec4::new(v[0][j], v[1][j], v[2][j], v[3][j]);
+            out[k + j].write(PostVertex::of_clip(clip, [v[4][j], v[5][j]], width, height));
+        }
+    }
+    n
 }
 
 /// The clip-space position of world-space point `p`.
@@ -308,6 +408,60 @@ impl TileTris for TriStore {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The vertex stage by blocks (four vertices at a time with AVX2)
+    /// against `PostVertex::new` vertex by vertex, bit for bit: points in
+    /// view, beside it, behind the eye, on the eye plane, huge, NaN and
+    /// infinite, more than one block and a tail that is not four long.
+    #[test]
+    fn vertex_stage_blocks_match_vertex_by_vertex() {
+        #[cfg(target_arch = "x86_64")]
+        if !crate::cpu::avx2() {
+            eprintln!("note: no AVX2 here, the block path is the per-vertex one");
+        }
+        let view = DMat4::look_at_rh(DVec3::new(0.0, 3.0, 9.0), DVec3::ZERO, DVec3::Y);
+        let m = DMat4::perspective_rh_gl(0.8, 16.0 / 9.0, 0.1, 100.0) * view;
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let special = [
+            0.0,
+            9.0,
+            3.0,
+            1e30,
+            -1e30,
+            f32::NAN,
+            f32::INFINITY,
+            f32::MIN_POSITIVE,
+        ];
+        let mut p: Vec<Vec3> = (0..9003)
+            .map(|k| {
+                let scale = [2.0, 20.0, 2000.0][k % 3];
+                let mut c = || ((rnd() - 0.5) * scale) as f32;
+                let mut v = Vec3::new(c(), c(), c());
+                if k % 17 == 0 {
+                    v[k % 3] = special[k / 17 % special.len()];
+                }
+                v
+            })
+            .collect();
+        // On the eye's plane (w = 0) and at the eye.
+        p.extend([Vec3::new(1.0, 3.0, 9.0), Vec3::new(0.0, 3.0, 9.0)]);
+        for (w, h) in [(1920, 1080), (7, 5)] {
+            let got = post_vertices(m, &p, w, h);
+            assert_eq!(got.len(), p.len());
+            for (k, (g, &q)) in got.iter().zip(&p).enumerate() {
+                let e = PostVertex::new(m, q, w, h);
+                assert_eq!(g.snap, e.snap, "vertex {k} {q}");
+                let bits = |v: DVec3| v.to_array().map(f64::to_bits);
+                assert_eq!(bits(g.screen), bits(e.screen), "vertex {k} {q}");
+            }
+        }
+    }
 
     /// The chunks' own binning, gathered per tile, against `Bins::new` of
     /// all their pieces concatenated in chunk order: the same entries in
