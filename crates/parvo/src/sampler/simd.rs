@@ -936,6 +936,15 @@ pub(super) fn fast_log2_8(x: __m256) -> __m256 {
     if _mm256_movemask_ps(special) == 0 {
         return r;
     }
+    fast_log2_8_special(x, r, special)
+}
+
+/// [`fast_log2_8`]'s lanes `special` by the scalar function, out of line
+/// (rare), so that the common path is small enough to be inlined.
+#[cold]
+#[inline(never)]
+#[target_feature(enable = "avx2")]
+fn fast_log2_8_special(x: __m256, r: __m256, special: __m256) -> __m256 {
     let mut xs = [0.0f32; 8];
     let mut rs = [0.0f32; 8];
     // SAFETY: both arrays hold 8 floats.
