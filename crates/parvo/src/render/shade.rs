@@ -488,3 +488,84 @@ fn fill_contexts(
         };
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::plan::{test_material, test_textures};
+    use super::*;
+    use crate::material::TextureMode::Diffuse;
+
+    /// The lanes' diffuse-only total against `total` and `clamp_lit` lane
+    /// by lane, bit for bit: a plain layer, a straightened one blended by
+    /// its factor, both, and none; light sums and texels with negative,
+    /// large, -0, NaN and infinite values; clamped or not; a full batch and
+    /// a short one.
+    #[test]
+    fn diffuse_total_lanes_is_total_per_lane() {
+        let mut h = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rnd = move || {
+            h ^= h << 13;
+            h ^= h >> 7;
+            h ^= h << 17;
+            let r = (h >> 40) as f32 / (1u64 << 24) as f32;
+            match h % 23 {
+                0 => f32::NAN,
+                1 => -0.0,
+                2 => f32::INFINITY,
+                3 => -1.5,
+                _ => r * 2.5 - 0.25,
+            }
+        };
+        let layer_sets: [&[(usize, crate::material::TextureMode)]; 4] = [
+            &[(0, Diffuse)],
+            &[(1, Diffuse)],
+            &[(0, Diffuse), (1, Diffuse)],
+            &[],
+        ];
+        for (set, layers) in layer_sets.iter().enumerate() {
+            let mut m = test_material(layers);
+            if set == 1 {
+                m.layers[0].factor = 0.5;
+            }
+            (m.m_amb, m.m_diff, m.m_spec) = (Vec3::new(0.9, 1.0, 0.5), Vec3::splat(0.8), Vec3::ONE);
+            m.m_emi = Vec3::new(0.25, -0.0, 0.5);
+            let plan = MaterialPlan::new(&m, &test_textures(), false);
+            assert!(plan.specular.is_empty() && plan.modulate.is_empty());
+            let tex: Vec<Vec<Vec4>> = (0..layers.len())
+                .map(|_| {
+                    (0..SPAN)
+                        .map(|_| Vec4::new(rnd(), rnd(), rnd(), rnd().abs()))
+                        .collect()
+                })
+                .collect();
+            let mut sl = SpanLighting::default();
+            for c in 0..3 {
+                for k in 0..SPAN {
+                    (sl.amb[c][k], sl.diff[c][k], sl.spec[c][k]) = (rnd(), rnd(), rnd());
+                }
+                // A total of -0 (with m_emi's -0): clamped to +0.
+                (sl.amb[c][5], sl.diff[c][5], sl.spec[c][5]) = (-0.0, -0.0, -0.0);
+            }
+            let alpha = [0; SPAN].map(|_| rnd());
+            for (clamp, len) in [(true, SPAN), (false, SPAN), (true, 37)] {
+                let mut out = [Vec4::splat(7.0); SPAN];
+                diffuse_total_lanes(&plan, &tex, &sl, &alpha, clamp, len, &mut out);
+                for k in 0..SPAN {
+                    let expect = if k < len {
+                        let v = |a: &[[f32; SPAN]; 3]| Vec3::new(a[0][k], a[1][k], a[2][k]);
+                        let t = total(&plan, &tex, k, true, v(&sl.amb), v(&sl.diff), v(&sl.spec));
+                        modulated(&plan, &tex, k, clamp_lit(t, clamp)).extend(alpha[k])
+                    } else {
+                        Vec4::splat(7.0)
+                    };
+                    let bits = |v: Vec4| v.to_array().map(f32::to_bits);
+                    assert_eq!(
+                        bits(out[k]),
+                        bits(expect),
+                        "set {set} lane {k} clamp {clamp}"
+                    );
+                }
+            }
+        }
+    }
+}
