@@ -600,6 +600,10 @@ fn floor_div(a: i64, d: i64) -> i64 {
     q - (q * d > a) as i64
 }
 
+/// Triangles' boxes at most this many columns wide are walked by testing
+/// each column (see [`walk_tile`]).
+const NARROW: i64 = 4;
+
 /// Calls `visit` with the covered span of every row of `rect` for every
 /// triangle of `bin` (top-left rule), in bin order.
 ///
@@ -607,6 +611,8 @@ fn floor_div(a: i64, d: i64) -> i64 {
 /// (`e + step·j >= 0` solved for the column `j` with exact integer
 /// division), the same samples a walk testing every column finds, since
 /// the intersection of the three half-planes with a row is an interval.
+/// Boxes at most [`NARROW`] columns wide test their columns one by one
+/// instead (the same predicate, without the divisions).
 #[inline(always)]
 fn walk_tile<S: TileTris>(
     rect: Rect,
@@ -650,8 +656,24 @@ fn walk_tile<S: TileTris>(
         for y in py0..=py1 {
             let row = (y as u32 - rect.y0) as usize * stride;
             let (mut lo, mut hi) = (0, px1 - px0);
-            for k in 0..3 {
-                edge_span(e_row[k], step_x[k], &mut lo, &mut hi);
+            if hi < NARROW {
+                // A few columns (small triangles): a sample is covered if
+                // every edge function is >= 0 there, what `edge_span` solves
+                // for, tested column by column without its divisions.
+                let inside = |j: i64| (0..3).all(|k| e_row[k] + step_x[k] * j >= 0);
+                match (0..=hi).find(|&j| inside(j)) {
+                    Some(first) => {
+                        lo = first;
+                        while hi > lo && !inside(hi) {
+                            hi -= 1;
+                        }
+                    }
+                    None => hi = -1,
+                }
+            } else {
+                for k in 0..3 {
+                    edge_span(e_row[k], step_x[k], &mut lo, &mut hi);
+                }
             }
             if lo <= hi {
                 let x = px0 + lo;

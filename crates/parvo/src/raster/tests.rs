@@ -125,8 +125,8 @@ fn walk_per_sample(
     }
 }
 
-/// Random triangles (slivers, huge ones reaching far outside the tile,
-/// vertices on sample positions) on an offset tile: the span walk finds
+/// Random triangles (slivers, small ones, huge ones reaching far outside
+/// the tile, vertices on sample positions) on an offset tile: the span walk finds
 /// the same samples, depths and fragments, in the same order, as a test
 /// of every sample.
 #[test]
@@ -147,9 +147,17 @@ fn span_walk_matches_a_per_sample_walk() {
     let (w, hgt) = (rect.width() as usize, rect.height() as usize);
     let mut tris = Vec::new();
     let mut planes = Vec::new();
-    while tris.len() < 400 {
-        let kind = rnd(4);
+    while tris.len() < 1000 {
+        let kind = rnd(5);
+        // Small triangles: a box of one to five columns (walked column by
+        // column, see `NARROW`).
+        let (cx, cy, size) = (
+            rnd(70 * 256) + 60 * 256,
+            rnd(50 * 256) + 122 * 256,
+            rnd(5) + 1,
+        );
         let v: [[i64; 2]; 3] = std::array::from_fn(|_| match kind {
+            4 => [cx + rnd(size * 256), cy + rnd(size * 256)],
             // Inside and around the tile, any sub-pixel position.
             0 => [rnd(96 * 256) + 48 * 256, rnd(80 * 256) + 110 * 256],
             // On pixel centres, to provoke edge ties.
