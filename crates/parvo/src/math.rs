@@ -94,6 +94,46 @@ impl Transform {
     }
 }
 
+/// The tests' pseudo-random numbers: Marsaglia's xorshift64 (shifts 13, 7,
+/// 17), each test mapping the raw words as it needs.
+#[cfg(test)]
+pub(crate) mod xorshift {
+    pub(crate) struct XorShift(u64);
+
+    impl XorShift {
+        /// A generator from a nonzero seed.
+        pub(crate) fn new(seed: u64) -> XorShift {
+            assert_ne!(seed, 0, "xorshift needs a nonzero seed");
+            XorShift(seed)
+        }
+
+        /// The next word.
+        pub(crate) fn next_u64(&mut self) -> u64 {
+            let mut x = self.0;
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            self.0 = x;
+            x
+        }
+
+        /// The next word below `n`, as `i64` (`n > 0`).
+        pub(crate) fn below(&mut self, n: i64) -> i64 {
+            (self.next_u64() % n as u64) as i64
+        }
+
+        /// The next word as an f64 in [0, 1) (its top 53 bits).
+        pub(crate) fn unit_f64(&mut self) -> f64 {
+            (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        /// The next word as an f32 in [0, 1) (its top 24 bits).
+        pub(crate) fn unit_f32(&mut self) -> f32 {
+            (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

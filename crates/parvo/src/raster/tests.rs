@@ -2,6 +2,7 @@
 //! every sample, rounding, culling, homogeneous interpolation.
 
 use super::*;
+use crate::math::xorshift::XorShift;
 
 fn fixed(x: f64, y: f64) -> [i64; 2] {
     [
@@ -126,18 +127,13 @@ fn walk_per_sample(
 }
 
 /// Random triangles (slivers, small ones, huge ones reaching far outside
-/// the tile, vertices on sample positions) on an offset tile: the span walk finds
-/// the same samples, depths and fragments, in the same order, as a test
-/// of every sample.
+/// the tile, vertices on sample positions) on an offset tile: the span
+/// walk finds the same samples, depths and fragments, in the same order,
+/// as a test of every sample.
 #[test]
 fn span_walk_matches_a_per_sample_walk() {
-    let mut h = 0x2545_F491_4F6C_DD1Du64;
-    let mut rnd = |m: i64| {
-        h ^= h << 13;
-        h ^= h >> 7;
-        h ^= h << 17;
-        (h % m as u64) as i64
-    };
+    let mut h = XorShift::new(0x2545_F491_4F6C_DD1D);
+    let mut rnd = |m: i64| h.below(m);
     let rect = Rect {
         x0: 64,
         y0: 128,
@@ -229,7 +225,7 @@ fn span_walk_matches_a_per_sample_walk() {
 
 #[test]
 fn round_to_int_is_round() {
-    let mut h = 0x2545_F491_4F6C_DD1Du64;
+    let mut rng = XorShift::new(0x2545_F491_4F6C_DD1D);
     let half = 0.5f64;
     let mut cases = vec![
         0.0,
@@ -252,9 +248,7 @@ fn round_to_int_is_round() {
         f64::NAN,
     ];
     for _ in 0..100_000 {
-        h ^= h << 13;
-        h ^= h >> 7;
-        h ^= h << 17;
+        let h = rng.next_u64();
         // Any bits (all magnitudes), and values near halves.
         cases.push(f64::from_bits(h));
         let k = (h >> 11) as i64 % 1_000_000 - 500_000;
@@ -269,7 +263,7 @@ fn round_to_int_is_round() {
 
 #[test]
 fn floor_div_is_exact() {
-    let mut h = 0x9E37_79B9_7F4A_7C15u64;
+    let mut rng = XorShift::new(0x9E37_79B9_7F4A_7C15);
     let mut cases = vec![
         (0, 1),
         (-1, 256),
@@ -286,9 +280,7 @@ fn floor_div_is_exact() {
         ((1 << 50) - 1, (1 << 25) + 3),
     ];
     for _ in 0..100_000 {
-        h ^= h << 13;
-        h ^= h >> 7;
-        h ^= h << 17;
+        let h = rng.next_u64();
         let shift = (h >> 58) as u32; // 0..64
         let a = (h as i64) >> shift;
         let d = ((h >> 20) as i64 & ((1 << 40) - 1)) >> ((h >> 8) % 40) | 1;

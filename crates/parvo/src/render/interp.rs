@@ -317,11 +317,9 @@ mod tests {
             }
         }
         // Scattered positions, including the origin and far away.
-        let mut h = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rng = crate::math::xorshift::XorShift::new(0x9E37_79B9_7F4A_7C15);
         for _ in 0..203 {
-            h ^= h << 13;
-            h ^= h >> 7;
-            h ^= h << 17;
+            let h = rng.next_u64();
             x.push((h % 40_000) as f64 / 7.0 - 1000.0);
             y.push(((h >> 20) % 40_000) as f64 / 3.0 - 500.0);
         }

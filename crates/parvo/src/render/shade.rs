@@ -21,27 +21,24 @@ use crate::shading::{light_sums_span, ShadingMode, SpanLighting, SPAN};
 use crate::texture::TextureEvalContext;
 use glam::{DVec2, Vec3, Vec4};
 
-/// `k as f64` for every lane `k`.
-const LANE_F64: [f64; SPAN] = {
-    let mut t = [0.0; SPAN];
-    let mut k = 0;
-    while k < SPAN {
-        t[k] = k as f64;
-        k += 1;
-    }
-    t
-};
+/// `[0, 1, .., SPAN - 1]` as floats of type `$t` (a conversion from `usize`
+/// does not vectorise; a table read does).
+macro_rules! lane_table {
+    ($t:ty) => {{
+        let mut t = [0.0; SPAN];
+        let mut k = 0;
+        while k < SPAN {
+            t[k] = k as $t;
+            k += 1;
+        }
+        t
+    }};
+}
 
+/// `k as f64` for every lane `k`.
+const LANE_F64: [f64; SPAN] = lane_table!(f64);
 /// `k as f32` for every lane `k`.
-const LANE_F32: [f32; SPAN] = {
-    let mut t = [0.0; SPAN];
-    let mut k = 0;
-    while k < SPAN {
-        t[k] = k as f32;
-        k += 1;
-    }
-    t
-};
+const LANE_F32: [f32; SPAN] = lane_table!(f32);
 
 /// Where [`shade_run`] puts its colours.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -494,6 +491,7 @@ mod tests {
     use super::super::plan::{test_material, test_textures};
     use super::*;
     use crate::material::TextureMode::Diffuse;
+    use crate::math::xorshift::XorShift;
 
     /// The lanes' diffuse-only total against `total` and `clamp_lit` lane
     /// by lane, bit for bit: a plain layer, a straightened one blended by
@@ -502,11 +500,9 @@ mod tests {
     /// a short one.
     #[test]
     fn diffuse_total_lanes_is_total_per_lane() {
-        let mut h = 0x9e37_79b9_7f4a_7c15u64;
+        let mut rng = XorShift::new(0x9e37_79b9_7f4a_7c15);
         let mut rnd = move || {
-            h ^= h << 13;
-            h ^= h >> 7;
-            h ^= h << 17;
+            let h = rng.next_u64();
             let r = (h >> 40) as f32 / (1u64 << 24) as f32;
             match h % 23 {
                 0 => f32::NAN,

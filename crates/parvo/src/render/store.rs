@@ -408,6 +408,7 @@ impl TileTris for TriStore {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::xorshift::XorShift;
 
     /// The vertex stage by blocks (four vertices at a time with AVX2)
     /// against `PostVertex::new` vertex by vertex, bit for bit: points in
@@ -421,13 +422,8 @@ mod tests {
         }
         let view = DMat4::look_at_rh(DVec3::new(0.0, 3.0, 9.0), DVec3::ZERO, DVec3::Y);
         let m = DMat4::perspective_rh_gl(0.8, 16.0 / 9.0, 0.1, 100.0) * view;
-        let mut x = 0x9e37_79b9_7f4a_7c15u64;
-        let mut rnd = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = XorShift::new(0x9e37_79b9_7f4a_7c15);
+        let mut rnd = move || rng.unit_f64();
         let special = [
             0.0,
             9.0,
@@ -471,13 +467,8 @@ mod tests {
     #[test]
     fn chunk_bins_gather_to_the_bins_of_the_concatenated_pieces() {
         let (width, height) = (300u32, 170u32);
-        let mut x = 0x243f_6a88_85a3_08d3u64;
-        let mut rnd = move |n: i64| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x % n as u64) as i64
-        };
+        let mut rng = XorShift::new(0x243f_6a88_85a3_08d3);
+        let mut rnd = move |n: i64| rng.below(n);
         let lengths = [700usize, 0, 1024, 35, 300, 1];
         let mut chunks = Vec::new();
         for (index, &len) in lengths.iter().enumerate() {

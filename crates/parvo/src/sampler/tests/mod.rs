@@ -146,17 +146,12 @@ pub(super) fn random_u8_pyramid(
     cs: ColorSpace,
     seed: u64,
 ) -> MipPyramid {
-    let mut x = seed;
+    let mut rng = crate::math::xorshift::XorShift::new(seed);
     let levels = MipPyramid::level_sizes(w, h)
         .into_iter()
         .map(|(lw, lh)| {
             let d = (0..lw * lh * channels as u32)
-                .map(|_| {
-                    x ^= x << 13;
-                    x ^= x >> 7;
-                    x ^= x << 17;
-                    (x >> 56) as u8
-                })
+                .map(|_| (rng.next_u64() >> 56) as u8)
                 .collect();
             Image::new(lw, lh, channels, cs, TexelData::U8(d)).unwrap()
         })

@@ -3,6 +3,7 @@
 //! cache, for every SIMD filter, wrap pair and level setting.
 
 use super::*;
+use crate::math::xorshift::XorShift;
 
 /// Samples `coords` with the SIMD path and without; asserts the same bits
 /// (`what` names the case) and returns the portable results.
@@ -81,13 +82,8 @@ fn agree_with_and_without_simd(tex: &MipPyramid, coords: &[TexCoord2D], what: &s
 /// Lookups for the agreement of the SIMD and scalar paths: every size,
 /// anisotropy and angle, texel centres and edges, non-finite values.
 fn simd_coords() -> Vec<TexCoord2D> {
-    let mut x = 0x2545_f491_4f6c_dd1du64;
-    let mut rnd = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rng = XorShift::new(0x2545_f491_4f6c_dd1d);
+    let mut rnd = move || rng.unit_f32();
     let specials = [
         f32::NAN,
         f32::INFINITY,
@@ -347,13 +343,8 @@ fn area_simd_positions_agree_bit_for_bit() {
         eprintln!("area_simd_positions_agree_bit_for_bit: skipped, no AVX2 here");
         return;
     }
-    let mut x = 0x9e37_79b9_7f4a_7c15u64;
-    let mut rnd = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 40) as f32 / (1u64 << 24) as f32
-    };
+    let mut rng = XorShift::new(0x9e37_79b9_7f4a_7c15);
+    let mut rnd = move || rng.unit_f32();
     let specials = [f32::NAN, f32::INFINITY, -0.0, 0.0, 1e30, -3e9, 1e-40];
     let cells = vec![[0u32; 4]; 1 << 12];
     for k in 0..400 {
