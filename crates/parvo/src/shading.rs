@@ -184,8 +184,6 @@ pub(crate) struct SpanLighting {
     l: [[f32; SPAN]; 3],
     att: [f32; SPAN],
     spot: [f32; SPAN],
-    ndl: [f32; SPAN],
-    nh: [f32; SPAN],
 }
 
 impl Default for SpanLighting {
@@ -204,8 +202,6 @@ impl Default for SpanLighting {
             l: z,
             att: [0.0; SPAN],
             spot: [0.0; SPAN],
-            ndl: [0.0; SPAN],
-            nh: [0.0; SPAN],
         }
     }
 }
@@ -305,7 +301,10 @@ fn light_sums_span_impl(
     s: &mut SpanLighting,
     len: usize,
 ) {
-    let len = len.min(SPAN);
+    // The lights are added a chunk of lanes at a time, the last one padded
+    // with the lanes after `len` (left from earlier spans, or zero): their
+    // results are never read.
+    let len = len.div_ceil(CHUNK).min(SPAN / CHUNK) * CHUNK;
     normalize_lanes(&mut s.n, len);
     for c in 0..3 {
         for k in 0..len {
@@ -318,111 +317,253 @@ fn light_sums_span_impl(
         s.diff[c][..len].fill(0.0);
         s.spec[c][..len].fill(0.0);
     }
+    let SpanLighting {
+        p,
+        n,
+        amb,
+        diff,
+        spec,
+        shi,
+        tint,
+        vis,
+        v,
+        l: sl,
+        att: satt,
+        spot: sspot,
+    } = s;
+    let mut sums = Sums { amb, diff, spec };
     for (li, l) in lights.iter().enumerate() {
-        // Direction, attenuation and spot factor
-        if l.positional {
-            let [lx, ly, lz] = &mut s.l;
+        let lanes = ChunkLight {
+            l,
+            shininess,
+            n,
+            v,
+            shi,
+            tint: l.projector.and(tint.get(li)),
+            vis: if l.shadowed { vis.get(li) } else { None },
+        };
+        if l.has_cone {
+            // Direction, attenuation and spot factor over the span first: a
+            // cone that lights no lane of the span is skipped.
+            let [lx, ly, lz] = sl;
             for k in 0..len {
                 let (x, y, z) = (
-                    l.position.x - s.p[0][k],
-                    l.position.y - s.p[1][k],
-                    l.position.z - s.p[2][k],
+                    l.position.x - p[0][k],
+                    l.position.y - p[1][k],
+                    l.position.z - p[2][k],
                 );
-                let dist = (x * x + y * y + z * z).sqrt();
-                let inv = if dist > 0.0 { 1.0 / dist } else { 0.0 };
-                lx[k] = x * inv;
-                ly[k] = y * inv;
-                lz[k] = z * inv;
-                s.att[k] = 1.0 / (l.kc + l.kl * dist + l.kq * dist * dist);
+                let (dir, att) = positional(l, x, y, z);
+                (lx[k], ly[k], lz[k]) = dir;
+                satt[k] = att;
             }
-            if l.has_cone {
-                let sd = l.spot_dir;
-                let mut inside = [false; SPAN];
-                for k in 0..len {
-                    let c = -(lx[k] * sd.x + ly[k] * sd.y + lz[k] * sd.z);
-                    inside[k] = c >= l.cos_cutoff;
-                    s.spot[k] = c.max(0.0);
+            let sd = l.spot_dir;
+            let mut inside = [false; SPAN];
+            for k in 0..len {
+                let c = -(lx[k] * sd.x + ly[k] * sd.y + lz[k] * sd.z);
+                inside[k] = c >= l.cos_cutoff;
+                sspot[k] = c.max(0.0);
+            }
+            if !inside[..len].iter().any(|&b| b) {
+                continue;
+            }
+            pow_lanes(l.spot_exp, sspot, len);
+            for k in 0..len {
+                if !inside[k] {
+                    sspot[k] = 0.0;
                 }
-                if !inside[..len].iter().any(|&b| b) {
-                    continue;
+            }
+            for at in (0..len).step_by(CHUNK) {
+                let d = Direction {
+                    l: [load(lx, at), load(ly, at), load(lz, at)],
+                    att: load(satt, at),
+                    spot: load(sspot, at),
+                };
+                lanes.add(&mut sums, at, d);
+            }
+        } else if l.positional {
+            for at in (0..len).step_by(CHUNK) {
+                let mut d = Direction {
+                    l: [[0.0; CHUNK]; 3],
+                    att: [0.0; CHUNK],
+                    spot: [1.0; CHUNK],
+                };
+                for j in 0..CHUNK {
+                    let k = at + j;
+                    let (x, y, z) = (
+                        l.position.x - p[0][k],
+                        l.position.y - p[1][k],
+                        l.position.z - p[2][k],
+                    );
+                    let (dir, att) = positional(l, x, y, z);
+                    (d.l[0][j], d.l[1][j], d.l[2][j]) = dir;
+                    d.att[j] = att;
                 }
-                pow_lanes(l.spot_exp, &mut s.spot, len);
-                for k in 0..len {
-                    if !inside[k] {
-                        s.spot[k] = 0.0;
-                    }
-                }
-            } else {
-                s.spot[..len].fill(1.0);
+                lanes.add(&mut sums, at, d);
             }
         } else {
-            for c in 0..3 {
-                s.l[c][..len].fill(l.to_light[c]);
+            for at in (0..len).step_by(CHUNK) {
+                let d = Direction {
+                    l: l.to_light.to_array().map(|c| [c; CHUNK]),
+                    att: [1.0; CHUNK],
+                    spot: [1.0; CHUNK],
+                };
+                lanes.add(&mut sums, at, d);
             }
-            s.att[..len].fill(1.0);
-            s.spot[..len].fill(1.0);
         }
+    }
+}
+
+/// Lanes per step of the fused light loop ([`ChunkLight::add`]): one
+/// AVX2 register of f32 (16 spilled registers and was slower); [`SPAN`] is
+/// a multiple of it.
+const CHUNK: usize = 8;
+const _: () = assert!(SPAN.is_multiple_of(CHUNK));
+
+/// `CHUNK` lanes of `a` from lane `at` (a multiple of `CHUNK` below `SPAN`).
+#[inline(always)]
+fn load(a: &[f32; SPAN], at: usize) -> [f32; CHUNK] {
+    a[at..at + CHUNK]
+        .try_into()
+        .expect("a chunk inside the span")
+}
+
+/// The unit direction towards a positional light from the offset
+/// (`x`, `y`, `z`) = position − p, and the attenuation `d`.
+#[inline(always)]
+fn positional(l: &PreparedLight, x: f32, y: f32, z: f32) -> ((f32, f32, f32), f32) {
+    let dist = (x * x + y * y + z * z).sqrt();
+    let inv = if dist > 0.0 { 1.0 / dist } else { 0.0 };
+    let att = 1.0 / (l.kc + l.kl * dist + l.kq * dist * dist);
+    ((x * inv, y * inv, z * inv), att)
+}
+
+/// The outputs of [`light_sums_span`].
+struct Sums<'a> {
+    amb: &'a mut [[f32; SPAN]; 3],
+    diff: &'a mut [[f32; SPAN]; 3],
+    spec: &'a mut [[f32; SPAN]; 3],
+}
+
+/// A light's direction (`l`), attenuation and spot factor for `CHUNK` lanes.
+struct Direction {
+    l: [[f32; CHUNK]; 3],
+    att: [f32; CHUNK],
+    spot: [f32; CHUNK],
+}
+
+/// One light's terms, added `CHUNK` lanes at a time: n·l, n·h and its
+/// power, and the sums, with the intermediate values in registers (one pass
+/// over the lanes' arrays, not one per term).
+struct ChunkLight<'a> {
+    l: &'a PreparedLight,
+    shininess: Option<Exponent>,
+    /// Unit normals, unit directions to the eye, per-lane shininess.
+    n: &'a [[f32; SPAN]; 3],
+    v: &'a [[f32; SPAN]; 3],
+    shi: &'a [f32; SPAN],
+    /// The projector's tint, for a light with one.
+    tint: Option<&'a [[f32; SPAN]; 3]>,
+    /// The shadow map's visibility, for a shadowed light.
+    vis: Option<&'a [f32; SPAN]>,
+}
+
+impl ChunkLight<'_> {
+    /// Adds the light's terms for lanes `at..at + CHUNK` (`d`: its
+    /// direction there) to `s`.
+    #[inline(always)]
+    fn add(&self, s: &mut Sums, at: usize, d: Direction) {
+        let l = self.l;
+        let Direction {
+            l: dir,
+            mut att,
+            spot,
+        } = d;
         // Shadows scale the attenuated (diffuse and specular) terms only.
-        if l.shadowed {
-            if let Some(vis) = s.vis.get(li) {
-                for k in 0..len {
-                    s.att[k] *= vis[k];
-                }
+        if let Some(vis) = self.vis {
+            for j in 0..CHUNK {
+                att[j] *= vis[at + j];
             }
         }
         // n·l and n·h
-        {
-            let [lx, ly, lz] = &s.l;
-            let [nx, ny, nz] = &s.n;
-            let [vx, vy, vz] = &s.v;
-            for k in 0..len {
-                s.ndl[k] = nx[k] * lx[k] + ny[k] * ly[k] + nz[k] * lz[k];
-                let (hx, hy, hz) = (lx[k] + vx[k], ly[k] + vy[k], lz[k] + vz[k]);
-                let rcp = 1.0 / (hx * hx + hy * hy + hz * hz).sqrt();
-                let r = if rcp.is_finite() && rcp > 0.0 {
-                    rcp
-                } else {
-                    0.0
-                };
-                s.nh[k] = (nx[k] * hx * r + ny[k] * hy * r + nz[k] * hz * r).max(0.0);
-            }
+        let [lx, ly, lz] = dir;
+        let [nx, ny, nz] = self.n.each_ref().map(|n| load(n, at));
+        let [vx, vy, vz] = self.v.each_ref().map(|v| load(v, at));
+        let mut ndl = [0.0; CHUNK];
+        let mut nh = [0.0; CHUNK];
+        for j in 0..CHUNK {
+            ndl[j] = nx[j] * lx[j] + ny[j] * ly[j] + nz[j] * lz[j];
+            let (hx, hy, hz) = (lx[j] + vx[j], ly[j] + vy[j], lz[j] + vz[j]);
+            let rcp = 1.0 / (hx * hx + hy * hy + hz * hz).sqrt();
+            let r = if rcp.is_finite() && rcp > 0.0 {
+                rcp
+            } else {
+                0.0
+            };
+            nh[j] = (nx[j] * hx * r + ny[j] * hy * r + nz[j] * hz * r).max(0.0);
         }
-        match shininess {
-            Some(e) => pow_lanes(e, &mut s.nh, len),
+        match self.shininess {
+            Some(e) => pow_chunk(e, &mut nh),
             None => {
-                for k in 0..len {
-                    s.nh[k] = s.nh[k].powf(s.shi[k]);
+                for j in 0..CHUNK {
+                    nh[j] = nh[j].powf(self.shi[at + j]);
                 }
             }
         }
         // Accumulate c_spot (i_amb + d (i_diff + i_spec))
-        if l.projector.is_some() && li < s.tint.len() {
-            let tint = &s.tint[li];
-            for k in 0..len {
-                let spot = s.spot[k];
-                let lit = s.ndl[k] > 0.0;
-                let sd = spot * s.att[k];
-                let fd = if lit { sd * s.ndl[k] } else { 0.0 };
-                let fs = if lit { sd * s.nh[k] } else { 0.0 };
-                for c in 0..3 {
-                    let t = tint[c][k];
-                    s.amb[c][k] += spot * l.s_amb[c] * t;
-                    s.diff[c][k] += fd * l.s_diff[c] * t;
-                    s.spec[c][k] += fs * l.s_spec[c] * t;
+        let mut fd = [0.0; CHUNK];
+        let mut fs = [0.0; CHUNK];
+        for j in 0..CHUNK {
+            let lit = ndl[j] > 0.0;
+            let sd = spot[j] * att[j];
+            fd[j] = if lit { sd * ndl[j] } else { 0.0 };
+            fs[j] = if lit { sd * nh[j] } else { 0.0 };
+        }
+        for c in 0..3 {
+            let (amb, diff, spec) = (l.s_amb[c], l.s_diff[c], l.s_spec[c]);
+            let tint = self.tint.map(|t| load(&t[c], at));
+            for j in 0..CHUNK {
+                let k = at + j;
+                match tint {
+                    Some(t) => {
+                        s.amb[c][k] += spot[j] * amb * t[j];
+                        s.diff[c][k] += fd[j] * diff * t[j];
+                        s.spec[c][k] += fs[j] * spec * t[j];
+                    }
+                    None => {
+                        s.amb[c][k] += spot[j] * amb;
+                        s.diff[c][k] += fd[j] * diff;
+                        s.spec[c][k] += fs[j] * spec;
+                    }
                 }
             }
-        } else {
-            for k in 0..len {
-                let spot = s.spot[k];
-                let lit = s.ndl[k] > 0.0;
-                let sd = spot * s.att[k];
-                let fd = if lit { sd * s.ndl[k] } else { 0.0 };
-                let fs = if lit { sd * s.nh[k] } else { 0.0 };
-                for c in 0..3 {
-                    s.amb[c][k] += spot * l.s_amb[c];
-                    s.diff[c][k] += fd * l.s_diff[c];
-                    s.spec[c][k] += fs * l.s_spec[c];
+        }
+    }
+}
+
+/// [`pow_lanes`] on `CHUNK` lanes. (Two chunks' powers interleaved, to
+/// hide the chain of dependent products, measured slower.)
+#[inline(always)]
+fn pow_chunk(e: Exponent, x: &mut [f32; CHUNK]) {
+    match e {
+        Exponent::Int(mut n) => {
+            let mut base = *x;
+            let mut acc = [1.0f32; CHUNK];
+            while n > 0 {
+                if n & 1 == 1 {
+                    for j in 0..CHUNK {
+                        acc[j] *= base[j];
+                    }
                 }
+                for j in 0..CHUNK {
+                    base[j] *= base[j];
+                }
+                n >>= 1;
+            }
+            *x = acc;
+        }
+        Exponent::Real(p) => {
+            for v in x {
+                *v = v.powf(p);
             }
         }
     }
@@ -549,14 +690,27 @@ mod tests {
                 )
             })
             .collect();
-        light_sums_span(&lights, a_glob, eye, Some(shi), &mut s, len);
-        for (k, (p, n)) in inputs.into_iter().enumerate() {
-            let want = light_sums(&lights, a_glob, p, n, eye, shi);
-            for c in 0..3 {
-                assert!((s.amb[c][k] - want.amb[c]).abs() < 1e-6, "amb lane {k}");
-                assert!((s.diff[c][k] - want.diff[c]).abs() < 1e-5, "diff lane {k}");
-                assert!((s.spec[c][k] - want.spec[c]).abs() < 1e-5, "spec lane {k}");
+        let check = |s: &SpanLighting, shi: &dyn Fn(usize) -> Exponent| {
+            for (k, &(p, n)) in inputs.iter().enumerate() {
+                let want = light_sums(&lights, a_glob, p, n, eye, shi(k));
+                for c in 0..3 {
+                    assert!((s.amb[c][k] - want.amb[c]).abs() < 1e-6, "amb lane {k}");
+                    assert!((s.diff[c][k] - want.diff[c]).abs() < 1e-5, "diff lane {k}");
+                    assert!((s.spec[c][k] - want.spec[c]).abs() < 1e-5, "spec lane {k}");
+                }
             }
+        };
+        light_sums_span(&lights, a_glob, eye, Some(shi), &mut s, len);
+        check(&s, &|_| shi);
+        // Each lane's own exponent (shininess maps), after a longer span
+        // left other values in the lanes past `len`.
+        light_sums_span(&lights, a_glob, eye, Some(shi), &mut s, SPAN);
+        let lane_shi = |k: usize| 2.0 + 1.5 * k as f32;
+        for k in 0..SPAN {
+            s.shi[k] = lane_shi(k);
         }
+        let mut again = s.clone();
+        light_sums_span(&lights, a_glob, eye, None, &mut again, len);
+        check(&again, &|k| Exponent::new(lane_shi(k)));
     }
 }
