@@ -232,10 +232,14 @@ impl Chunk {
     /// Bins the pieces (of chunk `index`) into the tiles of a
     /// `tiles_x x tiles_y` frame their bounding boxes touch, in order.
     pub(super) fn bin(&mut self, index: usize, tiles_x: u32, tiles_y: u32) {
-        let rect = |t: &RasterTri| tile_span(t, tiles_x, tiles_y);
+        // Each piece's tiles, found once for the three passes.
+        let spans: Vec<[u32; 4]> = self
+            .rasters
+            .iter()
+            .map(|t| tile_span(t, tiles_x, tiles_y))
+            .collect();
         let mut w = [u32::MAX, u32::MAX, 0, 0];
-        for t in &self.rasters {
-            let r = rect(t);
+        for r in &spans {
             if r[0] < r[2] && r[1] < r[3] {
                 w = [
                     w[0].min(r[0]),
@@ -253,8 +257,7 @@ impl Chunk {
         let tiles = ww * (w[3] - w[1]) as usize;
         // A counting sort by tile, stable: each tile's entries in order.
         let mut at = vec![0u32; tiles + 1];
-        for t in &self.rasters {
-            let r = rect(t);
+        for r in &spans {
             for ty in r[1]..r[3] {
                 let row = (ty - w[1]) as usize * ww;
                 for tx in r[0]..r[2] {
@@ -267,8 +270,7 @@ impl Chunk {
         }
         let mut next = at.clone();
         self.entries = vec![0; at[tiles] as usize];
-        for (p, t) in self.rasters.iter().enumerate() {
-            let r = rect(t);
+        for (p, r) in spans.iter().enumerate() {
             let piece = ((index << PIECE_BITS) | p) as u32;
             for ty in r[1]..r[3] {
                 let row = (ty - w[1]) as usize * ww;
