@@ -252,6 +252,22 @@ fn srgb8_row_avx2(enc: &Srgb8Encoder, src: &[f32], scale: f32, dst: &mut [u8]) {
         // SAFETY: i + 8 <= n <= src.len().
         let c = unsafe { _mm256_loadu_ps(src.as_ptr().add(i)) };
         let c = _mm256_min_ps(_mm256_max_ps(_mm256_mul_ps(c, s8), zero), one);
+        // Eight zeros (the background, black texels) or eight ones (white)
+        // are common, in long runs: their codes 0 and 255 without the
+        // gather, which is what the loop's time goes to.
+        let uniform = if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(c, zero)) == 0xff {
+            Some(0u64)
+        } else if _mm256_movemask_ps(_mm256_cmp_ps::<_CMP_EQ_OQ>(c, one)) == 0xff {
+            Some(u64::MAX)
+        } else {
+            None
+        };
+        if let Some(bytes) = uniform {
+            // SAFETY: i + 8 <= n <= dst.len().
+            unsafe { std::ptr::write_unaligned(dst.as_mut_ptr().add(i) as *mut u64, bytes) };
+            i += 8;
+            continue;
+        }
         let bits = _mm256_castps_si256(c);
         let idx = _mm256_srli_epi32::<BUCKET_SHIFT_I>(bits);
         // SAFETY: c is in [+0, 1], so idx <= PACKED_LAST < packed.len().
@@ -426,6 +442,31 @@ mod tests {
             near(&mut v, (k as f32 - 0.5) / 255.0);
         }
         v.extend((0..=u32::MAX).step_by(3001).map(f32::from_bits));
+        // Runs of values that all give code 0 or all 255 (long enough for
+        // whole groups of eight in rows of 61), and such runs with one
+        // other value at each place.
+        let enc = encoder();
+        let zeros = [0.0, -0.0, f32::NAN, -1.0, f32::from_bits(1), 0.0, -0.0, 0.0];
+        let ones = [
+            1.0,
+            2.0,
+            f32::INFINITY,
+            f32::MAX,
+            1.0,
+            1.0,
+            1.0 + f32::EPSILON,
+            1.0,
+        ];
+        for (run, odd) in [
+            (zeros, enc.thresholds[0]),
+            (ones, f32::from_bits(enc.thresholds[254].to_bits() - 1)),
+        ] {
+            for at in 0..=24 {
+                for j in 0..24 {
+                    v.push(if j == at { odd } else { run[j % 8] });
+                }
+            }
+        }
         v
     }
 
