@@ -25,6 +25,8 @@
 
 use crate::raster::Plane;
 use crate::sampler::TexCoord2D;
+#[cfg(target_arch = "x86_64")]
+use crate::sampling::coords8;
 use glam::DVec2;
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
@@ -220,20 +222,14 @@ fn interpolate_avx2(
             let (su1, eu1) = split(_mm256_mul_pd(uw1, w1));
             let (sv0, ev0) = split(_mm256_mul_pd(vw0, w0));
             let (sv1, ev1) = split(_mm256_mul_pd(vw1, w1));
-            let mut e = [[0.0f64; 4]; 4];
             let parts = [
                 _mm256_add_pd(base_u, eu0),
                 _mm256_add_pd(base_u, eu1),
                 _mm256_add_pd(base_v, ev0),
                 _mm256_add_pd(base_v, ev1),
             ];
-            for (e, p) in e.iter_mut().zip(parts) {
-                // SAFETY: `e` holds four doubles.
-                unsafe { _mm256_storeu_pd(e.as_mut_ptr(), p) };
-            }
             let u = _mm256_mul_ps(join(uw0, uw1), w);
             let v = _mm256_mul_ps(join(vw0, vw1), w);
-            let mut r = [[0.0f32; 8]; 6];
             let vals = [
                 join(su0, su1),
                 join(sv0, sv1),
@@ -242,23 +238,18 @@ fn interpolate_avx2(
                 deriv(pub_, u, qb, w),
                 deriv(pvb, v, qb, w),
             ];
-            for (r, v) in r.iter_mut().zip(vals) {
-                // SAFETY: `r` holds eight floats.
-                unsafe { _mm256_storeu_ps(r.as_mut_ptr(), v) };
-            }
-            for (j, c) in coords[k..k + 8].iter_mut().enumerate() {
-                *c = TexCoord2D {
-                    u: r[0][j],
-                    v: r[1][j],
-                    dudx: r[2][j],
-                    dvdx: r[3][j],
-                    dudy: r[4][j],
-                    dvdy: r[5][j],
-                };
-            }
-            for (j, b) in bases[k..k + 8].iter_mut().enumerate() {
-                let (h, i) = (j / 4, j % 4);
-                *b = DVec2::new(e[h][i], e[2 + h][i]);
+            // SAFETY: k + 8 <= n <= coords.len().
+            unsafe { coords8::store(coords.as_mut_ptr().add(k), vals) };
+            // The bases as (u, v) pairs: DVec2 is two f64, x then y.
+            let b = bases[k..k + 8].as_mut_ptr() as *mut f64;
+            for h in 0..2 {
+                let (bu, bv) = (parts[h], parts[2 + h]);
+                let (lo, hi) = (_mm256_unpacklo_pd(bu, bv), _mm256_unpackhi_pd(bu, bv));
+                // SAFETY: bases[k + 4 h .. k + 4 h + 4] are 8 f64.
+                unsafe {
+                    _mm256_storeu_pd(b.add(8 * h), _mm256_permute2f128_pd::<0x20>(lo, hi));
+                    _mm256_storeu_pd(b.add(8 * h + 4), _mm256_permute2f128_pd::<0x31>(lo, hi));
+                }
             }
         }
         k += 8;

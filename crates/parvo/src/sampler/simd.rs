@@ -24,7 +24,7 @@ use super::lanes::{border_pair, pairs, with_border};
 use super::lod::fast_log2;
 use super::simd_tiles::{tile_corners8, tile_texels8};
 use super::tiles::TileCursor;
-use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
+use crate::sampling::{coords8, Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::arch::x86_64::*;
 
@@ -166,18 +166,8 @@ struct Footprint8 {
     lb2: __m256,
 }
 
-/// The derivatives (du/dx, dv/dx, du/dy, dv/dy) of eight coordinates.
-#[inline(always)]
-fn derivatives(lanes: &[TexCoord2D; 8]) -> [__m256; 4] {
-    [
-        field(lanes, |c| c.dudx),
-        field(lanes, |c| c.dvdx),
-        field(lanes, |c| c.dudy),
-        field(lanes, |c| c.dvdy),
-    ]
-}
-
-/// The footprints of `derivatives` in texels of a `fw x fh` level 0.
+/// The footprints of the derivatives (du/dx, dv/dx, du/dy, dv/dy) of eight
+/// coordinates in texels of a `fw x fh` level 0.
 #[inline]
 #[target_feature(enable = "avx2")]
 fn footprint8(fw: f32, fh: f32, derivatives: [__m256; 4]) -> Footprint8 {
@@ -201,8 +191,7 @@ fn footprint8(fw: f32, fh: f32, derivatives: [__m256; 4]) -> Footprint8 {
 
 #[inline]
 #[target_feature(enable = "avx2")]
-fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, lanes: &[TexCoord2D; 8]) -> FpaLanes {
-    let d = derivatives(lanes);
+fn fpa_lanes(s: &Sampler, fw: f32, fh: f32, d: [__m256; 4]) -> FpaLanes {
     let Footprint8 {
         ax,
         ay,
@@ -428,10 +417,10 @@ fn fpa8(
     fh: f32,
     lanes: &[TexCoord2D; 8],
 ) -> [__m256; 4] {
-    let f = fpa_lanes(s, fw, fh, lanes);
+    let [u, v, dudx, dvdx, dudy, dvdy] = coords8::load(lanes);
+    let f = fpa_lanes(s, fw, fh, [dudx, dvdx, dudy, dvdy]);
     // `sanitize`: non-finite centres become 0.
-    let u = finite_or_zero(field(lanes, |c| c.u));
-    let v = finite_or_zero(field(lanes, |c| c.v));
+    let (u, v) = (finite_or_zero(u), finite_or_zero(v));
     let (d0, frac, blend) = levels_of(t.n, f.lod);
     // One probe is `trilinear_at` itself: the centre, not a mean.
     let single = _mm256_cmp_ps::<_CMP_LE_OQ>(f.n, _mm256_set1_ps(1.0));
@@ -975,9 +964,9 @@ fn trilinear8(
     lanes: &[TexCoord2D; 8],
 ) -> [__m256; 4] {
     // Transpose the eight coordinates (6 floats each) into registers.
-    let u = finite_or_zero(field(lanes, |c| c.u));
-    let v = finite_or_zero(field(lanes, |c| c.v));
-    let fp = footprint8(fw, fh, derivatives(lanes));
+    let [u, v, dudx, dvdx, dudy, dvdy] = coords8::load(lanes);
+    let (u, v) = (finite_or_zero(u), finite_or_zero(v));
+    let fp = footprint8(fw, fh, [dudx, dvdx, dudy, dvdy]);
     // f32::max of two non-NaN values.
     let rho2 = _mm256_max_ps(fp.la2, fp.lb2);
     let lod = clamp_lod8(s, _mm256_mul_ps(_mm256_set1_ps(0.5), fast_log2_8(rho2)));
