@@ -90,8 +90,22 @@ impl TriCache {
     /// Holds the planes of every triangle of the visibility buffer `ids`.
     pub(super) fn hold_ids(&mut self, frame: &Frame, ids: &[u32]) {
         let mut prev = NO_TRIANGLE;
-        for &id in ids {
-            // Runs of one id are common: one look at the slot a run.
+        let mut chunks = ids.chunks_exact(8);
+        for c in &mut chunks {
+            // Eight ids of the run before them are common (large
+            // triangles, the background): one comparison that vectorises.
+            if c.iter().fold(0, |m, &id| m | (id ^ prev)) == 0 {
+                continue;
+            }
+            for &id in c {
+                // Runs of one id are common: one look at the slot a run.
+                if id != prev && id != NO_TRIANGLE {
+                    self.hold(frame, id);
+                }
+                prev = id;
+            }
+        }
+        for &id in chunks.remainder() {
             if id != prev && id != NO_TRIANGLE {
                 self.hold(frame, id);
             }

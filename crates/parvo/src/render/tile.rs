@@ -239,7 +239,7 @@ fn render_tile(frame: &Frame, t: usize, s: &mut Scratch, target: &Target) -> Til
                     end = run_end(ids, x + 1, NO_TRIANGLE);
                     let r = row * tw + x..row * tw + end;
                     if direct && first {
-                        s.accum[r.clone()].fill(background);
+                        fill_background(&mut s.accum[r.clone()], background);
                     } else if direct {
                         for a in &mut s.accum[r.clone()] {
                             *a += background;
@@ -380,9 +380,47 @@ fn coverage_run(s: &mut Scratch, r: std::ops::Range<usize>, direct: bool, first:
     }
 }
 
+/// `accum.fill(background)`; for a grey background (black, the common case)
+/// a fill of the floats, which vectorises (`Vec3` is three f32).
+#[inline]
+fn fill_background(accum: &mut [Vec3], background: Vec3) {
+    const _: () = assert!(std::mem::size_of::<Vec3>() == 3 * std::mem::size_of::<f32>());
+    let [r, g, b] = background.to_array().map(f32::to_bits);
+    if r == g && g == b {
+        // SAFETY: `Vec3` is `repr(C)`, three f32 without padding, so a
+        // slice of n of them is 3 n contiguous f32.
+        let flat = unsafe {
+            std::slice::from_raw_parts_mut(accum.as_mut_ptr() as *mut f32, 3 * accum.len())
+        };
+        flat.fill(background.x);
+    } else {
+        accum.fill(background);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn background_fills_match_a_fill_of_vec3() {
+        for bg in [
+            Vec3::ZERO,
+            Vec3::splat(0.25),
+            Vec3::splat(-0.0),
+            Vec3::new(0.03, 0.035, 0.05),
+            Vec3::new(0.0, -0.0, 0.0),
+        ] {
+            let mut a = vec![Vec3::new(7.0, 8.0, 9.0); 13];
+            let mut b = a.clone();
+            fill_background(&mut a[2..11], bg);
+            b[2..11].fill(bg);
+            let bits = |v: &[Vec3]| -> Vec<[u32; 3]> {
+                v.iter().map(|c| c.to_array().map(f32::to_bits)).collect()
+            };
+            assert_eq!(bits(&a), bits(&b), "background {bg}");
+        }
+    }
 
     #[test]
     fn tiles_are_cut_at_the_image_borders() {
