@@ -207,14 +207,15 @@ impl Default for SpanLighting {
 }
 
 /// `x[k] = x[k]^e` for the first `len` lanes, with the same operations
-/// (and so the same results) as [`Exponent::pow`].
+/// (and so the same results) as [`Exponent::pow`]: a span's lanes, or
+/// (`N` = `len` = [`CHUNK`]) a chunk's.
 #[inline(always)]
-fn pow_lanes(e: Exponent, x: &mut [f32; SPAN], len: usize) {
-    let len = len.min(SPAN);
+fn pow_lanes<const N: usize>(e: Exponent, x: &mut [f32; N], len: usize) {
+    let len = len.min(N);
     match e {
         Exponent::Int(mut n) => {
             let mut base = *x;
-            let mut acc = [1.0f32; SPAN];
+            let mut acc = [1.0f32; N];
             while n > 0 {
                 if n & 1 == 1 {
                     for k in 0..len {
@@ -502,7 +503,9 @@ impl ChunkLight<'_> {
             nh[j] = (nx[j] * hx * r + ny[j] * hy * r + nz[j] * hz * r).max(0.0);
         }
         match self.shininess {
-            Some(e) => pow_chunk(e, &mut nh),
+            // (Two chunks' powers interleaved, to hide the chain of dependent
+            // products, measured slower.)
+            Some(e) => pow_lanes(e, &mut nh, CHUNK),
             None => {
                 for j in 0..CHUNK {
                     nh[j] = nh[j].powf(self.shi[at + j]);
@@ -535,35 +538,6 @@ impl ChunkLight<'_> {
                         s.spec[c][k] += fs[j] * spec;
                     }
                 }
-            }
-        }
-    }
-}
-
-/// [`pow_lanes`] on `CHUNK` lanes. (Two chunks' powers interleaved, to
-/// hide the chain of dependent products, measured slower.)
-#[inline(always)]
-fn pow_chunk(e: Exponent, x: &mut [f32; CHUNK]) {
-    match e {
-        Exponent::Int(mut n) => {
-            let mut base = *x;
-            let mut acc = [1.0f32; CHUNK];
-            while n > 0 {
-                if n & 1 == 1 {
-                    for j in 0..CHUNK {
-                        acc[j] *= base[j];
-                    }
-                }
-                for j in 0..CHUNK {
-                    base[j] *= base[j];
-                }
-                n >>= 1;
-            }
-            *x = acc;
-        }
-        Exponent::Real(p) => {
-            for v in x {
-                *v = v.powf(p);
             }
         }
     }

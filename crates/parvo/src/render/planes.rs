@@ -90,27 +90,24 @@ impl TriCache {
     /// Holds the planes of every triangle of the visibility buffer `ids`.
     pub(super) fn hold_ids(&mut self, frame: &Frame, ids: &[u32]) {
         let mut prev = NO_TRIANGLE;
+        // Runs of one id are common: one look at the slot a run.
+        let mut each = |c: &[u32], prev: &mut u32| {
+            for &id in c {
+                if id != *prev && id != NO_TRIANGLE {
+                    self.hold(frame, id);
+                }
+                *prev = id;
+            }
+        };
         let mut chunks = ids.chunks_exact(8);
         for c in &mut chunks {
             // Eight ids of the run before them are common (large
             // triangles, the background): one comparison that vectorises.
-            if c.iter().fold(0, |m, &id| m | (id ^ prev)) == 0 {
-                continue;
-            }
-            for &id in c {
-                // Runs of one id are common: one look at the slot a run.
-                if id != prev && id != NO_TRIANGLE {
-                    self.hold(frame, id);
-                }
-                prev = id;
+            if c.iter().fold(0, |m, &id| m | (id ^ prev)) != 0 {
+                each(c, &mut prev);
             }
         }
-        for &id in chunks.remainder() {
-            if id != prev && id != NO_TRIANGLE {
-                self.hold(frame, id);
-            }
-            prev = id;
-        }
+        each(chunks.remainder(), &mut prev);
     }
 
     /// Holds the planes of the triangles of `frags`.
