@@ -348,12 +348,7 @@ fn light_sums_span_impl(
             // cone that lights no lane of the span is skipped.
             let [lx, ly, lz] = sl;
             for k in 0..len {
-                let (x, y, z) = (
-                    l.position.x - p[0][k],
-                    l.position.y - p[1][k],
-                    l.position.z - p[2][k],
-                );
-                let (dir, att) = positional(l, x, y, z);
+                let (dir, att) = positional(l, p, k);
                 (lx[k], ly[k], lz[k]) = dir;
                 satt[k] = att;
             }
@@ -389,13 +384,7 @@ fn light_sums_span_impl(
                     spot: [1.0; CHUNK],
                 };
                 for j in 0..CHUNK {
-                    let k = at + j;
-                    let (x, y, z) = (
-                        l.position.x - p[0][k],
-                        l.position.y - p[1][k],
-                        l.position.z - p[2][k],
-                    );
-                    let (dir, att) = positional(l, x, y, z);
+                    let (dir, att) = positional(l, p, at + j);
                     (d.l[0][j], d.l[1][j], d.l[2][j]) = dir;
                     d.att[j] = att;
                 }
@@ -428,10 +417,15 @@ fn load(a: &[f32; SPAN], at: usize) -> [f32; CHUNK] {
         .expect("a chunk inside the span")
 }
 
-/// The unit direction towards a positional light from the offset
-/// (`x`, `y`, `z`) = position − p, and the attenuation `d`.
+/// The unit direction towards a positional light from lane `k`'s position
+/// `p`, and the attenuation `d`.
 #[inline(always)]
-fn positional(l: &PreparedLight, x: f32, y: f32, z: f32) -> ((f32, f32, f32), f32) {
+fn positional(l: &PreparedLight, p: &[[f32; SPAN]; 3], k: usize) -> ((f32, f32, f32), f32) {
+    let (x, y, z) = (
+        l.position.x - p[0][k],
+        l.position.y - p[1][k],
+        l.position.z - p[2][k],
+    );
     let dist = (x * x + y * y + z * z).sqrt();
     let inv = if dist > 0.0 { 1.0 / dist } else { 0.0 };
     let att = 1.0 / (l.kc + l.kl * dist + l.kq * dist * dist);

@@ -21,7 +21,7 @@ use super::level::Level;
 use super::simd::{clamp_lod8, enabled, fast_log2_8};
 use super::view::Pyramid;
 use super::{formats::Format, sanitize};
-use crate::sampling::{Filter, Sampler, TexCoord2D, Wrap};
+use crate::sampling::{coords8, Filter, Sampler, TexCoord2D, Wrap};
 use glam::Vec4;
 use std::arch::x86_64::*;
 
@@ -92,17 +92,13 @@ fn forms8(
     lanes: &[TexCoord2D; 8],
 ) -> [Option<(usize, EwaForm)>; 8] {
     let c = |x: f32| _mm256_set1_ps(x);
-    let get = |f: fn(&TexCoord2D) -> f32| {
-        let a: [f32; 8] = std::array::from_fn(|i| f(&lanes[i]));
-        // SAFETY: `a` holds 8 floats.
-        unsafe { _mm256_loadu_ps(a.as_ptr()) }
-    };
+    let [u, v, dudx, dvdx, dudy, dvdy] = coords8::load(lanes);
     let (mul, add, sub) = (_mm256_mul_ps, _mm256_add_ps, _mm256_sub_ps);
     // Footprint::new (the coordinates are sanitized: finite).
-    let ax = mul(get(|t| t.dudx), c(fw[0]));
-    let ay = mul(get(|t| t.dvdx), c(fh[0]));
-    let bx = mul(get(|t| t.dudy), c(fw[0]));
-    let by = mul(get(|t| t.dvdy), c(fh[0]));
+    let ax = mul(dudx, c(fw[0]));
+    let ay = mul(dvdx, c(fh[0]));
+    let bx = mul(dudy, c(fw[0]));
+    let by = mul(dvdy, c(fh[0]));
     // EwaPlan::new.
     let pv = c(PIXEL_VAR);
     let sxx = mul(pv, add(mul(ax, ax), mul(bx, bx)));
@@ -196,8 +192,8 @@ fn forms8(
     let qa = _mm256_div_ps(s11, det);
     let qb = _mm256_div_ps(mul(c(-2.0), s01), det);
     let qc = _mm256_div_ps(s00, det);
-    let cx = sub(mul(get(|t| t.u), lw), c(0.5));
-    let cy = sub(mul(get(|t| t.v), lh), c(0.5));
+    let cx = sub(mul(u, lw), c(0.5));
+    let cy = sub(mul(v, lh), c(0.5));
     let lanes8 = |v: __m256| {
         let mut a = [0f32; 8];
         // SAFETY: `a` holds 8 floats.

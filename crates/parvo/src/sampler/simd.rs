@@ -146,15 +146,6 @@ struct FpaLanes {
     shape: __m256,
 }
 
-/// Gathers one field of eight coordinates into a register.
-#[inline(always)]
-fn field(lanes: &[TexCoord2D; 8], f: fn(&TexCoord2D) -> f32) -> __m256 {
-    let a: [f32; 8] = std::array::from_fn(|i| f(&lanes[i]));
-    // SAFETY: `a` holds 8 floats (an unaligned load needs only SSE, which
-    // x86-64 always has).
-    unsafe { _mm256_loadu_ps(a.as_ptr()) }
-}
-
 /// `Footprint::new` for eight lookups, with the squared lengths of the
 /// Jacobian's columns, |a|^2 and |b|^2.
 struct Footprint8 {
@@ -328,8 +319,8 @@ unsafe fn run(t: &Tables, s: &Sampler, border: Vec4, coords: &[TexCoord2D], out:
         Filter::Bilinear => {
             let l0 = lanes_of(&lv, _mm256_setzero_si256());
             by_eight(coords, out, |lanes| {
-                let u = finite_or_zero(field(lanes, |c| c.u));
-                let v = finite_or_zero(field(lanes, |c| c.v));
+                let [u, v, ..] = coords8::load(lanes);
+                let (u, v) = (finite_or_zero(u), finite_or_zero(v));
                 // SAFETY: `run` has AVX2.
                 unsafe { bilinear8(t, &l0, s, border, u, v) }
             });
@@ -353,8 +344,8 @@ fn nearest8(
     border: Vec4,
     lanes: &[TexCoord2D; 8],
 ) -> [__m256; 4] {
-    let u = finite_or_zero(field(lanes, |c| c.u));
-    let v = finite_or_zero(field(lanes, |c| c.v));
+    let [u, v, ..] = coords8::load(lanes);
+    let (u, v) = (finite_or_zero(u), finite_or_zero(v));
     let (i, _) = floor_frac8(_mm256_mul_ps(u, l.fw));
     let (j, _) = floor_frac8(_mm256_mul_ps(v, l.fh));
     let (x, vx) = wrap8(s.wrap_u, i, l.w, l.pow2_w);
